@@ -1,0 +1,28 @@
+"""sidt — simulate and analyse distributed optimisation controllers (SIDT) on networked
+nonlinear systems with input delay.
+
+Quick use::
+
+    import sidt
+    problem = sidt.scenarios.load("paper-convex", delay=0.03)
+    result = sidt.simulate(problem)
+    result.summary()
+"""
+
+from . import analysis, controllers, costs, plants, scenarios
+from .controllers import SIDT
+from .errors import ConfigError, SidtError, SimulationError
+from .history import History
+from .integrators import METHODS
+from .network import Network
+from .problem import Problem, SolverOptions
+from .results import Result, Status
+from .simulate import simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConfigError", "History", "METHODS", "Network", "Problem", "Result", "SIDT", "SidtError",
+    "SimulationError", "SolverOptions", "Status", "analysis", "controllers", "costs", "plants",
+    "scenarios", "simulate", "__version__",
+]

@@ -1,0 +1,59 @@
+"""Helpers to turn user callables into the in-place compiled form the kernels call."""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import numba as nb
+import numpy as np
+
+from .errors import ConfigError
+
+__all__ = ["jit_user_function", "vector_to_inplace"]
+
+
+def jit_user_function(fn: Callable[..., Any], field: str) -> Any:
+    """Compile ``fn`` with numba (nopython mode), or raise a ConfigError naming ``field``."""
+    if isinstance(fn, nb.core.registry.CPUDispatcher):
+        return fn
+    if not callable(fn):
+        raise ConfigError(f"{field} must be a callable, got {type(fn).__name__}")
+    return nb.njit(fn)
+
+
+def vector_to_inplace(fn: Any) -> Any:
+    """Wrap a compiled ``fn(x, p) -> array`` as ``fn(x, p, out)`` writing into ``out``."""
+
+    @nb.njit
+    def inplace(x, p, out):  # pragma: no cover - compiled
+        r = fn(x, p)
+        for k in range(out.shape[0]):
+            out[k] = r[k]
+
+    return inplace
+
+
+def check_compiles(fn: Any, args: tuple, field: str) -> Any:
+    """Call the compiled ``fn`` once so compilation errors surface as ConfigError here."""
+    try:
+        return fn(*args)
+    except nb.core.errors.TypingError as exc:
+        first = str(exc).strip().splitlines()[0]
+        raise ConfigError(
+            f"{field} could not be compiled by numba ({first}); write it with numpy "
+            "operations numba supports in nopython mode"
+        ) from None
+
+
+def as_param_matrix(params: Any, n: int, field: str) -> np.ndarray:
+    """Normalise per-node parameters to a float array of shape (n, P) (P >= 1)."""
+    if params is None:
+        return np.zeros((n, 1))
+    arr = np.asarray(params, dtype=float)
+    if arr.ndim == 1:
+        arr = np.broadcast_to(arr, (n, arr.size)).copy() if arr.size != n else arr.reshape(n, 1)
+    if arr.ndim != 2 or arr.shape[0] != n:
+        raise ConfigError(f"{field} must have shape (n, P) with n = {n} rows, got {arr.shape}")
+    if arr.shape[1] == 0:
+        arr = np.zeros((n, 1))
+    return np.ascontiguousarray(arr)

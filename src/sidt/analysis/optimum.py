@@ -1,0 +1,153 @@
+"""The exact (centralised) optimum ``x* = argmin_z sum_i phi_i(z)`` of problem (Cx).
+
+Under the consensus constraint the problem reduces to minimising ``Phi(z) = sum_i phi_i(z)``
+over a single ``z in R^m``.  sidt solves it with scipy:
+
+* m = 1: ``Phi`` is scanned on a fine grid around the local minimisers, every local
+  minimum and maximum of the scan is refined (Brent), and the smallest minimum is x*;
+* m > 1: BFGS (with the exact gradient) from a seeded multi-start set (Sobol points in a box
+  around the local minimisers, plus their mean).
+
+Every stationary point found is reported, so a nonconvex problem's other critical points
+are visible (the P-L property says every stationary point of Phi is a global minimiser).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import optimize
+from scipy.stats import qmc
+
+from ..costs import Costs
+from ..errors import ConfigError
+
+__all__ = ["Optimum", "find_optimum"]
+
+
+@dataclass(frozen=True)
+class Optimum:
+    """Result of :func:`find_optimum`.
+
+    Attributes
+    ----------
+    x_star : ndarray (m,)
+        The global minimiser found.
+    phi_star : float
+        ``Phi(x_star)``.
+    minima : list of ndarray
+        Every distinct local minimiser found (including x_star), sorted by cost.
+    stationary : list of ndarray
+        Every distinct stationary point found (minima, maxima, saddles).
+    grad_norm : float
+        ``||grad Phi(x_star)||`` (should be ~0).
+    method : str
+        How it was computed.
+    """
+
+    x_star: np.ndarray
+    phi_star: float
+    minima: list = field(default_factory=list)
+    stationary: list = field(default_factory=list)
+    grad_norm: float = 0.0
+    method: str = ""
+
+
+def _local_minimisers(costs: Costs) -> np.ndarray:
+    pts = []
+    for i in range(costs.n):
+        p = costs.params[i]
+
+        def fun(z, p=p):
+            return float(costs.value(np.asarray(z, float), p))
+
+        def jac(z, p=p):
+            out = np.empty(costs.dim)
+            costs.grad(np.asarray(z, float), p, out)
+            return out
+
+        res = optimize.minimize(fun, np.zeros(costs.dim), jac=jac, method="BFGS")
+        pts.append(res.x)
+    return np.array(pts)
+
+
+def _dedupe(points: list[np.ndarray], tol: float) -> list[np.ndarray]:
+    out: list[np.ndarray] = []
+    for p in points:
+        if all(np.linalg.norm(p - q) > tol for q in out):
+            out.append(p)
+    return out
+
+
+def find_optimum(costs: Costs, *, n_starts: int = 64, seed: int = 0, margin: float = 10.0,
+                 grid: int = 20001) -> Optimum:
+    """Compute the consensus optimum of ``sum_i phi_i`` (see module docstring).
+
+    Parameters
+    ----------
+    costs : Costs
+        The local costs.
+    n_starts : int
+        Multi-start points for m > 1.
+    seed : int
+        Seed of the multi-start set.
+    margin : float
+        Half-width added around the hull of the local minimisers to form the search box.
+    grid : int
+        Scan resolution for m = 1.
+    """
+    m = costs.dim
+    fun = costs.total
+    jac = costs.total_gradient
+    local = _local_minimisers(costs)
+    lo = local.min(axis=0) - margin
+    hi = local.max(axis=0) + margin
+    candidates: list[np.ndarray] = []
+    stationary: list[np.ndarray] = []
+    if m == 1:
+        zs = np.linspace(lo[0], hi[0], grid)
+        vals = np.array([fun(np.array([z])) for z in zs])
+        idx_min = [k for k in range(1, grid - 1) if vals[k] <= vals[k - 1] and vals[k] <= vals[k + 1]]
+        idx_max = [k for k in range(1, grid - 1) if vals[k] >= vals[k - 1] and vals[k] >= vals[k + 1]]
+        dz = zs[1] - zs[0]
+        for k in idx_min:
+            r = optimize.minimize_scalar(lambda z: fun(np.array([z])),
+                                         bounds=(zs[k] - dz, zs[k] + dz), method="bounded",
+                                         options={"xatol": 1e-13})
+            z = np.array([r.x])
+            # polish with Newton on the gradient where possible
+            try:
+                z = np.array([optimize.newton(lambda t: jac(np.array([t]))[0], r.x, tol=1e-14,
+                                              maxiter=50)])
+            except (RuntimeError, OverflowError):
+                pass
+            candidates.append(z)
+        for k in idx_max:
+            r = optimize.minimize_scalar(lambda z: -fun(np.array([z])),
+                                         bounds=(zs[k] - dz, zs[k] + dz), method="bounded",
+                                         options={"xatol": 1e-13})
+            stationary.append(np.array([r.x]))
+        method = f"grid scan ({grid} points on [{lo[0]:g}, {hi[0]:g}]) + Brent/Newton refinement"
+    else:
+        sampler = qmc.Sobol(d=m, seed=seed)
+        starts = qmc.scale(sampler.random(n_starts), lo, hi)
+        starts = np.vstack([starts, local.mean(axis=0)[None, :]])
+        for z0 in starts:
+            r = optimize.minimize(fun, z0, jac=jac, method="BFGS", options={"gtol": 1e-12})
+            candidates.append(r.x)
+        method = f"BFGS multi-start ({len(starts)} Sobol starts in the box [{lo}, {hi}])"
+    if not candidates:
+        raise ConfigError("no minimiser of sum_i phi_i found; are the costs bounded below?")
+    candidates = _dedupe(candidates, 1e-6)
+    candidates.sort(key=lambda z: fun(z))
+    best = candidates[0]
+    stationary = _dedupe(candidates + stationary, 1e-6)
+    return Optimum(
+        x_star=np.asarray(best, float),
+        phi_star=float(fun(best)),
+        minima=candidates,
+        stationary=stationary,
+        grad_norm=float(np.linalg.norm(jac(best))),
+        method=method,
+    )

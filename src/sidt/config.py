@@ -1,0 +1,191 @@
+"""Scenario files (TOML) <-> :class:`sidt.Problem`.
+
+Format (every key optional unless marked; unknown keys are rejected with the valid ones)::
+
+    name = "my-scenario"
+    description = "free text"
+
+    [network]                 # exactly one of laplacian / adjacency / edges
+    laplacian = [[1, -1], [-1, 1]]
+    # adjacency = [[0, 1], [1, 0]]
+    # edges = [[0, 1, 1.0]]   # (i, j[, weight]), 0-based; needs n
+    # n = 2
+
+    [plant]
+    kind = "paper"            # "paper" (f = c x^2, g = 1) | "single-integrator" | "linear"
+    coefficient = 1.0         # paper: c
+    # a = 0.0, b = 1.0        # linear: f = a x, g = b (scalars or one per node)
+
+    [costs]                   # required
+    kind = "quadratic-scalar" # Table I: a ||x||^2 + b.x + c
+    dim = 1                   # state dimension m
+    a = [1, 1]
+    b = [1, 2]
+    c = [1, 2]
+    # kind = "table2": a, c   (||x - c||^2 + a sum sin^2(x - c))
+    # kind = "quadratic": Q, b, c   (1/2 x^T Q x + b.x + c)
+
+    [controller]
+    kind = "sidt"
+    theta = 0.1
+    eps = 11.0
+    k0 = 0.1
+    switch = "sign"           # or "sat"
+    sigma = 0.05
+
+    [delay]
+    value = 0.03
+
+    [history]
+    kind = "constant"         # or "samples" (times, values)
+    value = [-5, 5]
+    input = "feedback"        # or "zero"
+
+    [simulation]
+    t_end = 60.0
+    final_window = 10.0
+    method = "rk4"
+    dt = 0.001
+    save_dt = 0.01
+    blowup = 1e6
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import costs as costs_mod
+from . import plants as plants_mod
+from .controllers import SIDT
+from .errors import ConfigError
+from .history import History
+from .network import Network
+from .problem import Problem, SolverOptions
+
+__all__ = ["problem_from_dict", "load_toml"]
+
+_TOP = {"name", "description", "network", "plant", "costs", "controller", "delay", "history",
+        "simulation"}
+_SECTIONS = {
+    "network": {"laplacian", "adjacency", "edges", "n"},
+    "plant": {"kind", "coefficient", "a", "b"},
+    "controller": {"kind", "theta", "eps", "k0", "switch", "sigma"},
+    "delay": {"value"},
+    "history": {"kind", "value", "times", "values", "input"},
+    "simulation": {"t_end", "final_window", "method", "dt", "save_dt", "blowup"},
+}
+_COST_KEYS = {
+    "quadratic-scalar": {"kind", "dim", "a", "b", "c"},
+    "table2": {"kind", "dim", "a", "c"},
+    "quadratic": {"kind", "dim", "Q", "b", "c"},
+}
+
+
+def _check_keys(section: dict, allowed: set[str], where: str) -> None:
+    if not isinstance(section, dict):
+        raise ConfigError(f"[{where}] must be a table, got {type(section).__name__}")
+    unknown = sorted(set(section) - allowed)
+    if unknown:
+        raise ConfigError(
+            f"unknown key '{unknown[0]}' in [{where}]; valid keys: {', '.join(sorted(allowed))}"
+        )
+
+
+def _network(sec: dict) -> Network:
+    _check_keys(sec, _SECTIONS["network"], "network")
+    given = [k for k in ("laplacian", "adjacency", "edges") if k in sec]
+    if len(given) != 1:
+        raise ConfigError("[network] needs exactly one of laplacian, adjacency or edges")
+    if "laplacian" in sec:
+        return Network.from_laplacian(sec["laplacian"])
+    if "adjacency" in sec:
+        return Network.from_adjacency(sec["adjacency"])
+    if "n" not in sec:
+        raise ConfigError("[network] edges needs n (the number of nodes)")
+    return Network.from_edges(sec["n"], sec["edges"])
+
+
+def _plant(sec: dict, n: int) -> plants_mod.Plant:
+    _check_keys(sec, _SECTIONS["plant"], "plant")
+    kind = sec.get("kind", "paper")
+    if kind == "paper":
+        return plants_mod.paper(n, sec.get("coefficient", 1.0))
+    if kind == "single-integrator":
+        return plants_mod.single_integrator(n)
+    if kind == "linear":
+        return plants_mod.linear(n, sec.get("a", 0.0), sec.get("b", 1.0))
+    raise ConfigError(f"[plant] kind must be paper, single-integrator or linear; got {kind!r} "
+                      "(custom plants are built in Python with sidt.plants.custom)")
+
+
+def _costs(sec: dict, n: int) -> costs_mod.Costs:
+    kind = sec.get("kind")
+    if kind not in _COST_KEYS:
+        raise ConfigError(f"[costs] kind must be one of {', '.join(_COST_KEYS)}; got {kind!r}")
+    _check_keys(sec, _COST_KEYS[kind], "costs")
+    dim = int(sec.get("dim", 1))
+    if kind == "quadratic-scalar":
+        return costs_mod.quadratic_scalar(n, sec.get("a", 1.0), sec.get("b", 0.0), sec.get("c", 0.0), dim=dim)
+    if kind == "table2":
+        return costs_mod.table2(n, sec.get("a", 0.0), sec.get("c", 0.0), dim=dim)
+    if "Q" not in sec:
+        raise ConfigError("[costs] kind = quadratic needs Q")
+    return costs_mod.quadratic(n, sec["Q"], sec.get("b", 0.0), sec.get("c", 0.0))
+
+
+def problem_from_dict(data: dict[str, Any]) -> Problem:
+    """Build a Problem from a parsed scenario (see the module docstring for the format)."""
+    _check_keys(data, _TOP, "top level")
+    for key in ("network", "costs"):
+        if key not in data:
+            raise ConfigError(f"scenario needs a [{key}] table")
+    net = _network(data["network"])
+    n = net.n
+    plant = _plant(data.get("plant", {}), n)
+    costs = _costs(data["costs"], n)
+    csec = data.get("controller", {})
+    _check_keys(csec, _SECTIONS["controller"], "controller")
+    if csec.get("kind", "sidt") != "sidt":
+        raise ConfigError(f"[controller] kind must be 'sidt', got {csec.get('kind')!r}")
+    ctrl = SIDT(**{k: v for k, v in csec.items() if k != "kind"})
+    dsec = data.get("delay", {})
+    _check_keys(dsec, _SECTIONS["delay"], "delay")
+    hsec = data.get("history", {})
+    _check_keys(hsec, _SECTIONS["history"], "history")
+    hkind = hsec.get("kind", "constant")
+    if hkind == "constant":
+        hist = History.constant(hsec.get("value", 0.0))
+    elif hkind == "samples":
+        if "times" not in hsec or "values" not in hsec:
+            raise ConfigError("[history] kind = samples needs times and values")
+        hist = History.from_samples(hsec["times"], hsec["values"])
+    else:
+        raise ConfigError(f"[history] kind must be constant or samples; got {hkind!r}")
+    ssec = data.get("simulation", {})
+    _check_keys(ssec, _SECTIONS["simulation"], "simulation")
+    solver = SolverOptions(**{k: ssec[k] for k in ("method", "dt", "save_dt", "blowup") if k in ssec})
+    return Problem(
+        network=net, plant=plant, costs=costs, controller=ctrl,
+        delay=float(dsec.get("value", 0.0)), history=hist,
+        history_input=hsec.get("input", "feedback"),
+        t_end=float(ssec.get("t_end", 60.0)), final_window=float(ssec.get("final_window", 10.0)),
+        name=str(data.get("name", "custom")), description=str(data.get("description", "")),
+        solver=solver,
+    )
+
+
+def load_toml(path: str | Path) -> Problem:
+    """Read a scenario file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"scenario file {str(p)!r} does not exist")
+    try:
+        data = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: invalid TOML ({exc})") from None
+    data.setdefault("name", p.stem)
+    return problem_from_dict(data)

@@ -1,0 +1,27 @@
+"""The ``feedback`` hook the kernels call: dispatch on the controller code ``ctrl_p[0]``.
+
+Signature (all controllers)::
+
+    feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+             work_nm, work_n, tmp_m, out) -> int
+
+It writes the inputs ``u_i`` computed from the states ``y`` (shape (n, m), the delayed
+states) into ``out`` and returns -1, or the first node index whose ``|g_i(y_i)| <= g_min``.
+A new controller adds a module with its compiled law and one branch here.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+
+from .sidt import sidt_feedback
+
+__all__ = ["feedback"]
+
+
+@nb.njit(cache=True)
+def feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+             work_nm, work_n, tmp_m, out):  # pragma: no cover - compiled
+    """Controller output from states ``y`` (see module docstring)."""
+    return sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+                         work_nm, work_n, tmp_m, out)

@@ -1,0 +1,136 @@
+"""The SIDT law of the paper (eq. SIDT), with the sign switch or its boundary layer.
+
+With ``y = x(t - d)`` (the controller only ever sees delayed states; it never reads ``d``)::
+
+    u_i     = g_i(y_i)^-1 (ubar_i - f_i(y_i))
+    ubar_i  = theta sum_j a_ij (y_j - y_i)
+              + eps sum_{j in N_i} wp_ij S(y_j - y_i)
+              + ueta_i
+    wp_ij   = ||ueta_i|| + ||ueta_j||,      ueta_i = -k0 grad phi_i(y_i)
+
+``S`` is ``sign`` (componentwise; ``sign(0) = 0``), the paper's main law, or
+``sat_sigma(s) = s / max(sigma, ||s||)``, the boundary layer of the paper's remark on
+chattering.  Note the sign term is summed over neighbours *without* the weights ``a_ij``,
+exactly as in the paper.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from .._model_hooks import cost_grad, plant_f, plant_g
+from ..errors import ConfigError
+
+__all__ = ["SIDT", "SWITCHES"]
+
+SWITCHES = ("sign", "sat")
+CONTROLLER_CODE = 0.0  # ctrl_p[0]; see sidt.controllers._dispatch
+
+
+@dataclass(frozen=True)
+class SIDT:
+    """Gains of the SIDT controller.
+
+    Parameters
+    ----------
+    theta : float
+        Consensus (Laplacian) gain ``theta > 0``; paper: 0.1.
+    eps : float
+        Gain ``eps`` of the sign term; Theorems 1 and 2 need ``eps >= 2 n``; paper: 11.
+    k0 : float
+        Gradient gain ``k0 > 0``; paper: 0.1.
+    switch : {"sign", "sat"}
+        ``sign`` (the paper's law) or the boundary layer ``sat_sigma``.
+    sigma : float
+        Boundary-layer width of ``sat`` (ignored for ``sign``); must be > 0.
+    """
+
+    theta: float = 0.1
+    eps: float = 11.0
+    k0: float = 0.1
+    switch: str = "sign"
+    sigma: float = 0.05
+
+    name = "sidt"
+
+    def __post_init__(self) -> None:
+        for key in ("theta", "eps", "k0", "sigma"):
+            val = getattr(self, key)
+            if not isinstance(val, (int, float, np.floating, np.integer)) or not np.isfinite(val):
+                raise ConfigError(f"controller.{key} must be a finite number, got {val!r}")
+        if self.theta <= 0:
+            raise ConfigError(f"controller.theta must be > 0, got {self.theta}")
+        if self.eps < 0:
+            raise ConfigError(f"controller.eps must be >= 0, got {self.eps}")
+        if self.k0 <= 0:
+            raise ConfigError(f"controller.k0 must be > 0, got {self.k0}")
+        if self.switch not in SWITCHES:
+            raise ConfigError(f"controller.switch must be one of {', '.join(SWITCHES)}; got {self.switch!r}")
+        if self.sigma <= 0:
+            raise ConfigError(f"controller.sigma must be > 0 (boundary-layer width), got {self.sigma}")
+
+    def params(self) -> np.ndarray:
+        """Parameter vector passed to the compiled feedback."""
+        return np.array(
+            [CONTROLLER_CODE, self.theta, self.eps, self.k0, self.sigma,
+             float(SWITCHES.index(self.switch))]
+        )
+
+    def to_dict(self) -> dict:
+        """Serialisable description."""
+        return {"kind": "sidt", "theta": self.theta, "eps": self.eps, "k0": self.k0,
+                "switch": self.switch, "sigma": self.sigma}
+
+
+@nb.njit(cache=True)
+def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                  g_min, work_nm, work_n, tmp_m, out):  # pragma: no cover - compiled
+    """Write the SIDT input computed from states ``y`` into ``out``; see module docstring."""
+    n, m = y.shape
+    theta = ctrl_p[1]
+    eps = ctrl_p[2]
+    k0 = ctrl_p[3]
+    sigma = ctrl_p[4]
+    use_sat = ctrl_p[5] > 0.5
+    for i in range(n):
+        cost_grad(y[i], cost_p[i], tmp_m)
+        s = 0.0
+        for k in range(m):
+            v = -k0 * tmp_m[k]
+            work_nm[i, k] = v
+            s += v * v
+        work_n[i] = np.sqrt(s)
+    for i in range(n):
+        for k in range(m):
+            out[i, k] = work_nm[i, k]
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            a = weights[e]
+            wp = eps * (work_n[i] + work_n[j])
+            if use_sat:
+                nrm = 0.0
+                for k in range(m):
+                    dk = y[j, k] - y[i, k]
+                    nrm += dk * dk
+                nrm = np.sqrt(nrm)
+                den = sigma if nrm < sigma else nrm
+                for k in range(m):
+                    dk = y[j, k] - y[i, k]
+                    out[i, k] += theta * a * dk + wp * dk / den
+            else:
+                for k in range(m):
+                    dk = y[j, k] - y[i, k]
+                    if dk > 0.0:
+                        out[i, k] += theta * a * dk + wp
+                    elif dk < 0.0:
+                        out[i, k] += theta * a * dk - wp
+        gi = plant_g(y[i], plant_p[i])
+        if not (abs(gi) > g_min):
+            return i
+        plant_f(y[i], plant_p[i], tmp_m)
+        for k in range(m):
+            out[i, k] = (out[i, k] - tmp_m[k]) / gi
+    return -1

@@ -1,0 +1,222 @@
+"""Local costs ``phi_i`` with value and gradient.
+
+A :class:`Costs` object bundles two compiled functions and per-node parameters:
+
+``value(x, p) -> float``
+    ``phi_i(x)`` for node i's state ``x`` (shape ``(m,)``) and parameter row ``p``;
+``grad(x, p, out)``
+    writes ``grad phi_i(x)`` into ``out``.
+
+Built-in families (all vectorised over the state dimension ``m``):
+
+* :func:`quadratic_scalar` — the paper's Table I, ``a_i ||x||^2 + b_i . x + c_i``;
+* :func:`table2` — the paper's Table II, ``||x - c_i||^2 + a_i sum_k sin^2(x_k - c_ik)``
+  (curvature in ``[2 - 2a, 2 + 2a]`` per component: nonconvex for ``a > 1``, but P-L);
+* :func:`quadratic` — ``1/2 x^T Q_i x + b_i . x + c_i`` with a symmetric matrix ``Q_i``;
+* :func:`custom` — your own ``value(x, p)`` and ``grad(x, p) -> array``, compiled with numba.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numba as nb
+import numpy as np
+
+from ._compile import as_param_matrix, check_compiles, jit_user_function, vector_to_inplace
+from ._model_hooks import COST_CODES, cost_grad, cost_value
+from .errors import ConfigError
+
+__all__ = ["Costs", "quadratic_scalar", "table2", "quadratic", "custom"]
+
+
+# Built-in parameter rows start with the family code; see sidt._model_hooks.
+KIND_QUADRATIC_SCALAR = COST_CODES["quadratic-scalar"]
+KIND_TABLE2 = COST_CODES["table2"]
+KIND_QUADRATIC = COST_CODES["quadratic"]
+
+@dataclass(frozen=True, eq=False)
+class Costs:
+    """Compiled local costs of all nodes.
+
+    Parameters
+    ----------
+    name : str
+        Family name.
+    value, grad : numba dispatcher
+        ``value(x, p) -> float`` and in-place ``grad(x, p, out)``.
+    params : numpy.ndarray, shape (n, P)
+        Per-node parameter rows.
+    dim : int
+        State dimension ``m`` the costs are defined on.
+    convex : bool or None
+        Whether every ``phi_i`` is known to be (strongly) convex; ``None`` if unknown.
+    spec : dict
+        Serialisable description.
+    builtin : bool
+        True for built-in families (cached kernel), False for user callables.
+    """
+
+    name: str
+    value: Any
+    grad: Any
+    params: np.ndarray
+    dim: int
+    convex: bool | None = None
+    spec: dict = field(default_factory=dict)
+    builtin: bool = True
+
+    @property
+    def n(self) -> int:
+        """Number of nodes."""
+        return int(self.params.shape[0])
+
+    def values(self, x: np.ndarray) -> np.ndarray:
+        """``phi_i(x_i)`` for all nodes; ``x`` has shape (n, m)."""
+        x = np.asarray(x, dtype=float)
+        return np.array([self.value(x[i], self.params[i]) for i in range(self.n)])
+
+    def gradients(self, x: np.ndarray) -> np.ndarray:
+        """``grad phi_i(x_i)`` for all nodes, shape (n, m)."""
+        x = np.asarray(x, dtype=float)
+        out = np.empty((self.n, self.dim))
+        for i in range(self.n):
+            self.grad(x[i], self.params[i], out[i])
+        return out
+
+    def total(self, z: np.ndarray) -> float:
+        """``Phi`` at consensus: ``sum_i phi_i(z)`` for a common point ``z`` (shape (m,))."""
+        z = np.asarray(z, dtype=float)
+        if self.builtin:
+            return float(_sum_value(z, self.params))
+        return float(sum(self.value(z, self.params[i]) for i in range(self.n)))
+
+    def total_gradient(self, z: np.ndarray) -> np.ndarray:
+        """``sum_i grad phi_i(z)`` for a common point ``z``."""
+        z = np.asarray(z, dtype=float)
+        out = np.zeros(self.dim)
+        if self.builtin:
+            _sum_grad(z, self.params, out)
+            return out
+        tmp = np.empty(self.dim)
+        for i in range(self.n):
+            self.grad(z, self.params[i], tmp)
+            out += tmp
+        return out
+
+
+@nb.njit(cache=True)
+def _sum_value(z, params):  # pragma: no cover - compiled
+    s = 0.0
+    for i in range(params.shape[0]):
+        s += cost_value(z, params[i])
+    return s
+
+
+@nb.njit(cache=True)
+def _sum_grad(z, params, out):  # pragma: no cover - compiled
+    tmp = np.empty_like(out)
+    for i in range(params.shape[0]):
+        cost_grad(z, params[i], tmp)
+        for k in range(out.shape[0]):
+            out[k] += tmp[k]
+
+
+def _per_node(values: Any, n: int, dim: int, field_name: str, per_dim: bool) -> np.ndarray:
+    """Broadcast a scalar / per-node / per-node-per-dim parameter to (n, dim) or (n,)."""
+    arr = np.asarray(values, dtype=float)
+    target = (n, dim) if per_dim else (n,)
+    if per_dim and arr.ndim == 1:
+        if arr.size == n and (dim == 1 or arr.size != dim):
+            arr = arr[:, None]  # one value per node, shared by the components
+        elif arr.size == dim:
+            arr = arr[None, :]  # one vector shared by all nodes
+    try:
+        return np.broadcast_to(arr, target).astype(float)
+    except ValueError:
+        raise ConfigError(
+            f"costs.{field_name} has shape {arr.shape}; expected a scalar, one value per node "
+            f"({n},)" + (f" or ({n}, {dim})" if per_dim else "")
+        ) from None
+
+
+def quadratic_scalar(n: int, a: Any, b: Any, c: Any = 0.0, dim: int = 1) -> Costs:
+    """The paper's Table I family ``phi_i(x) = a_i ||x||^2 + b_i . x + c_i``.
+
+    ``a_i > 0`` makes ``phi_i`` strongly convex with modulus ``2 a_i``.
+    """
+    a_ = _per_node(a, n, dim, "a", False)
+    b_ = _per_node(b, n, dim, "b", True)
+    c_ = _per_node(c, n, dim, "c", False)
+    params = np.column_stack([np.full(n, KIND_QUADRATIC_SCALAR), a_, c_, b_])
+    spec = {"kind": "quadratic-scalar", "a": a_.tolist(), "b": b_.tolist(), "c": c_.tolist()}
+    return Costs("quadratic-scalar", cost_value, cost_grad, params, dim, bool(np.all(a_ > 0)), spec)
+
+
+def table2(n: int, a: Any, c: Any, dim: int = 1) -> Costs:
+    """The paper's Table II family ``phi_i(x) = ||x - c_i||^2 + a_i sum_k sin^2(x_k - c_ik)``.
+
+    Each component has curvature ``2 + 2 a_i cos(2 (x_k - c_ik))``, so the family is convex
+    for ``a_i <= 1`` and nonconvex (but Polyak-Lojasiewicz) for larger ``a_i``; the paper
+    uses ``a_i = 2`` (curvature in ``[-2, 6]``).
+    """
+    a_ = _per_node(a, n, dim, "a", False)
+    c_ = _per_node(c, n, dim, "c", True)
+    params = np.column_stack([np.full(n, KIND_TABLE2), a_, c_])
+    spec = {"kind": "table2", "a": a_.tolist(), "c": c_.tolist()}
+    return Costs("table2", cost_value, cost_grad, params, dim, bool(np.all(a_ < 1)), spec)
+
+
+def quadratic(n: int, Q: Any, b: Any = 0.0, c: Any = 0.0, dim: int | None = None) -> Costs:
+    """``phi_i(x) = 1/2 x^T Q_i x + b_i . x + c_i`` in R^m.
+
+    Parameters
+    ----------
+    Q : array_like, shape (m, m) or (n, m, m)
+        Symmetric matrices (one shared, or one per node).
+    b : array_like, shape (m,), (n, m) or scalar
+    c : array_like, scalar or (n,)
+    """
+    Q_ = np.asarray(Q, dtype=float)
+    m = Q_.shape[-1] if dim is None else dim
+    if Q_.ndim == 2:
+        Q_ = np.broadcast_to(Q_, (n, m, m))
+    if Q_.shape != (n, m, m):
+        raise ConfigError(f"costs.Q must have shape ({m}, {m}) or ({n}, {m}, {m}), got {Q_.shape}")
+    if not np.allclose(Q_, np.swapaxes(Q_, 1, 2)):
+        raise ConfigError("costs.Q must be symmetric (Q[i] == Q[i].T for every node)")
+    b_ = np.broadcast_to(np.asarray(b, dtype=float), (n, m)) if np.ndim(b) != 1 or np.size(b) == m else None
+    if b_ is None:
+        raise ConfigError(f"costs.b must have shape ({m},) or ({n}, {m})")
+    c_ = _per_node(c, n, m, "c", False)
+    params = np.column_stack([np.full(n, KIND_QUADRATIC), c_, b_, Q_.reshape(n, m * m)])
+    eig = np.linalg.eigvalsh(Q_)
+    spec = {"kind": "quadratic", "Q": Q_.tolist(), "b": np.asarray(b_).tolist(), "c": c_.tolist()}
+    return Costs("quadratic", cost_value, cost_grad, params, m, bool(np.all(eig > 0)), spec)
+
+
+def custom(
+    n: int,
+    dim: int,
+    value: Callable[[np.ndarray, np.ndarray], float],
+    grad: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    params: Any = None,
+    convex: bool | None = None,
+) -> Costs:
+    """Costs from your own functions ``value(x, p) -> float`` and ``grad(x, p) -> (m,)``.
+
+    ``p`` is node i's row of ``params`` (shape (n, P), or (P,) shared).  Both functions must
+    be compilable by numba in nopython mode.
+    """
+    p = as_param_matrix(params, n, "costs.params")
+    vj = jit_user_function(value, "costs.value")
+    gj = jit_user_function(grad, "costs.grad")
+    x0 = np.ones(dim)
+    v = check_compiles(vj, (x0, p[0]), "costs.value")
+    if np.ndim(v) != 0:
+        raise ConfigError(f"costs.value must return a scalar, got shape {np.shape(v)}")
+    gv = np.asarray(check_compiles(gj, (x0, p[0]), "costs.grad"), dtype=float)
+    if gv.shape != (dim,):
+        raise ConfigError(f"costs.grad must return an array of shape ({dim},), got {gv.shape}")
+    return Costs("custom", vj, vector_to_inplace(gj), p, dim, convex, {"kind": "custom"}, builtin=False)

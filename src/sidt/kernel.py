@@ -1,0 +1,325 @@
+"""The compiled simulation loop (numba): explicit RK steps over a ring buffer of the past.
+
+Closed loop integrated here (one batch member at a time)::
+
+    x_i'(t) = f_i(x_i(t)) + g_i(x_i(t)) * xi_i(t),     xi(t) = feedback(x(t - d))
+
+* ``d = (K + frac) h`` with integer ``K >= 1`` (or ``d = 0``: the feedback then reads the
+  stage state itself, the delay-free law).
+* The ring buffer holds states (and, for Hermite interpolation, derivatives) at the grid
+  indices ``k - K - 1 .. k``; it is filled with the initial history at the start.
+* The feedback at a delayed time depends only on that time, so it is computed once per
+  distinct delayed time: stages with equal ``c`` share it, and the ``c = 1`` stage of a step
+  is reused as the ``c = 0`` stage of the next.  RK4 therefore costs two network passes per
+  step, Euler one, Heun one.
+* Final-window metrics are accumulated every step (not from the decimated saves), so maxima
+  such as the chattering spread are measured on the integration grid.
+
+Nothing in this module allocates per step.  The model and controller are reached through
+the hooks ``plant_f, plant_g, cost_value, cost_grad, feedback`` (globals, so the built-in
+kernel is cached on disk); :func:`kernel_for` returns a copy bound to user callables.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ._model_hooks import cost_value, plant_f, plant_g
+from .controllers._dispatch import feedback
+
+__all__ = ["run_batch", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
+
+STATUS_OK = 0
+STATUS_DIVERGED = 1
+STATUS_SINGULAR = 2
+
+# layout of the per-member stats vector
+S_STATUS, S_FAIL_STEP, S_FAIL_NODE, S_SAVED, S_WIN_COUNT, S_MAX_CONS, S_MAX_UB, S_SUM_COST, \
+    S_LAST_STEP = range(9)
+N_STATS = 9
+
+
+@nb.njit(cache=True)
+def _slot(k, R):  # pragma: no cover - compiled
+    return (k % R + R) % R
+
+
+@nb.njit(cache=True)
+def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, h, out):  # pragma: no cover
+    """Write x(t_ka + tau h) (0 <= tau < 1) into ``out``."""
+    n, m = out.shape
+    sa = _slot(ka, R)
+    if tau == 0.0:
+        for i in range(n):
+            for k in range(m):
+                out[i, k] = ring_x[sa, i, k]
+        return
+    sb = _slot(ka + 1, R)
+    if hermite:
+        t2 = tau * tau
+        t3 = t2 * tau
+        h00 = 2.0 * t3 - 3.0 * t2 + 1.0
+        h10 = (t3 - 2.0 * t2 + tau) * h
+        h01 = -2.0 * t3 + 3.0 * t2
+        h11 = (t3 - t2) * h
+        hist_end = ka + 1 == 0  # interval [-1, 0]: use the history's derivative at 0
+        for i in range(n):
+            for k in range(m):
+                dxb = dx_hist_end[i, k] if hist_end else ring_dx[sb, i, k]
+                out[i, k] = (h00 * ring_x[sa, i, k] + h10 * ring_dx[sa, i, k]
+                             + h01 * ring_x[sb, i, k] + h11 * dxb)
+    else:
+        for i in range(n):
+            for k in range(m):
+                out[i, k] = (1.0 - tau) * ring_x[sa, i, k] + tau * ring_x[sb, i, k]
+
+
+@nb.njit(cache=True)
+def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf):  # pragma: no cover
+    n, m = x.shape
+    for k in range(m):
+        s = 0.0
+        for i in range(n):
+            s += x[i, k]
+        mean_buf[k] = s / n
+        win_mean_sum[k] += mean_buf[k]
+    cost = 0.0
+    for i in range(n):
+        ce = 0.0
+        ub = 0.0
+        for k in range(m):
+            v = x[i, k]
+            if v < win_min[i, k]:
+                win_min[i, k] = v
+            if v > win_max[i, k]:
+                win_max[i, k] = v
+            e = v - mean_buf[k]
+            ce += e * e
+            u = v - xstar[k]
+            ub += u * u
+        ce = np.sqrt(ce)
+        ub = np.sqrt(ub)
+        if ce > stats[S_MAX_CONS]:
+            stats[S_MAX_CONS] = ce
+        if ub > stats[S_MAX_UB]:
+            stats[S_MAX_UB] = ub
+        cost += cost_value(x[i], cost_p[i])
+    stats[S_SUM_COST] += cost
+    stats[S_WIN_COUNT] += 1.0
+
+
+@nb.njit(cache=True)
+def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
+                plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
+                zero_hist, save_steps, win_start, blowup, xstar,
+                out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
+    n, m = x0.shape
+    ns = cs.shape[0]
+    delayed = K > 0
+    R = K + 3
+    H = hist_x.shape[0]
+    ring_x = np.empty((R, n, m))
+    ring_dx = np.empty((R if hermite else 1, n, m))
+    for idx in range(-(K + 1), 1):
+        s = _slot(idx, R)
+        for i in range(n):
+            for k in range(m):
+                ring_x[s, i, k] = hist_x[H - 1 + idx, i, k]
+                if hermite:
+                    ring_dx[s, i, k] = hist_dx[H - 1 + idx, i, k]
+    x = np.empty((n, m))
+    for i in range(n):
+        for k in range(m):
+            x[i, k] = x0[i, k]
+    ks = np.empty((ns, n, m))
+    xis = np.zeros((ns + 1, n, m))  # index ns: carry from the previous step's c == 1 stage
+    src = np.empty(ns, dtype=np.int64)
+    ys = np.empty((n, m))
+    yd = np.empty((n, m))
+    xnew = np.empty((n, m))
+    work_nm = np.empty((n, m))
+    work_n = np.empty(n)
+    tmp_m = np.empty(m)
+    mean_buf = np.empty(m)
+    have_carry = False
+    carry_stage = -1
+    for j in range(ns):
+        if cs[j] == 1.0:
+            carry_stage = j
+
+    ptr = 0
+    nsave = save_steps.shape[0]
+    if ptr < nsave and save_steps[ptr] == 0:
+        for i in range(n):
+            for k in range(m):
+                out_x[ptr, i, k] = x[i, k]
+        ptr += 1
+    if win_start == 0:
+        _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf)
+    stats[S_STATUS] = STATUS_OK
+    stats[S_LAST_STEP] = 0
+
+    for step in range(nsteps):
+        for j in range(ns):
+            # stage state
+            for i in range(n):
+                for k in range(m):
+                    acc = x[i, k]
+                    for l in range(j):
+                        a = A[j, l]
+                        if a != 0.0:
+                            acc += h * a * ks[l, i, k]
+                    ys[i, k] = acc
+            # feedback at the delayed time of this stage
+            if delayed:
+                src[j] = j
+                if cs[j] == 0.0 and have_carry:
+                    src[j] = ns
+                else:
+                    for l in range(j):
+                        if cs[l] == cs[j]:
+                            src[j] = src[l]
+                            break
+                if src[j] == j:
+                    q = cs[j] - frac
+                    if q >= 0.0:
+                        ka = step - K
+                        tau = q
+                        if tau >= 1.0:
+                            ka += 1
+                            tau = 0.0
+                    else:
+                        ka = step - K - 1
+                        tau = 1.0 + q
+                    if zero_hist and ka < 0:
+                        for i in range(n):
+                            for k in range(m):
+                                xis[j, i, k] = 0.0
+                    else:
+                        _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, h, yd)
+                        bad = feedback(yd, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                                       g_min, work_nm, work_n, tmp_m, xis[j])
+                        if bad >= 0:
+                            stats[S_STATUS] = STATUS_SINGULAR
+                            stats[S_FAIL_STEP] = step + cs[j] - (K + frac)
+                            stats[S_FAIL_NODE] = bad
+                            for i in range(n):
+                                for k in range(m):
+                                    last_x[i, k] = yd[i, k]
+                            stats[S_SAVED] = ptr
+                            return
+                xi = xis[src[j]]
+            else:
+                bad = feedback(ys, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                               g_min, work_nm, work_n, tmp_m, xis[j])
+                if bad >= 0:
+                    stats[S_STATUS] = STATUS_SINGULAR
+                    stats[S_FAIL_STEP] = step + cs[j]
+                    stats[S_FAIL_NODE] = bad
+                    for i in range(n):
+                        for k in range(m):
+                            last_x[i, k] = ys[i, k]
+                    stats[S_SAVED] = ptr
+                    return
+                xi = xis[j]
+            # stage derivative
+            for i in range(n):
+                plant_f(ys[i], plant_p[i], tmp_m)
+                gi = plant_g(ys[i], plant_p[i])
+                for k in range(m):
+                    ks[j, i, k] = tmp_m[k] + gi * xi[i, k]
+            if j == 0 and hermite:
+                s0 = _slot(step, R)
+                for i in range(n):
+                    for k in range(m):
+                        ring_dx[s0, i, k] = ks[0, i, k]
+        # combine
+        ok = True
+        for i in range(n):
+            for k in range(m):
+                acc = x[i, k]
+                for j in range(ns):
+                    acc += h * bw[j] * ks[j, i, k]
+                xnew[i, k] = acc
+                if not (abs(acc) <= blowup):
+                    ok = False
+        if not ok:
+            stats[S_STATUS] = STATUS_DIVERGED
+            stats[S_FAIL_STEP] = step + 1
+            for i in range(n):
+                for k in range(m):
+                    last_x[i, k] = x[i, k]
+            stats[S_LAST_STEP] = step
+            stats[S_SAVED] = ptr
+            return
+        if delayed and carry_stage >= 0:
+            c_src = src[carry_stage]
+            if c_src != ns:
+                for i in range(n):
+                    for k in range(m):
+                        xis[ns, i, k] = xis[c_src, i, k]
+            have_carry = True
+        s1 = _slot(step + 1, R)
+        for i in range(n):
+            for k in range(m):
+                x[i, k] = xnew[i, k]
+                ring_x[s1, i, k] = x[i, k]
+        if ptr < nsave and save_steps[ptr] == step + 1:
+            for i in range(n):
+                for k in range(m):
+                    out_x[ptr, i, k] = x[i, k]
+            ptr += 1
+        if step + 1 >= win_start:
+            _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf)
+    for i in range(n):
+        for k in range(m):
+            last_x[i, k] = x[i, k]
+    stats[S_LAST_STEP] = nsteps
+    stats[S_SAVED] = ptr
+
+
+@nb.njit(cache=True)
+def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
+              plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
+              zero_hist, save_steps, win_start, blowup, xstar,
+              out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
+    """Advance every batch member ``b`` independently (see ``_run_member``).
+
+    Arrays with a leading batch axis: ``x0, hist_x, hist_dx, dx_hist_end, cost_p, ctrl_p,
+    K, frac, xstar, last_x, win_min, win_max, win_mean_sum, stats``; ``out_x`` is
+    (save, batch, node, dim).
+    """
+    B = x0.shape[0]
+    for b in range(B):
+        _run_member(x0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
+                    indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs,
+                    hermite, h, nsteps, K[b], frac[b], zero_hist, save_steps, win_start,
+                    blowup, xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
+                    win_mean_sum[b], stats[b])
+
+
+_KERNEL_FUNCTIONS = ("_accumulate", "_run_member", "run_batch")
+
+
+def kernel_for(plant, costs):
+    """The batch kernel for ``plant`` and ``costs``: the cached built-in one, or a copy
+    whose hooks are the user's compiled callables (compiled once per process)."""
+    if plant.builtin and costs.builtin:
+        return run_batch
+    from ._specialize import specialize
+    from .controllers import _dispatch, sidt as sidt_mod
+
+    hooks = {
+        "plant_f": plant.f if not plant.builtin else plant_f,
+        "plant_g": plant.g if not plant.builtin else plant_g,
+        "cost_value": costs.value if not costs.builtin else cost_value,
+        "cost_grad": costs.grad if not costs.builtin else None,
+    }
+    if hooks["cost_grad"] is None:
+        from ._model_hooks import cost_grad as builtin_grad
+
+        hooks["cost_grad"] = builtin_grad
+    funcs = [globals()[name] for name in _KERNEL_FUNCTIONS]
+    funcs += [_dispatch.feedback, sidt_mod.sidt_feedback]
+    return specialize(funcs, hooks, "run_batch")

@@ -1,0 +1,268 @@
+"""Weighted undirected communication graphs.
+
+A :class:`Network` stores the symmetric adjacency matrix of the graph in CSR form (row
+pointers, column indices, weights; no diagonal).  The compiled kernels iterate over these
+arrays directly, so the work per step is O(n + |E|) and no dense n x n matrix is ever formed
+once the network exists.
+
+Networks are built from a Laplacian, an adjacency matrix, an edge list or a networkx graph;
+every constructor validates its input and raises :class:`sidt.ConfigError` naming the check
+that failed and where.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Iterable, Sequence
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from .errors import ConfigError
+
+__all__ = ["Network"]
+
+
+def _as_sparse(matrix: Any, field: str) -> sp.csr_matrix:
+    """Return ``matrix`` as a float CSR matrix, checking it is square and finite."""
+    if sp.issparse(matrix):
+        mat = sp.csr_matrix(matrix, dtype=float)
+    else:
+        try:
+            arr = np.asarray(matrix, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"{field} must be a numeric matrix: {exc}") from None
+        if arr.ndim != 2:
+            raise ConfigError(f"{field} must be 2-dimensional, got an array of shape {arr.shape}")
+        mat = sp.csr_matrix(arr)
+    if mat.shape[0] != mat.shape[1]:
+        raise ConfigError(f"{field} must be square, got shape {mat.shape}")
+    if mat.shape[0] < 1:
+        raise ConfigError(f"{field} must have at least one node")
+    if not np.all(np.isfinite(mat.data)):
+        raise ConfigError(f"{field} has non-finite entries; replace NaN/inf by numbers")
+    mat.sum_duplicates()
+    mat.eliminate_zeros()
+    return mat
+
+
+def _first_asymmetric_pair(mat: sp.csr_matrix, tol: float) -> tuple[int, int] | None:
+    diff = (mat - mat.T).tocoo()
+    bad = np.abs(diff.data) > tol * max(1.0, float(np.abs(mat.data).max(initial=0.0)))
+    if not np.any(bad):
+        return None
+    rows, cols = diff.row[bad], diff.col[bad]
+    order = np.lexsort((cols, rows))
+    return int(rows[order[0]]), int(cols[order[0]])
+
+
+@dataclass(frozen=True, eq=False)
+class Network:
+    """A connected, weighted, undirected graph on ``n`` nodes.
+
+    Parameters
+    ----------
+    indptr, indices, weights : numpy.ndarray
+        CSR arrays of the symmetric adjacency matrix (without diagonal): the neighbours of
+        node ``i`` are ``indices[indptr[i]:indptr[i+1]]`` with weights
+        ``weights[indptr[i]:indptr[i+1]]``.  Use the ``from_*`` constructors rather than
+        building these by hand; they validate.
+
+    Notes
+    -----
+    Node indices are 0-based in Python; the paper numbers nodes from 1.
+    """
+
+    indptr: np.ndarray
+    indices: np.ndarray
+    weights: np.ndarray
+
+    # ------------------------------------------------------------------ constructors
+    @classmethod
+    def from_adjacency(cls, adjacency: Any, *, tol: float = 1e-12) -> "Network":
+        """Build from a (dense or sparse) weighted adjacency matrix.
+
+        Checks: square, finite, no self-loops (zero diagonal), non-negative weights,
+        symmetric (undirected), connected.
+        """
+        mat = _as_sparse(adjacency, "adjacency")
+        diag = mat.diagonal()
+        loops = np.flatnonzero(diag != 0)
+        if loops.size:
+            i = int(loops[0])
+            raise ConfigError(
+                f"adjacency has a self-loop at node {i} (entry [{i},{i}] = {diag[i]:g}); "
+                "set the diagonal to zero"
+            )
+        return cls._from_offdiagonal(mat, "adjacency", tol)
+
+    @classmethod
+    def from_laplacian(cls, laplacian: Any, *, tol: float = 1e-9) -> "Network":
+        """Build from a graph Laplacian ``L = D - A``.
+
+        Checks: square, finite, symmetric, non-positive off-diagonal entries (non-negative
+        weights), zero row sums, connected.
+        """
+        mat = _as_sparse(laplacian, "laplacian")
+        scale = max(1.0, float(np.abs(mat.data).max(initial=0.0)))
+        pair = _first_asymmetric_pair(mat, tol)
+        if pair is not None:
+            i, j = pair
+            raise ConfigError(
+                f"laplacian is not symmetric: entry [{i},{j}] = {mat[i, j]:g} but "
+                f"[{j},{i}] = {mat[j, i]:g}; an undirected graph needs L[i,j] == L[j,i]"
+            )
+        sums = np.asarray(mat.sum(axis=1)).ravel()
+        bad = np.flatnonzero(np.abs(sums) > tol * scale)
+        if bad.size:
+            i = int(bad[0])
+            raise ConfigError(
+                f"laplacian row {i} sums to {sums[i]:g}, not 0; a Laplacian has "
+                "L[i,i] = sum of the weights of node i's edges"
+            )
+        off = mat - sp.diags(mat.diagonal())
+        off = sp.csr_matrix(-off)
+        off.eliminate_zeros()
+        return cls._from_offdiagonal(off, "laplacian", tol, negated=True)
+
+    @classmethod
+    def from_edges(
+        cls,
+        n: int,
+        edges: Iterable[Sequence[float]],
+        weights: Sequence[float] | None = None,
+    ) -> "Network":
+        """Build from an edge list.
+
+        Parameters
+        ----------
+        n : int
+            Number of nodes.
+        edges : iterable of (i, j) or (i, j, w)
+            Undirected edges with 0-based node indices; a third entry is the weight.
+            Each edge is listed once; listing both (i, j) and (j, i) adds the weights.
+        weights : sequence of float, optional
+            Weights of the edges (default 1), if not given as third entries.
+        """
+        if int(n) != n or n < 1:
+            raise ConfigError(f"n must be a positive integer, got {n!r}")
+        n = int(n)
+        rows, cols, vals = [], [], []
+        edge_list = list(edges)
+        if weights is not None and len(weights) != len(edge_list):
+            raise ConfigError(
+                f"weights has {len(weights)} entries but edges has {len(edge_list)}; give one weight per edge"
+            )
+        for k, e in enumerate(edge_list):
+            e = tuple(e)
+            if len(e) not in (2, 3):
+                raise ConfigError(f"edges[{k}] = {e!r} must be (i, j) or (i, j, weight)")
+            i, j = e[0], e[1]
+            if int(i) != i or int(j) != j or not (0 <= i < n and 0 <= j < n):
+                raise ConfigError(f"edges[{k}] = {e!r} names a node outside 0..{n - 1}")
+            if len(e) == 3 and weights is not None:
+                raise ConfigError(f"edges[{k}] has a weight and weights= was given too; use one")
+            w = float(e[2]) if len(e) == 3 else (1.0 if weights is None else float(weights[k]))
+            if i == j:
+                raise ConfigError(f"edges[{k}] = {e!r} is a self-loop at node {int(i)}; remove it")
+            if w < 0:
+                raise ConfigError(f"edges[{k}] has negative weight {w:g}; weights must be >= 0")
+            rows += [int(i), int(j)]
+            cols += [int(j), int(i)]
+            vals += [w, w]
+        mat = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+        return cls.from_adjacency(mat)
+
+    @classmethod
+    def from_networkx(cls, graph: Any, weight: str = "weight") -> "Network":
+        """Build from an undirected networkx graph (edge attribute ``weight``, default 1).
+
+        Nodes are numbered in the order ``graph.nodes`` lists them.
+        """
+        import networkx as nx
+
+        if graph.is_directed():
+            raise ConfigError("graph is directed; SIDT needs an undirected graph (use graph.to_undirected())")
+        if nx.number_of_selfloops(graph):
+            u = next(iter(nx.selfloop_edges(graph)))[0]
+            raise ConfigError(f"graph has a self-loop at node {u!r}; remove it")
+        mat = nx.to_scipy_sparse_array(graph, weight=weight, format="csr", dtype=float)
+        return cls.from_adjacency(sp.csr_matrix(mat))
+
+    @classmethod
+    def _from_offdiagonal(
+        cls, mat: sp.csr_matrix, field: str, tol: float, negated: bool = False
+    ) -> "Network":
+        neg = mat.data < 0
+        if np.any(neg):
+            coo = mat.tocoo()
+            k = int(np.flatnonzero(coo.data < 0)[0])
+            i, j = int(coo.row[k]), int(coo.col[k])
+            if negated:
+                raise ConfigError(
+                    f"laplacian entry [{i},{j}] = {-coo.data[k]:g} is positive: the edge weight "
+                    "would be negative; off-diagonal Laplacian entries must be <= 0"
+                )
+            raise ConfigError(
+                f"{field} entry [{i},{j}] = {coo.data[k]:g} is negative; edge weights must be >= 0"
+            )
+        pair = _first_asymmetric_pair(mat, tol)
+        if pair is not None:
+            i, j = pair
+            raise ConfigError(
+                f"{field} is not symmetric: entry [{i},{j}] = {mat[i, j]:g} but "
+                f"[{j},{i}] = {mat[j, i]:g}; an undirected graph needs equal weights both ways"
+            )
+        # symmetrise exactly so the consensus terms cancel to the last bit
+        mat = sp.csr_matrix(0.5 * (mat + mat.T))
+        mat.eliminate_zeros()
+        mat.sort_indices()
+        n = mat.shape[0]
+        ncomp, labels = connected_components(mat, directed=False)
+        if ncomp > 1:
+            other = int(np.flatnonzero(labels != labels[0])[0])
+            raise ConfigError(
+                f"{field} describes a disconnected graph ({ncomp} components; node {other} "
+                "cannot be reached from node 0); the consensus constraint needs a connected graph"
+            )
+        if n == 1:
+            raise ConfigError(f"{field} has a single node; a network needs at least 2 nodes")
+        return cls(
+            indptr=np.ascontiguousarray(mat.indptr, dtype=np.int64),
+            indices=np.ascontiguousarray(mat.indices, dtype=np.int64),
+            weights=np.ascontiguousarray(mat.data, dtype=np.float64),
+        )
+
+    # ------------------------------------------------------------------ views
+    @property
+    def n(self) -> int:
+        """Number of nodes."""
+        return int(self.indptr.size - 1)
+
+    @property
+    def n_edges(self) -> int:
+        """Number of undirected edges."""
+        return int(self.indices.size // 2)
+
+    def adjacency(self) -> sp.csr_matrix:
+        """The weighted adjacency matrix as a scipy CSR matrix."""
+        return sp.csr_matrix((self.weights, self.indices, self.indptr), shape=(self.n, self.n))
+
+    def laplacian(self) -> sp.csr_matrix:
+        """The Laplacian ``D - A`` as a scipy CSR matrix."""
+        adj = self.adjacency()
+        deg = np.asarray(adj.sum(axis=1)).ravel()
+        return sp.csr_matrix(sp.diags(deg) - adj)
+
+    def degrees(self) -> np.ndarray:
+        """Number of neighbours of each node, ``|N_i|``."""
+        return np.diff(self.indptr)
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON/TOML-friendly description (edge list with weights)."""
+        coo = sp.triu(self.adjacency(), k=1).tocoo()
+        return {
+            "n": self.n,
+            "edges": [[int(i), int(j), float(w)] for i, j, w in zip(coo.row, coo.col, coo.data)],
+        }

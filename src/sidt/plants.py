@@ -1,0 +1,149 @@
+"""Node dynamics ``x_i' = f_i(x_i) + g_i(x_i) u_i(t - d)``.
+
+A :class:`Plant` bundles two compiled functions and their per-node parameters:
+
+``f(x, p, out)``
+    writes the drift ``f_i(x)`` (shape ``(m,)``) into ``out``;
+``g(x, p) -> float``
+    returns the scalar input gain ``g_i(x)``,
+
+where ``x`` is node i's state and ``p = params[i]``.  Built-ins:
+
+* :func:`paper` — the paper's examples, ``f(x) = x**2`` componentwise, ``g = 1``;
+* :func:`single_integrator` — ``f = 0``, ``g = 1``;
+* :func:`linear` — ``f(x) = a_i x``, ``g = b_i`` (constant);
+* :func:`custom` — your own ``f(x, p) -> array`` and ``g(x, p) -> float``, compiled with numba.
+
+Assumption 1 of the paper requires ``|g_i|`` bounded away from zero; the simulator stops with
+a :class:`sidt.SimulationError` when ``|g_i(x)| <= g_min`` at a state where the controller
+needs ``1/g_i``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numba as nb
+import numpy as np
+
+from ._compile import as_param_matrix, check_compiles, jit_user_function, vector_to_inplace
+from ._model_hooks import PLANT_CODES, plant_f, plant_g
+from .errors import ConfigError
+
+__all__ = ["Plant", "paper", "single_integrator", "linear", "custom"]
+
+
+# Built-in parameter rows start with the plant code; see sidt._model_hooks.
+KIND_PAPER = PLANT_CODES["paper"]
+KIND_SINGLE_INTEGRATOR = PLANT_CODES["single-integrator"]
+KIND_LINEAR = PLANT_CODES["linear"]
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """Compiled node dynamics with per-node parameters.
+
+    Parameters
+    ----------
+    name : str
+        Short identifier (``"paper"``, ``"single-integrator"``, ``"linear"``, ``"custom"``).
+    f, g : numba dispatcher
+        In-place drift ``f(x, p, out)`` and scalar gain ``g(x, p)``.
+    params : numpy.ndarray, shape (n, P)
+        Row ``i`` is passed as ``p`` for node ``i``.
+    g_min : float
+        The controller refuses ``|g| <= g_min`` (Assumption 1); default 1e-10.
+    spec : dict
+        Serialisable description (for configs and results).
+    builtin : bool
+        True for the built-in families (parameter rows start with the family code and the
+        cached kernel runs them); False for user callables (a kernel copy is compiled).
+    """
+
+    name: str
+    f: Any
+    g: Any
+    params: np.ndarray
+    g_min: float = 1e-10
+    spec: dict = field(default_factory=dict)
+    builtin: bool = True
+
+    @property
+    def n(self) -> int:
+        """Number of nodes the parameters describe."""
+        return int(self.params.shape[0])
+
+    def drift(self, x: np.ndarray) -> np.ndarray:
+        """Evaluate ``f_i(x_i)`` for all nodes; ``x`` has shape (n, m)."""
+        x = np.asarray(x, dtype=float)
+        out = np.empty_like(x)
+        for i in range(x.shape[0]):
+            self.f(x[i], self.params[i], out[i])
+        return out
+
+    def gain(self, x: np.ndarray) -> np.ndarray:
+        """Evaluate ``g_i(x_i)`` for all nodes; returns shape (n,)."""
+        x = np.asarray(x, dtype=float)
+        return np.array([self.g(x[i], self.params[i]) for i in range(x.shape[0])])
+
+
+def paper(n: int, coefficient: float = 1.0) -> Plant:
+    """The paper's plant ``x_i' = c x_i**2 + u_i(t - d)`` (componentwise, ``c = 1``)."""
+    params = np.array([[KIND_PAPER, float(coefficient)]] * n)
+    return Plant("paper", plant_f, plant_g, params, spec={"kind": "paper", "coefficient": coefficient})
+
+
+def single_integrator(n: int) -> Plant:
+    """``x_i' = u_i(t - d)``."""
+    return Plant("single-integrator", plant_f, plant_g, np.full((n, 1), KIND_SINGLE_INTEGRATOR), spec={"kind": "single-integrator"})
+
+
+def linear(n: int, a: Any = 0.0, b: Any = 1.0) -> Plant:
+    """``x_i' = a_i x_i + b_i u_i(t - d)`` with scalars ``a_i`` and ``b_i != 0`` per node."""
+    a_arr = np.broadcast_to(np.asarray(a, dtype=float), (n,))
+    b_arr = np.broadcast_to(np.asarray(b, dtype=float), (n,))
+    if np.any(b_arr == 0):
+        i = int(np.flatnonzero(b_arr == 0)[0])
+        raise ConfigError(f"plant.b[{i}] is 0: the input gain must be nonzero (Assumption 1)")
+    params = np.column_stack([np.full(n, KIND_LINEAR), a_arr, b_arr])
+    spec = {"kind": "linear", "a": a_arr.tolist(), "b": b_arr.tolist()}
+    return Plant("linear", plant_f, plant_g, params, spec=spec)
+
+
+def custom(
+    n: int,
+    dim: int,
+    f: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    g: Callable[[np.ndarray, np.ndarray], float],
+    params: Any = None,
+    g_min: float = 1e-10,
+) -> Plant:
+    """A plant from your own functions.
+
+    Parameters
+    ----------
+    n, dim : int
+        Number of nodes and state dimension ``m``.
+    f : callable ``f(x, p) -> array of shape (m,)``
+        Drift of one node; ``x`` is its state, ``p`` its parameter row.
+    g : callable ``g(x, p) -> float``
+        Scalar input gain of one node (must stay away from zero).
+    params : array_like, shape (n, P) or (P,), optional
+        Per-node parameters (a 1-D array is shared by all nodes).
+    g_min : float
+        Threshold under which ``|g|`` counts as zero.
+
+    Both functions must be compilable by numba in nopython mode (plain numpy arithmetic is).
+    """
+    p = as_param_matrix(params, n, "plant.params")
+    x0 = np.ones(dim)
+    fj = jit_user_function(f, "plant.f")
+    gj = jit_user_function(g, "plant.g")
+    val = np.asarray(check_compiles(fj, (x0, p[0]), "plant.f"), dtype=float)
+    if val.shape != (dim,):
+        raise ConfigError(f"plant.f must return an array of shape ({dim},), got shape {val.shape}")
+    gv = check_compiles(gj, (x0, p[0]), "plant.g")
+    if np.ndim(gv) != 0:
+        raise ConfigError(f"plant.g must return a scalar (g is scalar in the paper), got shape {np.shape(gv)}")
+    return Plant("custom", vector_to_inplace(fj), gj, p, g_min=g_min, spec={"kind": "custom"}, builtin=False)

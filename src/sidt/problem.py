@@ -1,0 +1,188 @@
+"""The :class:`Problem`: everything that defines one closed-loop experiment.
+
+A Problem is validated at construction and immutable; ``problem.with_(delay=0.05)`` returns
+a modified copy.  It says *what* is simulated (network, plant, costs, controller, delay,
+initial history, horizon) plus default solver options; :func:`sidt.simulate` decides how.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
+
+import numpy as np
+
+from .analysis.optimum import Optimum, find_optimum
+from .controllers import SIDT
+from .costs import Costs
+from .errors import ConfigError
+from .history import History, as_history
+from .integrators import get_method
+from .network import Network
+from .plants import Plant
+
+__all__ = ["Problem", "SolverOptions", "HISTORY_INPUTS"]
+
+HISTORY_INPUTS = ("feedback", "zero")
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Fixed-step solver settings.
+
+    Parameters
+    ----------
+    method : {"euler", "heun", "rk4"}
+        Explicit Runge-Kutta method (default ``rk4``).
+    dt : float
+        Step size (default 1e-3).  A nonzero delay must be at least ``dt``.
+    save_dt : float
+        Interval between saved samples (default 0.01); rounded to a multiple of ``dt``.
+    blowup : float
+        A run stops as ``diverged`` when any ``|x_ik|`` exceeds this (default 1e6) or is
+        not finite.
+    """
+
+    method: str = "rk4"
+    dt: float = 1e-3
+    save_dt: float = 0.01
+    blowup: float = 1e6
+
+    def __post_init__(self) -> None:
+        get_method(self.method)
+        for key in ("dt", "save_dt", "blowup"):
+            val = getattr(self, key)
+            if not np.isfinite(val) or val <= 0:
+                raise ConfigError(f"solver.{key} must be a positive number, got {val!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """One closed-loop experiment: NNS + SIDT controller + delay + initial history.
+
+    Parameters
+    ----------
+    network : Network
+        Communication graph (n nodes).
+    plant : Plant
+        Node dynamics ``x_i' = f_i(x_i) + g_i(x_i) u_i(t - d)``.
+    costs : Costs
+        Local costs ``phi_i`` (dimension m).
+    controller : SIDT
+        Controller gains and switch.
+    delay : float
+        Constant input delay ``d >= 0``.
+    history : History or array_like or callable
+        Initial history on ``[-d, 0]``; ``x(0)`` is its value at 0.
+    history_input : {"feedback", "zero"}
+        What the actuator applies while ``t < d``: ``feedback`` (default, the paper's
+        Definition 2) applies the feedback computed from the history, ``xi(x(t - d))``;
+        ``zero`` keeps the actuator idle, ``u = 0``, until the first delayed sample arrives.
+    t_end : float
+        Horizon (default 60).
+    final_window : float
+        Length of the final window over which summary metrics are taken (default 10).
+    name : str
+        Scenario name.
+    solver : SolverOptions
+        Default solver settings (overridable in :func:`sidt.simulate`).
+    """
+
+    network: Network
+    plant: Plant
+    costs: Costs
+    controller: SIDT = field(default_factory=SIDT)
+    delay: float = 0.0
+    history: Any = 0.0
+    history_input: str = "feedback"
+    t_end: float = 60.0
+    final_window: float = 10.0
+    name: str = "custom"
+    description: str = ""
+    solver: SolverOptions = field(default_factory=SolverOptions)
+
+    def __post_init__(self) -> None:
+        n = self.network.n
+        if self.plant.n != n:
+            raise ConfigError(f"plant has parameters for {self.plant.n} nodes but the network has {n}")
+        if self.costs.n != n:
+            raise ConfigError(f"costs are given for {self.costs.n} nodes but the network has {n}")
+        d = self.delay
+        if not isinstance(d, (int, float, np.floating, np.integer)) or not np.isfinite(d) or d < 0:
+            raise ConfigError(f"delay must be a finite number >= 0, got {d!r}")
+        if self.history_input not in HISTORY_INPUTS:
+            raise ConfigError(
+                f"history_input must be one of {', '.join(HISTORY_INPUTS)}; got {self.history_input!r}"
+            )
+        if not np.isfinite(self.t_end) or self.t_end <= 0:
+            raise ConfigError(f"t_end must be > 0, got {self.t_end!r}")
+        if not (0 < self.final_window <= self.t_end):
+            raise ConfigError(
+                f"final_window must be in (0, t_end = {self.t_end:g}], got {self.final_window!r}"
+            )
+        object.__setattr__(self, "history", as_history(self.history))
+        object.__setattr__(self, "delay", float(d))
+        # shape check of the history now, not at run time
+        self.history.initial_state(n, self.dim)
+
+    @property
+    def n(self) -> int:
+        """Number of nodes."""
+        return self.network.n
+
+    @property
+    def dim(self) -> int:
+        """State dimension m."""
+        return self.costs.dim
+
+    @cached_property
+    def optimum(self) -> Optimum:
+        """The exact consensus optimum (computed once, with scipy)."""
+        return find_optimum(self.costs)
+
+    def with_(self, **changes: Any) -> "Problem":
+        """A copy with some fields replaced (``controller`` fields may be given by name:
+        ``theta``, ``eps``, ``k0``, ``switch``, ``sigma``; solver fields likewise:
+        ``method``, ``dt``, ``save_dt``, ``blowup``)."""
+        ctrl = {k: changes.pop(k) for k in ("theta", "eps", "k0", "switch", "sigma") if k in changes}
+        solv = {k: changes.pop(k) for k in ("method", "dt", "save_dt", "blowup") if k in changes}
+        if ctrl:
+            changes["controller"] = dataclasses.replace(changes.get("controller", self.controller), **ctrl)
+        if solv:
+            changes["solver"] = dataclasses.replace(changes.get("solver", self.solver), **solv)
+        valid = {f.name for f in dataclasses.fields(self)}
+        unknown = sorted(set(changes) - valid)
+        if unknown:
+            raise ConfigError(
+                f"unknown Problem field(s) {', '.join(unknown)}; valid: {', '.join(sorted(valid))}"
+            )
+        new = dataclasses.replace(self, **changes)
+        if "costs" not in changes and "optimum" in self.__dict__:
+            new.__dict__["optimum"] = self.optimum
+        return new
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-friendly description of the whole configuration."""
+        h = self.history
+        if h.kind == "constant":
+            hist: dict[str, Any] = {"kind": "constant",
+                                    "value": np.asarray(h.value, float).tolist()}
+        elif h.kind == "samples":
+            hist = {"kind": "samples", "times": h.times.tolist(), "values": h.samples.tolist()}
+        else:
+            hist = {"kind": "function", "repr": repr(h.fn)}
+        hist["input"] = self.history_input
+        return {
+            "name": self.name,
+            "network": self.network.to_dict(),
+            "plant": self.plant.spec,
+            "costs": self.costs.spec,
+            "controller": self.controller.to_dict(),
+            "delay": self.delay,
+            "history": hist,
+            "t_end": self.t_end,
+            "final_window": self.final_window,
+            "solver": dataclasses.asdict(self.solver),
+        }

@@ -1,0 +1,161 @@
+"""Simulation results: status, decimated trajectory, final-window metrics, exports."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Any
+
+import numpy as np
+
+__all__ = ["Status", "Result"]
+
+
+class Status(str, Enum):
+    """Outcome of a run."""
+
+    SUCCESS = "success"
+    DIVERGED = "diverged"
+    SINGULAR_GAIN = "singular_gain"
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, np.ndarray):
+        return [_jsonable(x) for x in v.tolist()]
+    if isinstance(v, (np.floating, float)):
+        return None if not np.isfinite(v) else float(v)
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, list):
+        return [_jsonable(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _jsonable(x) for k, x in v.items()}
+    if isinstance(v, Enum):
+        return v.value
+    return v
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """What :func:`sidt.simulate` returns.
+
+    Attributes
+    ----------
+    times : ndarray (S,)
+        Saved times (up to the last finite state for a diverged run).
+    states : ndarray (S, n, m)
+        Saved states ``x_i(t)``.
+    status : Status
+        ``success``, ``diverged`` or ``singular_gain``.
+    message : str
+        Human-readable outcome.
+    t_fail : float or None
+        Time at which the run stopped early (``None`` on success).
+    last_state, last_time
+        The last finite state reached and its time.
+    config : dict
+        ``problem.to_dict()`` plus the solver options actually used.
+    metrics : dict
+        Final-window metrics (``None`` values when the window was not reached).
+    """
+
+    times: np.ndarray
+    states: np.ndarray
+    status: Status
+    message: str
+    t_fail: float | None
+    last_state: np.ndarray
+    last_time: float
+    config: dict
+    metrics: dict
+    problem: Any = field(repr=False, default=None)
+    wall_time: float = 0.0
+
+    @property
+    def success(self) -> bool:
+        """True if the run reached ``t_end``."""
+        return self.status is Status.SUCCESS
+
+    def summary(self) -> dict[str, Any]:
+        """All metrics as a flat, JSON-serialisable dict.
+
+        Keys: ``scenario, status, message, t_end, delay, dt, method, switch, sigma,
+        history_input, x_star, phi_star, final_mean, consensus_error, final_spread,
+        optimality_gap, ultimate_bound, cost_gap, final_window, window_start, t_fail,
+        wall_time``.  Vectors (``x_star``, ``final_mean``) are lists of length m.
+        Definitions, over the final window ``[t_end - final_window, t_end]`` sampled at every
+        integration step:
+
+        * ``final_mean`` — time average of the node mean (the consensus value reached);
+        * ``consensus_error`` — max over the window of ``max_i ||x_i - mean||``;
+        * ``final_spread`` — max over nodes and components of (max - min) over the window
+          (the chattering amplitude);
+        * ``optimality_gap`` — ``||final_mean - x*||``;
+        * ``ultimate_bound`` — max over the window of ``max_i ||x_i - x*||``;
+        * ``cost_gap`` — time average of ``Phi(x) - Phi*``.
+        """
+        cfg = self.config
+        out = {
+            "scenario": cfg["name"],
+            "status": self.status.value,
+            "message": self.message,
+            "t_end": cfg["t_end"],
+            "delay": cfg["delay"],
+            "dt": cfg["solver"]["dt"],
+            "method": cfg["solver"]["method"],
+            "switch": cfg["controller"].get("switch"),
+            "sigma": cfg["controller"].get("sigma"),
+            "history_input": cfg["history"]["input"],
+            **self.metrics,
+            "t_fail": self.t_fail,
+            "wall_time": self.wall_time,
+        }
+        return _jsonable(out)
+
+    def to_json(self) -> str:
+        """The summary as one JSON object."""
+        return json.dumps(self.summary())
+
+    def to_xarray(self):
+        """The trajectory as an ``xarray.Dataset`` with variable ``x`` on (time, node, dim).
+
+        ``attrs`` hold ``status``, ``message``, ``config`` (JSON) and ``summary`` (JSON).
+        """
+        import xarray as xr
+
+        n, m = self.states.shape[1:]
+        ds = xr.Dataset(
+            {"x": (("time", "node", "dim"), self.states)},
+            coords={"time": self.times, "node": np.arange(n), "dim": np.arange(m)},
+        )
+        ds["x"].attrs["long_name"] = "node states x_i(t)"
+        ds.attrs.update(
+            status=self.status.value,
+            message=self.message,
+            config=json.dumps(_jsonable(self.config)),
+            summary=json.dumps(self.summary()),
+        )
+        return ds
+
+    def to_netcdf(self, path: str) -> None:
+        """Write :meth:`to_xarray` to a netCDF file (h5netcdf engine)."""
+        self.to_xarray().to_netcdf(path, engine="h5netcdf")
+
+    # ------------------------------------------------------------------ conveniences
+    def mean(self) -> np.ndarray:
+        """Node mean over time, shape (S, m)."""
+        return self.states.mean(axis=1)
+
+    def consensus_errors(self) -> np.ndarray:
+        """``e_xi(t) = x_i(t) - mean(t)``, shape (S, n, m) (the paper's Figs. 2b/4b)."""
+        return self.states - self.mean()[:, None, :]
+
+    def local_costs(self) -> np.ndarray:
+        """``phi_i(x_i(t))``, shape (S, n) (Figs. 3a/5a)."""
+        costs = self.problem.costs
+        return np.array([costs.values(x) for x in self.states])
+
+    def global_cost(self) -> np.ndarray:
+        """``Phi(x(t))``, shape (S,) (Figs. 3b/5b)."""
+        return self.local_costs().sum(axis=1)

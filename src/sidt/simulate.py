@@ -1,0 +1,209 @@
+"""``simulate(problem) -> Result``: the one entry point to the compiled kernel."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from typing import Any, Sequence
+
+import numpy as np
+
+from . import kernel as K
+from .errors import ConfigError, SimulationError
+from .integrators import get_method
+from .problem import Problem, SolverOptions
+from .results import Result, Status
+
+__all__ = ["simulate", "delay_steps"]
+
+_TOL = 1e-9
+
+
+def delay_steps(delay: float, dt: float) -> tuple[int, float]:
+    """Split ``delay = (K + frac) dt`` with integer ``K >= 1`` (or ``(0, 0.0)`` for d = 0).
+
+    Raises ConfigError when ``0 < delay < dt`` (the past would be needed inside the step).
+    """
+    if delay == 0:
+        return 0, 0.0
+    r = delay / dt
+    if r < 1 - _TOL:
+        raise ConfigError(
+            f"dt = {dt:g} is larger than the delay {delay:g}; choose dt <= delay "
+            f"(e.g. dt = {delay / 10:g}) or delay = 0"
+        )
+    k = int(math.floor(r + _TOL))
+    frac = r - k
+    if frac < _TOL:
+        frac = 0.0
+    return k, frac
+
+
+def _steps(span: float, dt: float, field: str) -> int:
+    r = span / dt
+    k = round(r)
+    if abs(r - k) > 1e-6 * max(1.0, r):
+        raise ConfigError(f"{field} = {span:g} is not a multiple of dt = {dt:g}; adjust one of them")
+    return int(k)
+
+
+def _save_steps(nsteps: int, dt: float, save_every: int | None, save_times: Sequence[float] | None,
+                save_dt: float) -> np.ndarray:
+    if save_every is not None and save_times is not None:
+        raise ConfigError("give save_every or save_times, not both")
+    if save_times is not None:
+        ts = np.asarray(save_times, dtype=float)
+        if ts.ndim != 1:
+            raise ConfigError("save_times must be 1-dimensional")
+        idx = np.rint(ts / dt)
+        off = np.abs(idx * dt - ts) > 1e-9 * np.maximum(1.0, np.abs(ts))
+        if np.any(off):
+            raise ConfigError(
+                f"save_times[{int(np.flatnonzero(off)[0])}] = {ts[off][0]:g} is not on the step "
+                f"grid (multiples of dt = {dt:g})"
+            )
+        if np.any(idx < 0) or np.any(idx > nsteps):
+            raise ConfigError("save_times must lie in [0, t_end]")
+        return np.unique(idx.astype(np.int64))
+    every = save_every if save_every is not None else max(1, round(save_dt / dt))
+    if int(every) != every or every < 1:
+        raise ConfigError(f"save_every must be a positive integer, got {save_every!r}")
+    steps = np.arange(0, nsteps + 1, int(every), dtype=np.int64)
+    if steps[-1] != nsteps:
+        steps = np.append(steps, nsteps)
+    return steps
+
+
+def simulate(
+    problem: Problem,
+    *,
+    method: str | None = None,
+    dt: float | None = None,
+    save_every: int | None = None,
+    save_times: Sequence[float] | None = None,
+    blowup: float | None = None,
+    throw: bool = True,
+) -> Result:
+    """Integrate ``problem`` with a fixed-step explicit method and the delay ring buffer.
+
+    Parameters
+    ----------
+    problem : Problem
+        What to simulate.
+    method : {"euler", "heun", "rk4"}, optional
+        Default ``problem.solver.method`` (``rk4`` unless the scenario says otherwise).
+    dt : float, optional
+        Step size; default ``problem.solver.dt`` (1e-3).  ``t_end`` and ``final_window``
+        must be multiples of it, and a nonzero delay at least ``dt``.
+    save_every : int, optional
+        Save every k-th step (default: every ``problem.solver.save_dt`` = 0.01 time units).
+        The final step is always saved.
+    save_times : sequence of float, optional
+        Save exactly at these times (multiples of ``dt``) instead.
+    blowup : float, optional
+        Divergence threshold on ``max |x_ik|`` (default 1e6).
+    throw : bool
+        If True (default), a singular input gain raises :class:`sidt.SimulationError`; if
+        False it is returned as status ``singular_gain``.  Divergence never raises: it is a
+        result (status ``diverged``, the trajectory kept up to the last finite state).
+
+    Returns
+    -------
+    Result
+    """
+    if not isinstance(problem, Problem):
+        raise ConfigError(f"simulate expects a sidt.Problem, got {type(problem).__name__}")
+    opts = dataclasses.replace(
+        problem.solver,
+        **{k: v for k, v in {"method": method, "dt": dt, "blowup": blowup}.items() if v is not None},
+    )
+    rk = get_method(opts.method)
+    h = float(opts.dt)
+    nsteps = _steps(problem.t_end, h, "t_end")
+    nwin = _steps(problem.final_window, h, "final_window")
+    kd, frac = delay_steps(problem.delay, h)
+    n, m = problem.n, problem.dim
+    hist_x, hist_dx, dx_end = problem.history.on_grid(n, m, h, kd + 2)
+    x0 = hist_x[-1]
+    opt = problem.optimum
+    save = _save_steps(nsteps, h, save_every, save_times, opts.save_dt)
+
+    B = 1
+    out_x = np.full((save.size, B, n, m), np.nan)
+    last_x = np.empty((B, n, m))
+    win_min = np.full((B, n, m), np.inf)
+    win_max = np.full((B, n, m), -np.inf)
+    win_mean = np.zeros((B, m))
+    stats = np.zeros((B, K.N_STATS))
+    ctrl = problem.controller
+    t0 = time.perf_counter()
+    run = K.kernel_for(problem.plant, problem.costs)
+    run(
+        x0[None], hist_x[None], hist_dx[None], dx_end[None],
+        problem.network.indptr, problem.network.indices, problem.network.weights,
+        problem.plant.params, problem.costs.params[None], ctrl.params()[None],
+        float(problem.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
+        np.asarray(rk.c, float), rk.hermite(), h, nsteps,
+        np.array([kd], np.int64), np.array([frac]), problem.history_input == "zero",
+        save, nsteps - nwin, float(opts.blowup), opt.x_star[None].astype(float),
+        out_x, last_x, win_min, win_max, win_mean, stats,
+    )
+    wall = time.perf_counter() - t0
+    st = stats[0]
+    code = int(st[K.S_STATUS])
+    saved = int(st[K.S_SAVED])
+    times = save[:saved] * h
+    states = out_x[:saved, 0]
+    config = problem.to_dict()
+    config["solver"] = dataclasses.asdict(opts)
+    t_fail = None
+    if code == K.STATUS_OK:
+        status, message = Status.SUCCESS, f"reached t_end = {problem.t_end:g}"
+        last_time = problem.t_end
+    elif code == K.STATUS_DIVERGED:
+        t_fail = float(st[K.S_FAIL_STEP] * h)
+        last_time = float(st[K.S_LAST_STEP] * h)
+        status = Status.DIVERGED
+        message = (f"diverged at t = {t_fail:.6g}: a state left |x| <= {opts.blowup:g} (or became "
+                   f"non-finite); trajectory kept up to t = {last_time:.6g}")
+    else:
+        t_fail = float(st[K.S_FAIL_STEP] * h)
+        node = int(st[K.S_FAIL_NODE])
+        y = last_x[0, node]
+        gval = problem.plant.gain(last_x[0])[node]
+        message = (f"input gain g_{node}(x) = {gval:.3g} at node {node}, x = {np.array2string(y, precision=4)}, "
+                   f"t = {t_fail:.6g} (controller evaluated at the delayed time): |g| <= g_min = "
+                   f"{problem.plant.g_min:g} violates Assumption 1 (g bounded away from zero)")
+        if throw:
+            raise SimulationError(message)
+        status = Status.SINGULAR_GAIN
+        last_time = t_fail
+    metrics = _metrics(problem, opt, status, st, win_min[0], win_max[0], win_mean[0], nwin, h)
+    return Result(times=times, states=states, status=status, message=message, t_fail=t_fail,
+                  last_state=last_x[0].copy(), last_time=last_time, config=config, metrics=metrics,
+                  problem=problem, wall_time=wall)
+
+
+def _metrics(problem: Problem, opt: Any, status: Status, st: np.ndarray, wmin: np.ndarray,
+             wmax: np.ndarray, wmean: np.ndarray, nwin: int, h: float) -> dict[str, Any]:
+    base: dict[str, Any] = {
+        "x_star": opt.x_star,
+        "phi_star": opt.phi_star,
+        "final_window": problem.final_window,
+        "window_start": problem.t_end - problem.final_window,
+    }
+    count = st[K.S_WIN_COUNT]
+    keys = ("final_mean", "consensus_error", "final_spread", "optimality_gap", "ultimate_bound", "cost_gap")
+    if status is not Status.SUCCESS or count == 0:
+        return {**base, **{k: None for k in keys}}
+    final_mean = wmean / count
+    return {
+        **base,
+        "final_mean": final_mean,
+        "consensus_error": float(st[K.S_MAX_CONS]),
+        "final_spread": float(np.max(wmax - wmin)),
+        "optimality_gap": float(np.linalg.norm(final_mean - opt.x_star)),
+        "ultimate_bound": float(st[K.S_MAX_UB]),
+        "cost_gap": float(st[K.S_SUM_COST] / count - opt.phi_star),
+    }
