@@ -17,12 +17,12 @@ from .integrators import METHODS
 from .network import Network
 from .problem import Problem, SolverOptions
 from .results import Result, Status
-from .simulate import simulate
+from .simulate import control_input, simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError", "History", "METHODS", "Network", "Problem", "Result", "SIDT", "SidtError",
     "SimulationError", "SolverOptions", "Status", "analysis", "controllers", "costs", "plants",
-    "scenarios", "simulate", "__version__",
+    "scenarios", "simulate", "control_input", "__version__",
 ]

@@ -22,6 +22,8 @@ kernel is cached on disk); :func:`kernel_for` returns a copy bound to user calla
 
 from __future__ import annotations
 
+import warnings
+
 import numba as nb
 import numpy as np
 
@@ -299,14 +301,23 @@ def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     win_mean_sum[b], stats[b])
 
 
-_KERNEL_FUNCTIONS = ("_accumulate", "_run_member", "run_batch")
+@nb.njit(cache=True)
+def eval_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min, out):  # pragma: no cover
+    """The controller output for states ``y`` (n, m), written into ``out``; returns -1 or
+    the index of a node with a singular input gain."""
+    n, m = y.shape
+    return feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+                    np.empty((n, m)), np.empty(n), np.empty(m), out)
 
 
-def kernel_for(plant, costs):
+_KERNEL_FUNCTIONS = ("_accumulate", "_run_member", "run_batch", "eval_feedback")
+
+
+def kernel_for(plant, costs, entry="run_batch"):
     """The batch kernel for ``plant`` and ``costs``: the cached built-in one, or a copy
     whose hooks are the user's compiled callables (compiled once per process)."""
     if plant.builtin and costs.builtin:
-        return run_batch
+        return globals()[entry]
     from ._specialize import specialize
     from .controllers import _dispatch, sidt as sidt_mod
 
@@ -322,4 +333,4 @@ def kernel_for(plant, costs):
         hooks["cost_grad"] = builtin_grad
     funcs = [globals()[name] for name in _KERNEL_FUNCTIONS]
     funcs += [_dispatch.feedback, sidt_mod.sidt_feedback]
-    return specialize(funcs, hooks, "run_batch")
+    return specialize(funcs, hooks, entry)

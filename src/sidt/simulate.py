@@ -15,7 +15,7 @@ from .integrators import get_method
 from .problem import Problem, SolverOptions
 from .results import Result, Status
 
-__all__ = ["simulate", "delay_steps"]
+__all__ = ["simulate", "delay_steps", "control_input"]
 
 _TOL = 1e-9
 
@@ -207,3 +207,22 @@ def _metrics(problem: Problem, opt: Any, status: Status, st: np.ndarray, wmin: n
         "ultimate_bound": float(st[K.S_MAX_UB]),
         "cost_gap": float(st[K.S_SUM_COST] / count - opt.phi_star),
     }
+
+
+def control_input(problem: Problem, y: np.ndarray) -> np.ndarray:
+    """The controller output ``u = xi(y)`` for states ``y`` (shape (n, m)), computed by the
+    same compiled law the simulator applies (``y`` plays the delayed state ``x(t - d)``).
+
+    Raises SimulationError if ``|g_i(y_i)| <= g_min`` for some node.
+    """
+    y = np.ascontiguousarray(y, dtype=float)
+    if y.shape != (problem.n, problem.dim):
+        raise ConfigError(f"y must have shape ({problem.n}, {problem.dim}), got {y.shape}")
+    out = np.empty_like(y)
+    fn = K.kernel_for(problem.plant, problem.costs, "eval_feedback")
+    bad = fn(y, problem.network.indptr, problem.network.indices, problem.network.weights,
+             problem.plant.params, problem.costs.params, problem.controller.params(),
+             float(problem.plant.g_min), out)
+    if bad >= 0:
+        raise SimulationError(f"input gain g_{bad}(y) is zero at node {bad} (Assumption 1)")
+    return out
