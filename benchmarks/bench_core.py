@@ -1,0 +1,337 @@
+"""Core benchmark: the compiled sidt kernel against a plain numpy-per-step loop.
+
+Workload: the paper's 5-node convex example (``sidt.scenarios.load("paper-convex")``),
+input delay d = 0.03, explicit Euler, dt = 1e-4, t_end = 100, i.e. 10^6 steps (each step
+one evaluation of the SIDT law on the delayed state and one Euler update of 5 nodes).
+Saving is made negligible (every 10^4-th step) and the final-window metrics cover only the
+last 1.0 time units.
+
+Measured:
+
+* ``first call``: the first ``sidt.simulate`` in this process (numba loads the kernel from
+  its on-disk cache, or compiles it when the cache is missing or stale);
+* ``cold compile`` (unless ``--no-cold``): the first call in a fresh subprocess whose numba
+  cache directory is empty, i.e. a true compilation;
+* ``sidt``: best of ``--repeats`` timed calls after the warm-up, with ``time.perf_counter``
+  around ``simulate`` and the kernel-only ``Result.wall_time``;
+* ``numpy``: the same algorithm written as a numpy-per-step loop (vectorised over nodes,
+  ring buffer of past states), timed over ``--numpy-steps`` steps and extrapolated linearly
+  to the sidt step count;
+* ``agreement``: both implementations run ``--check-steps`` steps from the same history and
+  the final states are compared (must agree to 1e-9, so the comparison is of the same
+  algorithm).
+
+Targets (from the issue): after compilation sidt runs the 10^6 steps in < 0.5 s, and is
+>= 50x faster than the numpy loop.
+
+Run ``python benchmarks/bench_core.py [--json PATH]`` or ``python benchmarks/run.py``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_JSON = HERE / "out" / "bench_core.json"
+
+# workload
+SCENARIO = "paper-convex"
+DELAY = 0.03
+DT = 1e-4
+T_END = 100.0            # -> 10^6 Euler steps
+FINAL_WINDOW = 1.0
+SAVE_EVERY = 10_000
+
+# targets from the issue
+TARGET_SPEEDUP = 50.0    # numpy time / sidt time
+TARGET_SECONDS = 0.5     # sidt, 10^6 steps, after compilation
+AGREE_TOL = 1e-9
+
+# ------------------------------------------------------------------ paper example, by hand
+# Written out independently of sidt (the scenario file is only checked against it).
+PAPER_L = np.array([
+    [3, -1, -1, -1, 0],
+    [-1, 2, -1, 0, 0],
+    [-1, -1, 2, 0, 0],
+    [-1, 0, 0, 2, -1],
+    [0, 0, 0, -1, 1],
+], dtype=float)
+PAPER_B = np.arange(1.0, 6.0)          # phi_i = x^2 + i x + i, grad = 2 x + i
+PAPER_X0 = np.array([-5.0, -2.5, 0.0, 2.5, 5.0])
+THETA, EPS, K0 = 0.1, 11.0, 0.1
+
+
+def numpy_loop(nsteps: int, dt: float = DT, delay: float = DELAY) -> np.ndarray:
+    """Euler for x' = x^2 + u(t - d), u = SIDT(x(t - d)); numpy vectorised over nodes.
+
+    ``x`` is a length-5 vector (the example is scalar, m = 1, so ``||.||`` is ``abs``).
+    The past lives in a ring buffer of K + 1 states (K = d / dt); before t = 0 the state is
+    the constant initial history.  Returns the state after ``nsteps`` steps.
+    """
+    K = int(round(delay / dt))
+    assert K >= 1 and abs(K * dt - delay) < 1e-12, "delay must be a multiple of dt"
+    A = -PAPER_L.copy()
+    np.fill_diagonal(A, 0.0)               # weights a_ij
+    adj = A != 0.0                         # neighbour sets N_i
+    L = PAPER_L
+    R = K + 1
+    ring = np.empty((R, PAPER_X0.size))
+    ring[:] = PAPER_X0                     # x(t) = x0 for -d <= t <= 0
+    x = PAPER_X0.copy()
+    for s in range(nsteps):
+        y = ring[(s - K) % R]              # delayed state x(t_s - d)
+        ueta = -K0 * (2.0 * y + PAPER_B)
+        w = np.abs(ueta)
+        S = np.sign(y[None, :] - y[:, None])          # S[i, j] = sign(y_j - y_i)
+        ubar = (-THETA * (L @ y)
+                + EPS * np.sum(np.where(adj, (w[:, None] + w[None, :]) * S, 0.0), axis=1)
+                + ueta)
+        u = ubar - y * y                   # g = 1, f(y) = y^2
+        x = x + dt * (x * x + u)
+        ring[(s + 1) % R] = x              # slot of x_{s+1-R}, already read
+    return x
+
+
+# ------------------------------------------------------------------ sidt side
+def load_problem(sidt):
+    p = sidt.scenarios.load(SCENARIO, delay=DELAY, t_end=T_END, final_window=FINAL_WINDOW)
+    Ld = p.network.laplacian().toarray()
+    if not np.array_equal(Ld, PAPER_L):
+        raise SystemExit(f"scenario {SCENARIO!r} no longer has the paper's Laplacian:\n{Ld}")
+    return p
+
+
+def run_sidt(sidt, p):
+    t0 = time.perf_counter()
+    r = sidt.simulate(p, method="euler", dt=DT, save_every=SAVE_EVERY)
+    total = time.perf_counter() - t0
+    if not r.success:
+        raise SystemExit(f"sidt run failed: {r.message}")
+    return total, r
+
+
+def kernel_cache_present() -> bool | None:
+    """Whether numba index files for sidt's kernel exist next to the sources."""
+    try:
+        import sidt
+
+        pyc = Path(sidt.__file__).resolve().parent / "__pycache__"
+        return any(pyc.glob("kernel.run_batch-*.nbi"))
+    except Exception:  # pragma: no cover
+        return None
+
+
+_COLD_CHILD = r"""
+import json, sys, time
+t0 = time.perf_counter()
+import sidt
+t1 = time.perf_counter()
+p = sidt.scenarios.load("paper-convex", delay=%(delay)r, t_end=%(dt)r * 10, final_window=%(dt)r * 10)
+t2 = time.perf_counter()
+r = sidt.simulate(p, method="euler", dt=%(dt)r, save_every=10)
+t3 = time.perf_counter()
+print(json.dumps({"import_s": t1 - t0, "first_call_s": t3 - t2, "wall_time_s": r.wall_time}))
+"""
+
+
+def cold_compile() -> dict:
+    """First call in a fresh interpreter with an empty numba cache (a real compilation)."""
+    with tempfile.TemporaryDirectory(prefix="sidt-bench-numba-") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        code = _COLD_CHILD % {"delay": DELAY, "dt": DT}
+        t0 = time.perf_counter()
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                             text=True, timeout=600)
+        total = time.perf_counter() - t0
+    if out.returncode != 0:
+        return {"error": out.stderr.strip().splitlines()[-1:] or ["failed"]}
+    res = json.loads(out.stdout.strip().splitlines()[-1])
+    res["process_s"] = total
+    return res
+
+
+# ------------------------------------------------------------------ main
+def fmt_s(v: float) -> str:
+    return f"{v:.3f} s" if v >= 0.1 else f"{v * 1e3:.1f} ms"
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--json", type=Path, default=DEFAULT_JSON, help="where to write the results")
+    ap.add_argument("--repeats", type=int, default=3, help="timed sidt calls after warm-up (best kept)")
+    ap.add_argument("--numpy-steps", type=int, default=100_000,
+                    help="steps of the numpy loop actually timed (extrapolated to the sidt count); "
+                         "1000000 runs it in full")
+    ap.add_argument("--check-steps", type=int, default=2000, help="steps of the agreement run")
+    ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile subprocess")
+    args = ap.parse_args(argv)
+
+    cache_before = kernel_cache_present()
+    t0 = time.perf_counter()
+    import sidt
+    import_s = time.perf_counter() - t0
+
+    p = load_problem(sidt)
+    nsteps = int(round(T_END / DT))
+    n = p.n
+
+    # (a) first call: cache load or compilation, plus the 10^6 steps
+    first_total, r_first = run_sidt(sidt, p)
+
+    # (b) best of `repeats` warm calls
+    totals, walls = [], []
+    for _ in range(args.repeats):
+        tot, r = run_sidt(sidt, p)
+        totals.append(tot)
+        walls.append(r.wall_time)
+    best_total = min(totals)
+    best_wall = min(walls)
+    warm_wall_median = float(np.median(walls))
+    # first call minus a warm run of the same work = cache load / compile cost
+    first_overhead = first_total - best_total
+
+    # fixed per-call overhead: the same call for 10 steps, best of 5
+    p_short = p.with_(t_end=10 * DT, final_window=10 * DT)
+    short = []
+    for _ in range(5):
+        t_s, r_s = run_sidt(sidt, p_short)
+        short.append((t_s, r_s.wall_time))
+    short_total = min(s[0] for s in short)
+    short_wall = min(s[1] for s in short)
+
+    # agreement on a short common run
+    cs = args.check_steps
+    p_check = p.with_(t_end=cs * DT, final_window=cs * DT)
+    r_check = sidt.simulate(p_check, method="euler", dt=DT, save_every=cs)
+    x_np = numpy_loop(cs)
+    x_sidt = r_check.last_state[:, 0]
+    max_abs_diff = float(np.max(np.abs(x_np - x_sidt)))
+    agree = bool(max_abs_diff <= AGREE_TOL)
+
+    # numpy timing (best of 1: it is long; the first 10 steps are not special in numpy)
+    nn = args.numpy_steps
+    t0 = time.perf_counter()
+    numpy_loop(nn)
+    numpy_measured = time.perf_counter() - t0
+    numpy_per_step = numpy_measured / nn
+    numpy_extrap = numpy_per_step * nsteps
+    extrapolated = nn != nsteps
+
+    cold = None if args.no_cold else cold_compile()
+
+    ns_step = best_total / nsteps * 1e9
+    ns_step_kernel = best_wall / nsteps * 1e9
+    speedup = numpy_extrap / best_total
+    res = {
+        "benchmark": "core",
+        "workload": {
+            "scenario": SCENARIO, "n_nodes": n, "n_edges_directed": int(p.network.indices.size),
+            "method": "euler", "dt": DT, "t_end": T_END, "delay": DELAY,
+            "delay_steps": int(round(DELAY / DT)), "final_window": FINAL_WINDOW,
+            "save_every": SAVE_EVERY, "steps": nsteps,
+        },
+        "machine": {
+            "python": platform.python_version(), "numpy": np.__version__,
+            "numba": __import__("numba").__version__, "platform": platform.platform(),
+            "processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
+        },
+        "sidt": {
+            "import_s": import_s,
+            "kernel_cache_present_before": cache_before,
+            "first_call_s": first_total,
+            "first_call_wall_time_s": r_first.wall_time,
+            "first_call_overhead_s": first_overhead,
+            "warm_calls_s": totals,
+            "warm_wall_times_s": walls,
+            "best_s": best_total,
+            "best_wall_time_s": best_wall,
+            "median_wall_time_s": warm_wall_median,
+            "python_overhead_s": best_total - best_wall,
+            "ns_per_step": ns_step,
+            "ns_per_node_step": ns_step / n,
+            "kernel_ns_per_step": ns_step_kernel,
+            "short_call_10_steps_s": short_total,
+            "short_call_10_steps_wall_time_s": short_wall,
+            "final_state": r.last_state[:, 0].tolist(),
+        },
+        "cold_compile": cold,
+        "numpy": {
+            "steps_timed": nn,
+            "measured_s": numpy_measured,
+            "ns_per_step": numpy_per_step * 1e9,
+            "ns_per_node_step": numpy_per_step * 1e9 / n,
+            "time_for_steps_s": numpy_extrap,
+            "extrapolated": extrapolated,
+        },
+        "agreement": {
+            "steps": cs, "max_abs_diff": max_abs_diff, "tol": AGREE_TOL, "ok": agree,
+            "sidt": x_sidt.tolist(), "numpy": x_np.tolist(),
+        },
+        "speedup_numpy_over_sidt": speedup,
+        "targets": [
+            {"name": f"sidt 10^6 steps after compilation < {TARGET_SECONDS} s",
+             "value": best_total, "threshold": TARGET_SECONDS, "pass": bool(best_total < TARGET_SECONDS)},
+            {"name": f"speedup numpy/sidt >= {TARGET_SPEEDUP:g}x",
+             "value": speedup, "threshold": TARGET_SPEEDUP, "pass": bool(speedup >= TARGET_SPEEDUP)},
+            {"name": f"numpy and sidt agree to {AGREE_TOL:g} ({cs} steps)",
+             "value": max_abs_diff, "threshold": AGREE_TOL, "pass": agree},
+        ],
+    }
+
+    # ---------------------------------------------------------------- report
+    ext = f"extrapolated from {nn:,} steps" if extrapolated else "measured in full"
+    rows = [
+        ("workload", f"{SCENARIO}, n = {n}, Euler dt = {DT:g}, delay = {DELAY} "
+                     f"({res['workload']['delay_steps']} steps), {nsteps:,} steps"),
+        ("import sidt", fmt_s(import_s)),
+        ("sidt first call (10^6 steps)", f"{fmt_s(first_total)}  (kernel cache "
+                                        f"{'present' if cache_before else 'absent'} before; "
+                                        f"load/compile cost ~ {fmt_s(max(first_overhead, 0.0))})"),
+    ]
+    if cold is not None:
+        if "error" in cold:
+            rows.append(("cold compile (fresh cache)", f"failed: {cold['error']}"))
+        else:
+            rows.append(("cold compile (fresh cache)",
+                         f"{fmt_s(cold['first_call_s'])} first call in a new process "
+                         f"(+ {fmt_s(cold['import_s'])} import)"))
+    rows += [
+        (f"sidt 10^6 steps, best of {args.repeats}", f"{fmt_s(best_total)}  (kernel wall_time "
+                                                     f"{fmt_s(best_wall)}; all: "
+                                                     + ", ".join(f"{t:.3f}" for t in totals) + " s)"),
+        ("sidt per step / node-step", f"{ns_step:.0f} ns / {ns_step / n:.0f} ns"),
+        ("sidt call overhead (10 steps)", f"{fmt_s(short_total)} (kernel {fmt_s(short_wall)})"),
+        ("numpy loop measured", f"{fmt_s(numpy_measured)} for {nn:,} steps"),
+        ("numpy loop, 10^6 steps", f"{fmt_s(numpy_extrap)}  ({ext})"),
+        ("numpy per step / node-step", f"{numpy_per_step * 1e9:.0f} ns / {numpy_per_step * 1e9 / n:.0f} ns"),
+        ("speedup numpy / sidt", f"{speedup:.1f}x"),
+        (f"agreement after {cs} steps", f"max |x_numpy - x_sidt| = {max_abs_diff:.2e}"),
+    ]
+    w = max(len(k) for k, _ in rows)
+    print("bench_core: sidt compiled kernel vs numpy-per-step loop")
+    for k, v in rows:
+        print(f"  {k:<{w}}  {v}")
+    for t in res["targets"]:
+        print(f"  {'PASS' if t['pass'] else 'FAIL'}  {t['name']}  (measured {t['value']:.4g})")
+    if extrapolated:
+        print(f"  note: the numpy time for {nsteps:,} steps is extrapolated linearly from {nn:,} "
+              f"timed steps (use --numpy-steps {nsteps} to run it in full)")
+
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(res, indent=2) + "\n")
+    print(f"  wrote {args.json}")
+    return res
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,78 @@
+"""Figures (matplotlib, Agg backend): the paper's Figs. 2-5 and trajectory plots."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .results import Result  # noqa: E402
+
+__all__ = ["plot_states", "plot_costs", "plot_result"]
+
+
+def _title(r: Result) -> str:
+    return f"d = {r.config['delay']:g}" + ("" if r.success else f" ({r.status.value})")
+
+
+def plot_states(results: Sequence[Result], path: str | Path, title: str = "") -> Path:
+    """x_i(t) (top row) and e_xi(t) = x_i - mean (bottom row), one column per result
+    (the paper's Figs. 2 and 4); component 0 for m > 1."""
+    cols = len(results)
+    fig, axes = plt.subplots(2, cols, figsize=(3.6 * cols, 5.2), sharex=True, squeeze=False)
+    for c, r in enumerate(results):
+        x = r.states[:, :, 0]
+        e = r.consensus_errors()[:, :, 0]
+        for i in range(x.shape[1]):
+            axes[0, c].plot(r.times, x[:, i], lw=0.8, label=f"$x_{i + 1}$")
+            axes[1, c].plot(r.times, e[:, i], lw=0.8, label=f"$e_{{x_{i + 1}}}$")
+        xs = r.metrics["x_star"][0]
+        axes[0, c].axhline(xs, color="k", ls="--", lw=0.7, label=f"$x^*$ = {xs:.4g}")
+        axes[0, c].set_title(_title(r))
+        axes[1, c].set_xlabel("t")
+    axes[0, 0].set_ylabel("$x_i(t)$")
+    axes[1, 0].set_ylabel("$e_{x_i}(t)$")
+    axes[0, -1].legend(fontsize=7, loc="upper right")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_costs(results: Sequence[Result], path: str | Path, title: str = "") -> Path:
+    """phi_i(x_i(t)) (top) and Phi(x(t)) with Phi* (bottom), one column per result
+    (the paper's Figs. 3 and 5)."""
+    cols = len(results)
+    fig, axes = plt.subplots(2, cols, figsize=(3.6 * cols, 5.2), sharex=True, squeeze=False)
+    for c, r in enumerate(results):
+        loc = r.local_costs()
+        for i in range(loc.shape[1]):
+            axes[0, c].plot(r.times, loc[:, i], lw=0.8, label=f"$\\phi_{i + 1}$")
+        axes[1, c].plot(r.times, loc.sum(axis=1), lw=0.9, label="$\\Phi(x)$")
+        axes[1, c].axhline(r.metrics["phi_star"], color="k", ls="--", lw=0.7, label="$\\Phi^*$")
+        axes[0, c].set_title(_title(r))
+        axes[1, c].set_xlabel("t")
+    axes[0, 0].set_ylabel("$\\phi_i(x_i(t))$")
+    axes[1, 0].set_ylabel("$\\Phi(x(t))$")
+    axes[0, -1].legend(fontsize=7, loc="upper right")
+    axes[1, -1].legend(fontsize=7, loc="upper right")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_result(result: Result, path: str | Path) -> Path:
+    """States and consensus errors of one run."""
+    return plot_states([result], path, title=result.config["name"])
