@@ -71,34 +71,56 @@ PAPER_X0 = np.array([-5.0, -2.5, 0.0, 2.5, 5.0])
 THETA, EPS, K0 = 0.1, 11.0, 0.1
 
 
+def _setup(dt: float, delay: float):
+    K = int(round(delay / dt))
+    assert K >= 1 and abs(K * dt - delay) < 1e-12, "delay must be a nonzero multiple of dt"
+    A = -PAPER_L.copy()
+    np.fill_diagonal(A, 0.0)               # weights a_ij (off-diagonal of -L)
+    R = K + 1
+    ring = np.empty((R, PAPER_X0.size))
+    ring[:] = PAPER_X0                     # x(t) = x0 for -d <= t <= 0
+    return K, R, A, ring, PAPER_X0.copy()
+
+
 def numpy_loop(nsteps: int, dt: float = DT, delay: float = DELAY) -> np.ndarray:
     """Euler for x' = x^2 + u(t - d), u = SIDT(x(t - d)); numpy vectorised over nodes.
 
+    Edge-list form (the faster of the two numpy variants here; it is the baseline).
     ``x`` is a length-5 vector (the example is scalar, m = 1, so ``||.||`` is ``abs``).
     The past lives in a ring buffer of K + 1 states (K = d / dt); before t = 0 the state is
     the constant initial history.  Returns the state after ``nsteps`` steps.
     """
-    K = int(round(delay / dt))
-    assert K >= 1 and abs(K * dt - delay) < 1e-12, "delay must be a multiple of dt"
-    A = -PAPER_L.copy()
-    np.fill_diagonal(A, 0.0)               # weights a_ij
-    adj = A != 0.0                         # neighbour sets N_i
-    L = PAPER_L
-    R = K + 1
-    ring = np.empty((R, PAPER_X0.size))
-    ring[:] = PAPER_X0                     # x(t) = x0 for -d <= t <= 0
-    x = PAPER_X0.copy()
+    K, R, A, ring, x = _setup(dt, delay)
+    n = x.size
+    rows, cols = np.nonzero(A)             # directed edges i -> j, j in N_i
+    tw = THETA * A[rows, cols]
     for s in range(nsteps):
         y = ring[(s - K) % R]              # delayed state x(t_s - d)
+        ueta = -K0 * (2.0 * y + PAPER_B)   # -k0 grad phi_i(y_i)
+        w = np.abs(ueta)
+        dy = y[cols] - y[rows]
+        c = tw * dy + EPS * (w[rows] + w[cols]) * np.sign(dy)
+        u = ueta + np.bincount(rows, c, minlength=n) - y * y    # g = 1, f(y) = y^2
+        x = x + dt * (x * x + u)
+        ring[(s + 1) % R] = x              # slot of x_{s+1-R}, already read
+    return x
+
+
+def numpy_loop_dense(nsteps: int, dt: float = DT, delay: float = DELAY) -> np.ndarray:
+    """The same loop with the Laplacian product and a dense n x n sign matrix."""
+    K, R, A, ring, x = _setup(dt, delay)
+    adj = A != 0.0                         # neighbour sets N_i
+    L = PAPER_L
+    for s in range(nsteps):
+        y = ring[(s - K) % R]
         ueta = -K0 * (2.0 * y + PAPER_B)
         w = np.abs(ueta)
         S = np.sign(y[None, :] - y[:, None])          # S[i, j] = sign(y_j - y_i)
         ubar = (-THETA * (L @ y)
                 + EPS * np.sum(np.where(adj, (w[:, None] + w[None, :]) * S, 0.0), axis=1)
                 + ueta)
-        u = ubar - y * y                   # g = 1, f(y) = y^2
-        x = x + dt * (x * x + u)
-        ring[(s + 1) % R] = x              # slot of x_{s+1-R}, already read
+        x = x + dt * (x * x + ubar - y * y)
+        ring[(s + 1) % R] = x
     return x
 
 
@@ -121,14 +143,15 @@ def run_sidt(sidt, p):
 
 
 def kernel_cache_present() -> bool | None:
-    """Whether numba index files for sidt's kernel exist next to the sources."""
-    try:
-        import sidt
+    """Whether numba index files for sidt's kernel exist next to the sources (checked
+    without importing sidt)."""
+    import importlib.util
 
-        pyc = Path(sidt.__file__).resolve().parent / "__pycache__"
-        return any(pyc.glob("kernel.run_batch-*.nbi"))
-    except Exception:  # pragma: no cover
+    spec = importlib.util.find_spec("sidt")
+    if spec is None or not spec.submodule_search_locations:
         return None
+    pyc = Path(list(spec.submodule_search_locations)[0]) / "__pycache__"
+    return any(pyc.glob("kernel.run_batch-*.nbi"))
 
 
 _COLD_CHILD = r"""
@@ -214,9 +237,11 @@ def main(argv: list[str] | None = None) -> dict:
     p_check = p.with_(t_end=cs * DT, final_window=cs * DT)
     r_check = sidt.simulate(p_check, method="euler", dt=DT, save_every=cs)
     x_np = numpy_loop(cs)
+    x_dense = numpy_loop_dense(cs)
     x_sidt = r_check.last_state[:, 0]
     max_abs_diff = float(np.max(np.abs(x_np - x_sidt)))
-    agree = bool(max_abs_diff <= AGREE_TOL)
+    max_abs_diff_dense = float(np.max(np.abs(x_dense - x_sidt)))
+    agree = bool(max(max_abs_diff, max_abs_diff_dense) <= AGREE_TOL)
 
     # numpy timing (best of 1: it is long; the first 10 steps are not special in numpy)
     nn = args.numpy_steps
@@ -226,6 +251,10 @@ def main(argv: list[str] | None = None) -> dict:
     numpy_per_step = numpy_measured / nn
     numpy_extrap = numpy_per_step * nsteps
     extrapolated = nn != nsteps
+    nd = max(1, nn // 5)
+    t0 = time.perf_counter()
+    numpy_loop_dense(nd)
+    dense_per_step = (time.perf_counter() - t0) / nd
 
     cold = None if args.no_cold else cold_compile()
 
@@ -272,10 +301,14 @@ def main(argv: list[str] | None = None) -> dict:
             "ns_per_node_step": numpy_per_step * 1e9 / n,
             "time_for_steps_s": numpy_extrap,
             "extrapolated": extrapolated,
+            "variant": "edge-list (bincount)",
+            "dense_variant_steps_timed": nd,
+            "dense_variant_ns_per_step": dense_per_step * 1e9,
         },
         "agreement": {
-            "steps": cs, "max_abs_diff": max_abs_diff, "tol": AGREE_TOL, "ok": agree,
-            "sidt": x_sidt.tolist(), "numpy": x_np.tolist(),
+            "steps": cs, "max_abs_diff": max_abs_diff,
+            "max_abs_diff_dense_variant": max_abs_diff_dense, "tol": AGREE_TOL, "ok": agree,
+            "sidt": x_sidt.tolist(), "numpy": x_np.tolist(), "numpy_dense": x_dense.tolist(),
         },
         "speedup_numpy_over_sidt": speedup,
         "targets": [
@@ -284,7 +317,7 @@ def main(argv: list[str] | None = None) -> dict:
             {"name": f"speedup numpy/sidt >= {TARGET_SPEEDUP:g}x",
              "value": speedup, "threshold": TARGET_SPEEDUP, "pass": bool(speedup >= TARGET_SPEEDUP)},
             {"name": f"numpy and sidt agree to {AGREE_TOL:g} ({cs} steps)",
-             "value": max_abs_diff, "threshold": AGREE_TOL, "pass": agree},
+             "value": max(max_abs_diff, max_abs_diff_dense), "threshold": AGREE_TOL, "pass": agree},
         ],
     }
 
@@ -311,11 +344,13 @@ def main(argv: list[str] | None = None) -> dict:
                                                      + ", ".join(f"{t:.3f}" for t in totals) + " s)"),
         ("sidt per step / node-step", f"{ns_step:.0f} ns / {ns_step / n:.0f} ns"),
         ("sidt call overhead (10 steps)", f"{fmt_s(short_total)} (kernel {fmt_s(short_wall)})"),
-        ("numpy loop measured", f"{fmt_s(numpy_measured)} for {nn:,} steps"),
+        ("numpy loop measured", f"{fmt_s(numpy_measured)} for {nn:,} steps (edge-list variant)"),
         ("numpy loop, 10^6 steps", f"{fmt_s(numpy_extrap)}  ({ext})"),
-        ("numpy per step / node-step", f"{numpy_per_step * 1e9:.0f} ns / {numpy_per_step * 1e9 / n:.0f} ns"),
+        ("numpy per step / node-step", f"{numpy_per_step * 1e9:.0f} ns / {numpy_per_step * 1e9 / n:.0f} ns"
+                                       f"  (edge-list; dense variant {dense_per_step * 1e9:.0f} ns/step)"),
         ("speedup numpy / sidt", f"{speedup:.1f}x"),
-        (f"agreement after {cs} steps", f"max |x_numpy - x_sidt| = {max_abs_diff:.2e}"),
+        (f"agreement after {cs} steps", f"max |x_numpy - x_sidt| = {max_abs_diff:.2e} "
+                                        f"(dense variant {max_abs_diff_dense:.2e})"),
     ]
     w = max(len(k) for k, _ in rows)
     print("bench_core: sidt compiled kernel vs numpy-per-step loop")
