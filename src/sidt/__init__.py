@@ -17,12 +17,12 @@ from .integrators import METHODS
 from .network import Network
 from .problem import Problem, SolverOptions
 from .results import Result, Status
-from .simulate import control_input, simulate
+from .simulate import control_input, simulate, simulate_batch
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError", "History", "METHODS", "Network", "Problem", "Result", "SIDT", "SidtError",
     "SimulationError", "SolverOptions", "Status", "analysis", "controllers", "costs", "plants",
-    "scenarios", "simulate", "control_input", "__version__",
+    "scenarios", "simulate", "simulate_batch", "control_input", "__version__",
 ]

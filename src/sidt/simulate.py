@@ -15,7 +15,7 @@ from .integrators import get_method
 from .problem import Problem, SolverOptions
 from .results import Result, Status
 
-__all__ = ["simulate", "delay_steps", "control_input"]
+__all__ = ["simulate", "simulate_batch", "delay_steps", "control_input"]
 
 _TOL = 1e-9
 
@@ -114,47 +114,121 @@ def simulate(
     """
     if not isinstance(problem, Problem):
         raise ConfigError(f"simulate expects a sidt.Problem, got {type(problem).__name__}")
+    return simulate_batch([problem], method=method, dt=dt, save_every=save_every,
+                          save_times=save_times, blowup=blowup, throw=throw)[0]
+
+
+def _check_batch(problems: Sequence[Problem]) -> None:
+    first = problems[0]
+    for b, p in enumerate(problems[1:], start=1):
+        if not isinstance(p, Problem):
+            raise ConfigError(f"problems[{b}] is a {type(p).__name__}, not a sidt.Problem")
+        net_same = p.network is first.network or (
+            np.array_equal(p.network.indptr, first.network.indptr)
+            and np.array_equal(p.network.indices, first.network.indices)
+            and np.array_equal(p.network.weights, first.network.weights))
+        if not net_same:
+            raise ConfigError(f"problems[{b}] has another network; a batch shares one network")
+        if p.plant is not first.plant and not (
+                p.plant.builtin and first.plant.builtin
+                and np.array_equal(p.plant.params, first.plant.params)):
+            raise ConfigError(f"problems[{b}] has another plant; a batch shares one plant")
+        if (p.costs.value is not first.costs.value or p.costs.params.shape != first.costs.params.shape
+                or p.costs.builtin != first.costs.builtin):
+            raise ConfigError(f"problems[{b}] has costs of another family or shape; a batch may "
+                              "differ in cost parameters only")
+        for key in ("t_end", "final_window", "history_input"):
+            if getattr(p, key) != getattr(first, key):
+                raise ConfigError(f"problems[{b}].{key} = {getattr(p, key)!r} differs from "
+                                  f"problems[0].{key} = {getattr(first, key)!r}; a batch shares it")
+        if p.controller.params()[0] != first.controller.params()[0]:
+            raise ConfigError(f"problems[{b}] uses another controller; a batch shares the law")
+
+
+def simulate_batch(
+    problems: Sequence[Problem],
+    *,
+    method: str | None = None,
+    dt: float | None = None,
+    save_every: int | None = None,
+    save_times: Sequence[float] | None = None,
+    blowup: float | None = None,
+    throw: bool = True,
+) -> list[Result]:
+    """Simulate B problems in one compiled call; returns one Result per problem.
+
+    The problems must share the network, the plant, the cost family (parameters may differ),
+    the controller law (gains and switch may differ), ``t_end``, ``final_window`` and
+    ``history_input``; they may differ in delay, initial history, gains, sigma and cost
+    parameters.  Solver options come from ``problems[0].solver`` unless given here.  Each
+    member has its own status: one diverging member does not stop the others.  Results are
+    identical to calling :func:`simulate` on each problem.
+    """
+    problems = list(problems)
+    if not problems:
+        raise ConfigError("simulate_batch needs at least one problem")
+    if not isinstance(problems[0], Problem):
+        raise ConfigError(f"problems[0] is a {type(problems[0]).__name__}, not a sidt.Problem")
+    _check_batch(problems)
+    first = problems[0]
     opts = dataclasses.replace(
-        problem.solver,
+        first.solver,
         **{k: v for k, v in {"method": method, "dt": dt, "blowup": blowup}.items() if v is not None},
     )
     rk = get_method(opts.method)
     h = float(opts.dt)
-    nsteps = _steps(problem.t_end, h, "t_end")
-    nwin = _steps(problem.final_window, h, "final_window")
-    kd, frac = delay_steps(problem.delay, h)
-    n, m = problem.n, problem.dim
-    hist_x, hist_dx, dx_end = problem.history.on_grid(n, m, h, kd + 2)
-    x0 = hist_x[-1]
-    opt = problem.optimum
+    nsteps = _steps(first.t_end, h, "t_end")
+    nwin = _steps(first.final_window, h, "final_window")
+    n, m = first.n, first.dim
+    B = len(problems)
+    splits = [delay_steps(p.delay, h) for p in problems]
+    kmax = max(k for k, _ in splits)
+    hist_x = np.empty((B, kmax + 2, n, m))
+    hist_dx = np.empty((B, kmax + 2, n, m))
+    dx_end = np.empty((B, n, m))
+    for b, p in enumerate(problems):
+        hist_x[b], hist_dx[b], dx_end[b] = p.history.on_grid(n, m, h, kmax + 2)
+    x0 = np.ascontiguousarray(hist_x[:, -1])
+    optima = [p.optimum for p in problems]
     save = _save_steps(nsteps, h, save_every, save_times, opts.save_dt)
 
-    B = 1
     out_x = np.full((save.size, B, n, m), np.nan)
     last_x = np.empty((B, n, m))
     win_min = np.full((B, n, m), np.inf)
     win_max = np.full((B, n, m), -np.inf)
     win_mean = np.zeros((B, m))
     stats = np.zeros((B, K.N_STATS))
-    ctrl = problem.controller
+    cost_p = np.ascontiguousarray(np.stack([p.costs.params for p in problems]))
+    ctrl_p = np.ascontiguousarray(np.stack([p.controller.params() for p in problems]))
+    xstar = np.ascontiguousarray(np.stack([o.x_star for o in optima]).astype(float))
     t0 = time.perf_counter()
-    run = K.kernel_for(problem.plant, problem.costs)
+    run = K.kernel_for(first.plant, first.costs)
     run(
-        x0[None], hist_x[None], hist_dx[None], dx_end[None],
-        problem.network.indptr, problem.network.indices, problem.network.weights,
-        problem.plant.params, problem.costs.params[None], ctrl.params()[None],
-        float(problem.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
+        x0, hist_x, hist_dx, dx_end,
+        first.network.indptr, first.network.indices, first.network.weights,
+        first.plant.params, cost_p, ctrl_p,
+        float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
         np.asarray(rk.c, float), rk.hermite(), h, nsteps,
-        np.array([kd], np.int64), np.array([frac]), problem.history_input == "zero",
-        save, nsteps - nwin, float(opts.blowup), opt.x_star[None].astype(float),
+        np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
+        first.history_input == "zero",
+        save, nsteps - nwin, float(opts.blowup), xstar,
         out_x, last_x, win_min, win_max, win_mean, stats,
     )
     wall = time.perf_counter() - t0
-    st = stats[0]
+    results = []
+    for b, problem in enumerate(problems):
+        results.append(_finish(problem, opts, optima[b], stats[b], save, out_x[:, b], last_x[b],
+                               win_min[b], win_max[b], win_mean[b], nwin, h, wall / B, throw))
+    return results
+
+
+def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, save: np.ndarray,
+            out_x: np.ndarray, last_x: np.ndarray, wmin: np.ndarray, wmax: np.ndarray,
+            wmean: np.ndarray, nwin: int, h: float, wall: float, throw: bool) -> Result:
     code = int(st[K.S_STATUS])
     saved = int(st[K.S_SAVED])
     times = save[:saved] * h
-    states = out_x[:saved, 0]
+    states = np.ascontiguousarray(out_x[:saved])
     config = problem.to_dict()
     config["solver"] = dataclasses.asdict(opts)
     t_fail = None
@@ -170,8 +244,8 @@ def simulate(
     else:
         t_fail = float(st[K.S_FAIL_STEP] * h)
         node = int(st[K.S_FAIL_NODE])
-        y = last_x[0, node]
-        gval = problem.plant.gain(last_x[0])[node]
+        y = last_x[node]
+        gval = problem.plant.gain(last_x)[node]
         message = (f"input gain g_{node}(x) = {gval:.3g} at node {node}, x = {np.array2string(y, precision=4)}, "
                    f"t = {t_fail:.6g} (controller evaluated at the delayed time): |g| <= g_min = "
                    f"{problem.plant.g_min:g} violates Assumption 1 (g bounded away from zero)")
@@ -179,9 +253,9 @@ def simulate(
             raise SimulationError(message)
         status = Status.SINGULAR_GAIN
         last_time = t_fail
-    metrics = _metrics(problem, opt, status, st, win_min[0], win_max[0], win_mean[0], nwin, h)
+    metrics = _metrics(problem, opt, status, st, wmin, wmax, wmean, nwin, h)
     return Result(times=times, states=states, status=status, message=message, t_fail=t_fail,
-                  last_state=last_x[0].copy(), last_time=last_time, config=config, metrics=metrics,
+                  last_state=last_x.copy(), last_time=last_time, config=config, metrics=metrics,
                   problem=problem, wall_time=wall)
 
 

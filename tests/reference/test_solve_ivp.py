@@ -13,8 +13,12 @@ import sidt
 from tests.helpers import PAPER_B, PAPER_LAPLACIAN, PAPER_X0, adjacency_from_laplacian, ubar
 
 T_END = 5.0
-# dt = 1e-3 (the scenario default) already meets the 1e-6 tolerance (max error ~ 1e-10).
-DT = 1e-3
+# The sat law is only Lipschitz (its derivative jumps where ||x_j - x_i|| crosses sigma, and
+# inside the layer the gain eps * wp / sigma is large), so fixed-step RK4 loses its order
+# during the transient (t ~ 0.05-0.08, when neighbours enter the boundary layer).  Measured
+# max error on the 0.01 save grid: dt = 1e-3: 2.2e-5, 2.5e-4: 1.0e-6, 1.25e-4: 2.6e-7,
+# 5e-5: 3.3e-8.  We use dt = 5e-5 for a safe margin under 1e-6.
+DT = 5e-5
 GAINS = dict(theta=0.1, eps=11.0, k0=0.1, switch="sat", sigma=0.05)
 
 
@@ -54,3 +58,18 @@ def test_reference_is_nontrivial(runs):
     assert np.ptp(ref.y[:, 0]) > 1.0
     spread = np.ptp(ref.y[:, -1])
     assert spread < 0.05 < np.ptp(ref.y[:, 0])
+
+
+def test_default_dt_accurate_after_transient():
+    # at the scenario's dt = 1e-3 the kink-crossing error of the transient is damped out:
+    # once the network is inside the boundary layer (smooth, contractive), agreement is tight
+    problem = sidt.scenarios.load("paper-convex", switch="sat", sigma=0.05, t_end=T_END,
+                                  final_window=1.0)
+    res = sidt.simulate(problem)
+    ref = solve_ivp(reference_rhs(adjacency_from_laplacian(PAPER_LAPLACIAN)), (0.0, T_END),
+                    PAPER_X0, method="DOP853", rtol=1e-12, atol=1e-12, t_eval=res.times)
+    late = res.times >= 1.0
+    err_late = np.max(np.abs(res.states[late, :, 0] - ref.y.T[late]))
+    err_all = np.max(np.abs(res.states[:, :, 0] - ref.y.T))
+    assert err_late < 1e-8
+    assert err_all < 1e-4
