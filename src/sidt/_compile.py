@@ -9,7 +9,8 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["jit_user_function", "vector_to_inplace"]
+__all__ = ["jit_user_function", "rows_to_hook", "scalars_to_hook", "check_compiles",
+           "as_param_matrix"]
 
 
 def jit_user_function(fn: Callable[..., Any], field: str) -> Any:
@@ -21,16 +22,30 @@ def jit_user_function(fn: Callable[..., Any], field: str) -> Any:
     return nb.njit(fn)
 
 
-def vector_to_inplace(fn: Any) -> Any:
-    """Wrap a compiled ``fn(x, p) -> array`` as ``fn(x, p, out)`` writing into ``out``."""
+def rows_to_hook(fn: Any) -> Any:
+    """Wrap a compiled row function ``fn(x_i, p_i) -> array (m,)`` as the hook form
+    ``hook(x, p, out)`` filling every row of ``out`` (n, m)."""
 
     @nb.njit
-    def inplace(x, p, out):  # pragma: no cover - compiled
-        r = fn(x, p)
-        for k in range(out.shape[0]):
-            out[k] = r[k]
+    def hook(x, p, out):  # pragma: no cover - compiled
+        for i in range(x.shape[0]):
+            r = fn(x[i], p[i])
+            for k in range(out.shape[1]):
+                out[i, k] = r[k]
 
-    return inplace
+    return hook
+
+
+def scalars_to_hook(fn: Any) -> Any:
+    """Wrap a compiled row function ``fn(x_i, p_i) -> float`` as ``hook(x, p, out)``
+    filling ``out`` (n,)."""
+
+    @nb.njit
+    def hook(x, p, out):  # pragma: no cover - compiled
+        for i in range(x.shape[0]):
+            out[i] = fn(x[i], p[i])
+
+    return hook
 
 
 def check_compiles(fn: Any, args: tuple, field: str) -> Any:

@@ -1,14 +1,21 @@
 """Compiled built-in model functions and the hooks the kernels call.
 
-The simulator kernels call four hooks by name — ``plant_f(x, p, out)``, ``plant_g(x, p)``,
-``cost_value(x, p)`` and ``cost_grad(x, p, out)`` — for one node's state ``x`` and parameter
-row ``p``.  For built-in families ``p[0]`` is the family code and the hooks below dispatch
-on it (so nodes may mix families and every built-in problem runs one cached compiled
-kernel).  Problems with user callables get a kernel copy whose hooks are the user's
+The simulator kernels call four hooks by name, each over all nodes at once:
+
+``plant_f(x, p, out)``      drift ``f_i(x_i)`` into the rows of ``out`` (n, m);
+``plant_g(x, p, out)``      input gains ``g_i(x_i)`` into ``out`` (n,);
+``cost_values(x, p, out)``  ``phi_i(x_i)`` into ``out`` (n,);
+``cost_grad(x, p, out)``    ``grad phi_i(x_i)`` into the rows of ``out`` (n, m);
+
+for the state array ``x`` (n, m) and parameter matrix ``p`` (n, P).  For built-in families
+``p[0, 0]`` is the family code (one family per problem) and the hooks dispatch on it once
+per call, then run a tight loop over the nodes: dispatching per node cost ~10 ns per
+node-step, more than the arithmetic.  Every built-in problem runs one cached compiled
+kernel.  Problems with user callables get a kernel copy whose hooks are the user's
 functions (see :mod:`sidt._specialize`).
 
-Adding a built-in family: write its compiled functions here, give it the next code, add a
-branch to the hook, and a constructor in :mod:`sidt.plants` or :mod:`sidt.costs`.
+Adding a built-in family: give it the next code, add a branch to the hooks here, and a
+constructor in :mod:`sidt.plants` or :mod:`sidt.costs`.
 """
 
 from __future__ import annotations
@@ -16,134 +23,103 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-__all__ = ["plant_f", "plant_g", "cost_value", "cost_grad", "PLANT_CODES", "COST_CODES"]
+__all__ = ["plant_f", "plant_g", "cost_values", "cost_grad", "PLANT_CODES", "COST_CODES"]
 
 PLANT_CODES = {"paper": 0.0, "single-integrator": 1.0, "linear": 2.0}
 COST_CODES = {"quadratic-scalar": 0.0, "table2": 1.0, "quadratic": 2.0}
 
 
 # ---------------------------------------------------------------- plants
-@nb.njit(cache=True)
-def _f_square(x, p, out):  # pragma: no cover - compiled
-    for k in range(x.shape[0]):
-        out[k] = p[1] * x[k] * x[k]
+_J = dict(cache=True, error_model="numpy")
 
 
-@nb.njit(cache=True)
-def _f_zero(x, p, out):  # pragma: no cover - compiled
-    for k in range(x.shape[0]):
-        out[k] = 0.0
-
-
-@nb.njit(cache=True)
-def _f_linear(x, p, out):  # pragma: no cover - compiled
-    for k in range(x.shape[0]):
-        out[k] = p[1] * x[k]
-
-
-@nb.njit(cache=True)
-def _g_one(x, p):  # pragma: no cover - compiled
-    return 1.0
-
-
-@nb.njit(cache=True)
-def _g_const(x, p):  # pragma: no cover - compiled
-    return p[2]
-
-
-@nb.njit(cache=True)
+@nb.njit(**_J)
 def plant_f(x, p, out):  # pragma: no cover - compiled
-    """Drift of a built-in plant (dispatch on ``p[0]``)."""
-    code = p[0]
-    if code == 0.0:
-        _f_square(x, p, out)
-    elif code == 1.0:
-        _f_zero(x, p, out)
+    """Drift of a built-in plant for all nodes (dispatch on ``p[0, 0]``)."""
+    n, m = x.shape
+    code = p[0, 0]
+    if code == 0.0:  # paper: c x^2
+        for i in range(n):
+            c = p[i, 1]
+            for k in range(m):
+                out[i, k] = c * x[i, k] * x[i, k]
+    elif code == 1.0:  # single integrator
+        for i in range(n):
+            for k in range(m):
+                out[i, k] = 0.0
+    else:  # linear: a x
+        for i in range(n):
+            c = p[i, 1]
+            for k in range(m):
+                out[i, k] = c * x[i, k]
+
+
+@nb.njit(**_J)
+def plant_g(x, p, out):  # pragma: no cover - compiled
+    """Input gains of a built-in plant: 1, or ``p[i, 2]`` for ``linear``."""
+    n = x.shape[0]
+    if p[0, 0] == 2.0:
+        for i in range(n):
+            out[i] = p[i, 2]
     else:
-        _f_linear(x, p, out)
-
-
-@nb.njit(cache=True)
-def plant_g(x, p):  # pragma: no cover - compiled
-    """Input gain of a built-in plant."""
-    if p[0] == 2.0:
-        return _g_const(x, p)
-    return _g_one(x, p)
+        for i in range(n):
+            out[i] = 1.0
 
 
 # ---------------------------------------------------------------- costs
-@nb.njit(cache=True)
-def _qs_value(x, p):  # pragma: no cover - compiled
-    s = p[2]
-    for k in range(x.shape[0]):
-        s += p[1] * x[k] * x[k] + p[3 + k] * x[k]
-    return s
+@nb.njit(**_J)
+def cost_values(x, p, out):  # pragma: no cover - compiled
+    """``phi_i(x_i)`` of a built-in cost for all nodes (dispatch on ``p[0, 0]``)."""
+    n, m = x.shape
+    code = p[0, 0]
+    if code == 0.0:  # a ||x||^2 + b.x + c
+        for i in range(n):
+            a = p[i, 1]
+            s = p[i, 2]
+            for k in range(m):
+                s += a * x[i, k] * x[i, k] + p[i, 3 + k] * x[i, k]
+            out[i] = s
+    elif code == 1.0:  # ||x - c||^2 + a sum sin^2(x - c)
+        for i in range(n):
+            a = p[i, 1]
+            s = 0.0
+            for k in range(m):
+                e = x[i, k] - p[i, 2 + k]
+                sn = np.sin(e)
+                s += e * e + a * sn * sn
+            out[i] = s
+    else:  # 1/2 x^T Q x + b.x + c
+        for i in range(n):
+            s = p[i, 1]
+            for k in range(m):
+                s += p[i, 2 + k] * x[i, k]
+                acc = 0.0
+                for l in range(m):
+                    acc += p[i, 2 + m + k * m + l] * x[i, l]
+                s += 0.5 * x[i, k] * acc
+            out[i] = s
 
 
-@nb.njit(cache=True)
-def _qs_grad(x, p, out):  # pragma: no cover - compiled
-    for k in range(x.shape[0]):
-        out[k] = 2.0 * p[1] * x[k] + p[3 + k]
-
-
-@nb.njit(cache=True)
-def _t2_value(x, p):  # pragma: no cover - compiled
-    s = 0.0
-    for k in range(x.shape[0]):
-        e = x[k] - p[2 + k]
-        sn = np.sin(e)
-        s += e * e + p[1] * sn * sn
-    return s
-
-
-@nb.njit(cache=True)
-def _t2_grad(x, p, out):  # pragma: no cover - compiled
-    for k in range(x.shape[0]):
-        e = x[k] - p[2 + k]
-        out[k] = 2.0 * e + p[1] * np.sin(2.0 * e)
-
-
-@nb.njit(cache=True)
-def _q_value(x, p):  # pragma: no cover - compiled
-    m = x.shape[0]
-    s = p[1]
-    for k in range(m):
-        s += p[2 + k] * x[k]
-        acc = 0.0
-        for l in range(m):
-            acc += p[2 + m + k * m + l] * x[l]
-        s += 0.5 * x[k] * acc
-    return s
-
-
-@nb.njit(cache=True)
-def _q_grad(x, p, out):  # pragma: no cover - compiled
-    m = x.shape[0]
-    for k in range(m):
-        acc = p[2 + k]
-        for l in range(m):
-            acc += p[2 + m + k * m + l] * x[l]
-        out[k] = acc
-
-
-@nb.njit(cache=True)
-def cost_value(x, p):  # pragma: no cover - compiled
-    """Value of a built-in cost (dispatch on ``p[0]``)."""
-    code = p[0]
-    if code == 0.0:
-        return _qs_value(x, p)
-    if code == 1.0:
-        return _t2_value(x, p)
-    return _q_value(x, p)
-
-
-@nb.njit(cache=True)
+@nb.njit(**_J)
 def cost_grad(x, p, out):  # pragma: no cover - compiled
-    """Gradient of a built-in cost."""
-    code = p[0]
+    """``grad phi_i(x_i)`` of a built-in cost for all nodes."""
+    n, m = x.shape
+    code = p[0, 0]
     if code == 0.0:
-        _qs_grad(x, p, out)
+        for i in range(n):
+            a2 = 2.0 * p[i, 1]
+            for k in range(m):
+                out[i, k] = a2 * x[i, k] + p[i, 3 + k]
     elif code == 1.0:
-        _t2_grad(x, p, out)
+        for i in range(n):
+            a = p[i, 1]
+            for k in range(m):
+                e = x[i, k] - p[i, 2 + k]
+                out[i, k] = 2.0 * e + a * np.sin(2.0 * e)
     else:
-        _q_grad(x, p, out)
+        for i in range(n):
+            for k in range(m):
+                acc = p[i, 2 + k]
+                for l in range(m):
+                    acc += p[i, 2 + m + k * m + l] * x[i, l]
+                out[i, k] = acc

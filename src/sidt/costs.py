@@ -2,10 +2,12 @@
 
 A :class:`Costs` object bundles two compiled functions and per-node parameters:
 
-``value(x, p) -> float``
-    ``phi_i(x)`` for node i's state ``x`` (shape ``(m,)``) and parameter row ``p``;
+``value(x, p, out)``
+    writes ``phi_i(x_i)`` for every row of the state array ``x`` (n, m) into ``out`` (n,);
 ``grad(x, p, out)``
-    writes ``grad phi_i(x)`` into ``out``.
+    writes ``grad phi_i(x_i)`` into the rows of ``out`` (n, m)
+
+(the hook form of :mod:`sidt._model_hooks`; user functions are written per node).
 
 Built-in families (all vectorised over the state dimension ``m``):
 
@@ -24,8 +26,8 @@ from typing import Any, Callable
 import numba as nb
 import numpy as np
 
-from ._compile import as_param_matrix, check_compiles, jit_user_function, vector_to_inplace
-from ._model_hooks import COST_CODES, cost_grad, cost_value
+from ._compile import as_param_matrix, check_compiles, jit_user_function, rows_to_hook, scalars_to_hook
+from ._model_hooks import COST_CODES, cost_grad, cost_values
 from .errors import ConfigError
 
 __all__ = ["Costs", "quadratic_scalar", "table2", "quadratic", "custom"]
@@ -45,7 +47,7 @@ class Costs:
     name : str
         Family name.
     value, grad : numba dispatcher
-        ``value(x, p) -> float`` and in-place ``grad(x, p, out)``.
+        Hook-form ``value(x, p, out)`` and ``grad(x, p, out)`` (all nodes).
     params : numpy.ndarray, shape (n, P)
         Per-node parameter rows.
     dim : int
@@ -74,23 +76,36 @@ class Costs:
 
     def values(self, x: np.ndarray) -> np.ndarray:
         """``phi_i(x_i)`` for all nodes; ``x`` has shape (n, m)."""
-        x = np.asarray(x, dtype=float)
-        return np.array([self.value(x[i], self.params[i]) for i in range(self.n)])
+        x = np.ascontiguousarray(x, dtype=float)
+        out = np.empty(self.n)
+        self.value(x, self.params, out)
+        return out
 
     def gradients(self, x: np.ndarray) -> np.ndarray:
         """``grad phi_i(x_i)`` for all nodes, shape (n, m)."""
-        x = np.asarray(x, dtype=float)
+        x = np.ascontiguousarray(x, dtype=float)
         out = np.empty((self.n, self.dim))
-        for i in range(self.n):
-            self.grad(x[i], self.params[i], out[i])
+        self.grad(x, self.params, out)
         return out
+
+    def node_value(self, i: int, z: np.ndarray) -> float:
+        """``phi_i(z)`` for one node."""
+        out = np.empty(1)
+        self.value(np.asarray(z, float).reshape(1, -1), self.params[i:i + 1], out)
+        return float(out[0])
+
+    def node_gradient(self, i: int, z: np.ndarray) -> np.ndarray:
+        """``grad phi_i(z)`` for one node."""
+        out = np.empty((1, self.dim))
+        self.grad(np.asarray(z, float).reshape(1, -1), self.params[i:i + 1], out)
+        return out[0]
 
     def total(self, z: np.ndarray) -> float:
         """``Phi`` at consensus: ``sum_i phi_i(z)`` for a common point ``z`` (shape (m,))."""
         z = np.asarray(z, dtype=float)
         if self.builtin:
             return float(_sum_value(z, self.params))
-        return float(sum(self.value(z, self.params[i]) for i in range(self.n)))
+        return float(sum(self.node_value(i, z) for i in range(self.n)))
 
     def total_gradient(self, z: np.ndarray) -> np.ndarray:
         """``sum_i grad phi_i(z)`` for a common point ``z``."""
@@ -99,28 +114,36 @@ class Costs:
         if self.builtin:
             _sum_grad(z, self.params, out)
             return out
-        tmp = np.empty(self.dim)
         for i in range(self.n):
-            self.grad(z, self.params[i], tmp)
-            out += tmp
+            out += self.node_gradient(i, z)
         return out
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _sum_value(z, params):  # pragma: no cover - compiled
+    n = params.shape[0]
+    x = np.empty((n, z.shape[0]))
+    for i in range(n):
+        x[i] = z
+    vals = np.empty(n)
+    cost_values(x, params, vals)
     s = 0.0
-    for i in range(params.shape[0]):
-        s += cost_value(z, params[i])
+    for i in range(n):
+        s += vals[i]
     return s
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _sum_grad(z, params, out):  # pragma: no cover - compiled
-    tmp = np.empty_like(out)
-    for i in range(params.shape[0]):
-        cost_grad(z, params[i], tmp)
+    n = params.shape[0]
+    x = np.empty((n, z.shape[0]))
+    for i in range(n):
+        x[i] = z
+    tmp = np.empty((n, z.shape[0]))
+    cost_grad(x, params, tmp)
+    for i in range(n):
         for k in range(out.shape[0]):
-            out[k] += tmp[k]
+            out[k] += tmp[i, k]
 
 
 def _per_node(values: Any, n: int, dim: int, field_name: str, per_dim: bool) -> np.ndarray:
@@ -151,7 +174,7 @@ def quadratic_scalar(n: int, a: Any, b: Any, c: Any = 0.0, dim: int = 1) -> Cost
     c_ = _per_node(c, n, dim, "c", False)
     params = np.column_stack([np.full(n, KIND_QUADRATIC_SCALAR), a_, c_, b_])
     spec = {"kind": "quadratic-scalar", "a": a_.tolist(), "b": b_.tolist(), "c": c_.tolist()}
-    return Costs("quadratic-scalar", cost_value, cost_grad, params, dim, bool(np.all(a_ > 0)), spec)
+    return Costs("quadratic-scalar", cost_values, cost_grad, params, dim, bool(np.all(a_ > 0)), spec)
 
 
 def table2(n: int, a: Any, c: Any, dim: int = 1) -> Costs:
@@ -165,7 +188,7 @@ def table2(n: int, a: Any, c: Any, dim: int = 1) -> Costs:
     c_ = _per_node(c, n, dim, "c", True)
     params = np.column_stack([np.full(n, KIND_TABLE2), a_, c_])
     spec = {"kind": "table2", "a": a_.tolist(), "c": c_.tolist()}
-    return Costs("table2", cost_value, cost_grad, params, dim, bool(np.all(a_ < 1)), spec)
+    return Costs("table2", cost_values, cost_grad, params, dim, bool(np.all(a_ < 1)), spec)
 
 
 def quadratic(n: int, Q: Any, b: Any = 0.0, c: Any = 0.0, dim: int | None = None) -> Costs:
@@ -193,7 +216,7 @@ def quadratic(n: int, Q: Any, b: Any = 0.0, c: Any = 0.0, dim: int | None = None
     params = np.column_stack([np.full(n, KIND_QUADRATIC), c_, b_, Q_.reshape(n, m * m)])
     eig = np.linalg.eigvalsh(Q_)
     spec = {"kind": "quadratic", "Q": Q_.tolist(), "b": np.asarray(b_).tolist(), "c": c_.tolist()}
-    return Costs("quadratic", cost_value, cost_grad, params, m, bool(np.all(eig > 0)), spec)
+    return Costs("quadratic", cost_values, cost_grad, params, m, bool(np.all(eig > 0)), spec)
 
 
 def custom(
@@ -219,4 +242,4 @@ def custom(
     gv = np.asarray(check_compiles(gj, (x0, p[0]), "costs.grad"), dtype=float)
     if gv.shape != (dim,):
         raise ConfigError(f"costs.grad must return an array of shape ({dim},), got {gv.shape}")
-    return Costs("custom", vj, vector_to_inplace(gj), p, dim, convex, {"kind": "custom"}, builtin=False)
+    return Costs("custom", scalars_to_hook(vj), rows_to_hook(gj), p, dim, convex, {"kind": "custom"}, builtin=False)

@@ -16,7 +16,7 @@ Closed loop integrated here (one batch member at a time)::
   such as the chattering spread are measured on the integration grid.
 
 Nothing in this module allocates per step.  The model and controller are reached through
-the hooks ``plant_f, plant_g, cost_value, cost_grad, feedback`` (globals, so the built-in
+the hooks ``plant_f, plant_g, cost_values, cost_grad, feedback`` (globals, so the built-in
 kernel is cached on disk); :func:`kernel_for` returns a copy bound to user callables.
 """
 
@@ -27,7 +27,7 @@ import warnings
 import numba as nb
 import numpy as np
 
-from ._model_hooks import cost_value, plant_f, plant_g
+from ._model_hooks import cost_values, plant_f, plant_g
 from .controllers._dispatch import feedback
 
 __all__ = ["run_batch", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
@@ -42,14 +42,20 @@ S_STATUS, S_FAIL_STEP, S_FAIL_NODE, S_SAVED, S_WIN_COUNT, S_MAX_CONS, S_MAX_UB, 
 N_STATS = 9
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _slot(k, R):  # pragma: no cover - compiled
     return (k % R + R) % R
 
 
-@nb.njit(cache=True)
-def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, h, out):  # pragma: no cover
-    """Write x(t_ka + tau h) (0 <= tau < 1) into ``out``."""
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec, dx_spec, h,
+            out):  # pragma: no cover
+    """Write x(t_ka + tau h) (0 <= tau < 1) into ``out``.
+
+    Hermite interpolation on [ka, ka + 1] uses the stored right derivative at ka and the
+    derivative at ka + 1, except at breaking points where x' jumps: at index 0 (history ->
+    solution) the history's derivative ``dx_hist_end`` is the left derivative, and at index
+    ``kspec`` (t = d in the ``zero`` history-input mode, where u jumps) ``dx_spec``."""
     n, m = out.shape
     sa = _slot(ka, R)
     if tau == 0.0:
@@ -66,9 +72,15 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, h, out):  # pragm
         h01 = -2.0 * t3 + 3.0 * t2
         h11 = (t3 - t2) * h
         hist_end = ka + 1 == 0  # interval [-1, 0]: use the history's derivative at 0
+        spec = ka + 1 == kspec
         for i in range(n):
             for k in range(m):
-                dxb = dx_hist_end[i, k] if hist_end else ring_dx[sb, i, k]
+                if hist_end:
+                    dxb = dx_hist_end[i, k]
+                elif spec:
+                    dxb = dx_spec[i, k]
+                else:
+                    dxb = ring_dx[sb, i, k]
                 out[i, k] = (h00 * ring_x[sa, i, k] + h10 * ring_dx[sa, i, k]
                              + h01 * ring_x[sb, i, k] + h11 * dxb)
     else:
@@ -77,9 +89,24 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, h, out):  # pragm
                 out[i, k] = (1.0 - tau) * ring_x[sa, i, k] + tau * ring_x[sb, i, k]
 
 
-@nb.njit(cache=True)
-def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf):  # pragma: no cover
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _g_sign_change(g_vals, gsign):  # pragma: no cover
+    """Record the signs of the gains just evaluated; return the first node whose sign
+    flipped since the previous evaluation (g crossed zero between samples), else -1."""
+    bad = -1
+    for i in range(g_vals.shape[0]):
+        sg = 1.0 if g_vals[i] > 0.0 else -1.0
+        if gsign[i] != 0.0 and sg != gsign[i] and bad < 0:
+            bad = i
+        gsign[i] = sg
+    return bad
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf,
+                cost_buf):  # pragma: no cover
     n, m = x.shape
+    cost_values(x, cost_p, cost_buf)
     for k in range(m):
         s = 0.0
         for i in range(n):
@@ -106,12 +133,12 @@ def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_bu
             stats[S_MAX_CONS] = ce
         if ub > stats[S_MAX_UB]:
             stats[S_MAX_UB] = ub
-        cost += cost_value(x[i], cost_p[i])
+        cost += cost_buf[i]
     stats[S_SUM_COST] += cost
     stats[S_WIN_COUNT] += 1.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
                 zero_hist, save_steps, win_start, blowup, xstar,
@@ -141,10 +168,19 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     yd = np.empty((n, m))
     xnew = np.empty((n, m))
     work_nm = np.empty((n, m))
+    work_nm2 = np.empty((n, m))
     work_n = np.empty(n)
-    tmp_m = np.empty(m)
+    work_n2 = np.empty(n)
+    cost_buf = np.empty(n)
     mean_buf = np.empty(m)
+    # zero history input with d on the grid: x' jumps at t = d (u switches on); keep the
+    # left derivative there, f(x(d)) (u = 0 just before d), for Hermite interpolation.
+    kspec = K if (zero_hist and delayed and frac == 0.0) else -(K + 5)
+    dx_spec = np.zeros((n, m))
+    # sign of g_i at the last feedback evaluation: a sign change means g crossed zero
+    gsign = np.zeros(n)
     have_carry = False
+    carry_invalid = False
     carry_stage = -1
     for j in range(ns):
         if cs[j] == 1.0:
@@ -158,7 +194,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 out_x[ptr, i, k] = x[i, k]
         ptr += 1
     if win_start == 0:
-        _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf)
+        _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf, cost_buf)
     stats[S_STATUS] = STATUS_OK
     stats[S_LAST_STEP] = 0
 
@@ -194,14 +230,23 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     else:
                         ka = step - K - 1
                         tau = 1.0 + q
-                    if zero_hist and ka < 0:
+                    # zero history input: u = 0 for t < d, then the feedback.  A stage at the
+                    # right end of a step (c > 0) that lands exactly on t = d takes the left
+                    # limit (0): the input jumps at the step boundary, not inside the step.
+                    left = cs[j] > 0.0 and ka == 0 and tau == 0.0
+                    if zero_hist and (ka < 0 or left):
+                        if left and j == carry_stage:
+                            carry_invalid = True
                         for i in range(n):
                             for k in range(m):
                                 xis[j, i, k] = 0.0
                     else:
-                        _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, h, yd)
+                        _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec,
+                                dx_spec, h, yd)
                         bad = feedback(yd, indptr, indices, weights, plant_p, cost_p, ctrl_p,
-                                       g_min, work_nm, work_n, tmp_m, xis[j])
+                                       g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
+                        if bad < 0:
+                            bad = _g_sign_change(work_n2, gsign)
                         if bad >= 0:
                             stats[S_STATUS] = STATUS_SINGULAR
                             stats[S_FAIL_STEP] = step + cs[j] - (K + frac)
@@ -214,7 +259,9 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 xi = xis[src[j]]
             else:
                 bad = feedback(ys, indptr, indices, weights, plant_p, cost_p, ctrl_p,
-                               g_min, work_nm, work_n, tmp_m, xis[j])
+                               g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
+                if bad < 0:
+                    bad = _g_sign_change(work_n2, gsign)
                 if bad >= 0:
                     stats[S_STATUS] = STATUS_SINGULAR
                     stats[S_FAIL_STEP] = step + cs[j]
@@ -226,11 +273,13 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     return
                 xi = xis[j]
             # stage derivative
+            kj = ks[j]
+            plant_f(ys, plant_p, kj)
+            plant_g(ys, plant_p, work_n2)
             for i in range(n):
-                plant_f(ys[i], plant_p[i], tmp_m)
-                gi = plant_g(ys[i], plant_p[i])
+                gi = work_n2[i]
                 for k in range(m):
-                    ks[j, i, k] = tmp_m[k] + gi * xi[i, k]
+                    kj[i, k] += gi * xi[i, k]
             if j == 0 and hermite:
                 s0 = _slot(step, R)
                 for i in range(n):
@@ -261,19 +310,22 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 for i in range(n):
                     for k in range(m):
                         xis[ns, i, k] = xis[c_src, i, k]
-            have_carry = True
+            have_carry = not carry_invalid
+            carry_invalid = False
         s1 = _slot(step + 1, R)
         for i in range(n):
             for k in range(m):
                 x[i, k] = xnew[i, k]
                 ring_x[s1, i, k] = x[i, k]
+        if step + 1 == kspec and hermite:
+            plant_f(x, plant_p, dx_spec)
         if ptr < nsave and save_steps[ptr] == step + 1:
             for i in range(n):
                 for k in range(m):
                     out_x[ptr, i, k] = x[i, k]
             ptr += 1
         if step + 1 >= win_start:
-            _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf)
+            _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf, cost_buf)
     for i in range(n):
         for k in range(m):
             last_x[i, k] = x[i, k]
@@ -281,7 +333,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     stats[S_SAVED] = ptr
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
               plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
               zero_hist, save_steps, win_start, blowup, xstar,
@@ -301,13 +353,13 @@ def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     win_mean_sum[b], stats[b])
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def eval_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min, out):  # pragma: no cover
     """The controller output for states ``y`` (n, m), written into ``out``; returns -1 or
     the index of a node with a singular input gain."""
     n, m = y.shape
     return feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
-                    np.empty((n, m)), np.empty(n), np.empty(m), out)
+                    np.empty((n, m)), np.empty((n, m)), np.empty(n), np.empty(n), out)
 
 
 _KERNEL_FUNCTIONS = ("_accumulate", "_run_member", "run_batch", "eval_feedback")
@@ -324,7 +376,7 @@ def kernel_for(plant, costs, entry="run_batch"):
     hooks = {
         "plant_f": plant.f if not plant.builtin else plant_f,
         "plant_g": plant.g if not plant.builtin else plant_g,
-        "cost_value": costs.value if not costs.builtin else cost_value,
+        "cost_values": costs.value if not costs.builtin else cost_values,
         "cost_grad": costs.grad if not costs.builtin else None,
     }
     if hooks["cost_grad"] is None:

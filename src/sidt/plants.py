@@ -3,11 +3,12 @@
 A :class:`Plant` bundles two compiled functions and their per-node parameters:
 
 ``f(x, p, out)``
-    writes the drift ``f_i(x)`` (shape ``(m,)``) into ``out``;
-``g(x, p) -> float``
-    returns the scalar input gain ``g_i(x)``,
+    writes the drifts ``f_i(x_i)`` into the rows of ``out`` (n, m);
+``g(x, p, out)``
+    writes the scalar input gains ``g_i(x_i)`` into ``out`` (n,),
 
-where ``x`` is node i's state and ``p = params[i]``.  Built-ins:
+for the state array ``x`` (n, m) and parameter matrix ``p = params`` (see
+:mod:`sidt._model_hooks`).  User functions are written per node, ``f(x_i, p_i)``.  Built-ins:
 
 * :func:`paper` — the paper's examples, ``f(x) = x**2`` componentwise, ``g = 1``;
 * :func:`single_integrator` — ``f = 0``, ``g = 1``;
@@ -27,7 +28,7 @@ from typing import Any, Callable
 import numba as nb
 import numpy as np
 
-from ._compile import as_param_matrix, check_compiles, jit_user_function, vector_to_inplace
+from ._compile import as_param_matrix, check_compiles, jit_user_function, rows_to_hook, scalars_to_hook
 from ._model_hooks import PLANT_CODES, plant_f, plant_g
 from .errors import ConfigError
 
@@ -49,7 +50,7 @@ class Plant:
     name : str
         Short identifier (``"paper"``, ``"single-integrator"``, ``"linear"``, ``"custom"``).
     f, g : numba dispatcher
-        In-place drift ``f(x, p, out)`` and scalar gain ``g(x, p)``.
+        Hook-form drift ``f(x, p, out)`` and gains ``g(x, p, out)`` (all nodes).
     params : numpy.ndarray, shape (n, P)
         Row ``i`` is passed as ``p`` for node ``i``.
     g_min : float
@@ -77,15 +78,17 @@ class Plant:
     def drift(self, x: np.ndarray) -> np.ndarray:
         """Evaluate ``f_i(x_i)`` for all nodes; ``x`` has shape (n, m)."""
         x = np.asarray(x, dtype=float)
+        x = np.ascontiguousarray(x, dtype=float)
         out = np.empty_like(x)
-        for i in range(x.shape[0]):
-            self.f(x[i], self.params[i], out[i])
+        self.f(x, self.params, out)
         return out
 
     def gain(self, x: np.ndarray) -> np.ndarray:
         """Evaluate ``g_i(x_i)`` for all nodes; returns shape (n,)."""
-        x = np.asarray(x, dtype=float)
-        return np.array([self.g(x[i], self.params[i]) for i in range(x.shape[0])])
+        x = np.ascontiguousarray(x, dtype=float)
+        out = np.empty(x.shape[0])
+        self.g(x, self.params, out)
+        return out
 
 
 def paper(n: int, coefficient: float = 1.0) -> Plant:
@@ -146,4 +149,4 @@ def custom(
     gv = check_compiles(gj, (x0, p[0]), "plant.g")
     if np.ndim(gv) != 0:
         raise ConfigError(f"plant.g must return a scalar (g is scalar in the paper), got shape {np.shape(gv)}")
-    return Plant("custom", vector_to_inplace(fj), gj, p, g_min=g_min, spec={"kind": "custom"}, builtin=False)
+    return Plant("custom", rows_to_hook(fj), scalars_to_hook(gj), p, g_min=g_min, spec={"kind": "custom"}, builtin=False)

@@ -57,15 +57,12 @@ class Optimum:
 def _local_minimisers(costs: Costs) -> np.ndarray:
     pts = []
     for i in range(costs.n):
-        p = costs.params[i]
 
-        def fun(z, p=p):
-            return float(costs.value(np.asarray(z, float), p))
+        def fun(z, i=i):
+            return costs.node_value(i, z)
 
-        def jac(z, p=p):
-            out = np.empty(costs.dim)
-            costs.grad(np.asarray(z, float), p, out)
-            return out
+        def jac(z, i=i):
+            return costs.node_gradient(i, z)
 
         res = optimize.minimize(fun, np.zeros(costs.dim), jac=jac, method="BFGS")
         pts.append(res.x)

@@ -3,10 +3,13 @@
 Signature (all controllers)::
 
     feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
-             work_nm, work_n, tmp_m, out) -> int
+             work_nm, work_nm2, work_n, work_n2, out) -> int
 
 It writes the inputs ``u_i`` computed from the states ``y`` (shape (n, m), the delayed
 states) into ``out`` and returns -1, or the first node index whose ``|g_i(y_i)| <= g_min``.
+``work_*`` are scratch arrays of shapes (n, m), (n, m), (n,), (n,); on return
+``work_n2`` must hold the input gains ``g_i(y_i)`` (the kernel watches their signs to catch
+a gain that crosses zero between two evaluations).
 A new controller adds a module with its compiled law and one branch here.
 """
 
@@ -19,9 +22,9 @@ from .sidt import sidt_feedback
 __all__ = ["feedback"]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
-             work_nm, work_n, tmp_m, out):  # pragma: no cover - compiled
+             work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
     """Controller output from states ``y`` (see module docstring)."""
     return sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
-                         work_nm, work_n, tmp_m, out)
+                         work_nm, work_nm2, work_n, work_n2, out)

@@ -85,9 +85,9 @@ class SIDT:
                 "switch": self.switch, "sigma": self.sigma}
 
 
-@nb.njit(cache=True)
-def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p,
-                  g_min, work_nm, work_n, tmp_m, out):  # pragma: no cover - compiled
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+                  work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
     """Write the SIDT input computed from states ``y`` into ``out``; see module docstring."""
     n, m = y.shape
     theta = ctrl_p[1]
@@ -95,20 +95,25 @@ def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p,
     k0 = ctrl_p[3]
     sigma = ctrl_p[4]
     use_sat = ctrl_p[5] > 0.5
+    cost_grad(y, cost_p, work_nm)
+    plant_f(y, plant_p, work_nm2)
+    plant_g(y, plant_p, work_n2)
     for i in range(n):
-        cost_grad(y[i], cost_p[i], tmp_m)
         s = 0.0
         for k in range(m):
-            v = -k0 * tmp_m[k]
+            v = -k0 * work_nm[i, k]
             work_nm[i, k] = v
             s += v * v
         work_n[i] = np.sqrt(s)
     for i in range(n):
+        gi = work_n2[i]
+        if not (abs(gi) > g_min):
+            return i
         for k in range(m):
             out[i, k] = work_nm[i, k]
         for e in range(indptr[i], indptr[i + 1]):
             j = indices[e]
-            a = weights[e]
+            ta = theta * weights[e]
             wp = eps * (work_n[i] + work_n[j])
             if use_sat:
                 nrm = 0.0
@@ -116,21 +121,17 @@ def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p,
                     dk = y[j, k] - y[i, k]
                     nrm += dk * dk
                 nrm = np.sqrt(nrm)
-                den = sigma if nrm < sigma else nrm
+                c = wp / (sigma if nrm < sigma else nrm)
                 for k in range(m):
                     dk = y[j, k] - y[i, k]
-                    out[i, k] += theta * a * dk + wp * dk / den
+                    out[i, k] += ta * dk + c * dk
             else:
                 for k in range(m):
                     dk = y[j, k] - y[i, k]
                     if dk > 0.0:
-                        out[i, k] += theta * a * dk + wp
+                        out[i, k] += ta * dk + wp
                     elif dk < 0.0:
-                        out[i, k] += theta * a * dk - wp
-        gi = plant_g(y[i], plant_p[i])
-        if not (abs(gi) > g_min):
-            return i
-        plant_f(y[i], plant_p[i], tmp_m)
+                        out[i, k] += ta * dk - wp
         for k in range(m):
-            out[i, k] = (out[i, k] - tmp_m[k]) / gi
+            out[i, k] = (out[i, k] - work_nm2[i, k]) / gi
     return -1
