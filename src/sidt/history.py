@@ -103,7 +103,7 @@ class History:
             xs = np.broadcast_to(x, (count, n, m)).copy()
             return xs, np.zeros_like(xs), np.zeros((n, m))
         if self.kind == "function":
-            xs = np.stack([_as_state(self.fn(float(t)), n, m, f"history({t:g})") for t in s])
+            xs = np.stack([_as_state(self.fn(float(t)), n, m, f"history({t + 0.0:g})") for t in s])
             if self.derivative is not None:
                 dxs = np.stack([_as_state(self.derivative(float(t)), n, m, "history derivative")
                                 for t in s])
@@ -115,15 +115,18 @@ class History:
         # samples
         t = self.times
         v = self.samples
-        if t[0] > s[0] + 1e-12 * max(1.0, abs(s[0])):
-            raise ConfigError(
-                f"history samples start at s = {t[0]:g} but the delay needs them from s = {s[0]:g}; "
-                "add samples back to -delay"
-            )
         vals = np.stack([_as_state(row, n, m, "history sample") for row in v])
-        if t.size == 1:
+        if t.size == 1:  # one sample: a constant history
             xs = np.broadcast_to(vals[0], (count, n, m)).copy()
             return xs, np.zeros_like(xs), np.zeros((n, m))
+        # the oldest grid point s[0] = -(K+1) h lies up to one step before -d; the spline
+        # extrapolates there (only read when d is not a multiple of h)
+        need = s[1] if count > 1 else s[0]
+        if t[0] > need + 1e-9 * max(1.0, abs(need)):
+            raise ConfigError(
+                f"history samples start at s = {t[0]:g} but the delay needs them from s = "
+                f"{need:g}; add samples back to -delay"
+            )
         from scipy.interpolate import CubicSpline
 
         spline = CubicSpline(t, vals, axis=0)

@@ -253,6 +253,10 @@ def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, sav
             raise SimulationError(message)
         status = Status.SINGULAR_GAIN
         last_time = t_fail
+    if status is Status.DIVERGED and (times.size == 0 or last_time > times[-1] + 0.5 * h):
+        # keep the last finite state in the trajectory too
+        times = np.append(times, last_time)
+        states = np.concatenate([states, last_x[None]], axis=0)
     metrics = _metrics(problem, opt, status, st, wmin, wmax, wmean, nwin, h)
     return Result(times=times, states=states, status=status, message=message, t_fail=t_fail,
                   last_state=last_x.copy(), last_time=last_time, config=config, metrics=metrics,
