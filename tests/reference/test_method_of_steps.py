@@ -71,10 +71,26 @@ def test_symmetric_network_reduces_to_scalar_dde():
     assert err < 1e-8
 
 
+def test_rk4_exact_for_piecewise_cubic_solution():
+    # On [0, 3 tau] the exact solution is a piecewise polynomial of degree <= 3 with its
+    # breaking points on the grid: RK4 (exact for cubics) with cubic Hermite interpolation of
+    # the past (exact for cubics, using the history's left derivative 0 at s = 0 and the
+    # solution's right derivative -a x0) must reproduce it to rounding error.  A wrong
+    # derivative at the history end or a linear interpolation would show up here.
+    # (tau, dt): K = tau / dt = 8, 32, and the smallest ring buffers K = 1 and K = 2
+    for tau, dt in ((1.0, 1 / 8), (1.0, 1 / 32), (1 / 8, 1 / 8), (1 / 32, 1 / 64)):
+        res = sidt.simulate(make_problem(tau, 3 * tau, "rk4", dt), save_every=1)
+        err = np.max(np.abs(res.states[:, 0, 0] - exact(res.times, A_COEF, tau, X0)))
+        assert err < 1e-13, (tau, dt, err)
+
+
+# On [0, 3 tau] RK4 is exact (previous test), so the orders are measured on [0, 5 tau],
+# where the solution is a degree-5 polynomial piecewise.
+# Measured slopes (tau = 1, dt = 1/8 .. 1/128): euler 1.01, heun 2.00, rk4 4.00.
 @pytest.mark.parametrize("method, order", [("euler", 1), ("heun", 2), ("rk4", 4)])
 def test_convergence_order_tau_on_grid(method, order):
     tau = 1.0  # a multiple of every dt in DTS
-    errs = errors(tau, 3 * tau, method)
+    errs = errors(tau, 5 * tau, method)
     assert np.all(np.diff(errs) < 0), errs
     p = slope(DTS, errs)
     assert abs(p - order) < 0.3, f"{method}: slope {p:.3f}, errors {errs}"
@@ -93,13 +109,3 @@ def test_convergence_order_tau_off_grid(method, lo, hi):
     assert lo < p < hi, f"{method}: slope {p:.3f}, errors {errs}"
     assert errs[-1] < errs[0] / 2 ** (len(DTS) - 1) * 1.5  # at least first order overall
 
-
-def test_print_slopes(capsys):
-    # not an assertion on its own beyond finiteness: records the measured slopes in -s output
-    out = {}
-    for tau, t_end in ((1.0, 3.0), (1.1, 3.5)):
-        for method in ("euler", "heun", "rk4"):
-            out[(tau, method)] = slope(DTS, errors(tau, t_end, method))
-    with capsys.disabled():
-        print("\nconvergence slopes:", {k: round(v, 3) for k, v in out.items()})
-    assert all(np.isfinite(v) and v > 0.8 for v in out.values())

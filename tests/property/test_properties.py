@@ -1,0 +1,102 @@
+"""Hypothesis properties of the SIDT law on random connected graphs (single integrator).
+
+For a symmetric graph the Laplacian terms and the (antisymmetric, equally weighted) switch
+terms cancel in the sum over nodes, so sum_i u_i = -k0 sum_i grad phi_i(y_i).
+"""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import sidt
+
+SETTINGS = settings(max_examples=50, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+finite = dict(allow_nan=False, allow_infinity=False)
+
+
+@st.composite
+def connected_graphs(draw, max_n=8):
+    """(n, edges with weights): random spanning tree plus extra random edges."""
+    n = draw(st.integers(2, max_n))
+    edges = {}
+    for v in range(1, n):
+        u = draw(st.integers(0, v - 1))
+        edges[(u, v)] = draw(st.floats(0.01, 10.0, **finite))
+    extra = draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=2 * n))
+    for i, j in extra:
+        if i != j:
+            edges[(min(i, j), max(i, j))] = draw(st.floats(0.01, 10.0, **finite))
+    return n, [(i, j, w) for (i, j), w in edges.items()]
+
+
+@st.composite
+def setups(draw):
+    n, edges = draw(connected_graphs())
+    m = draw(st.sampled_from([1, 2]))
+    a = np.array(draw(st.lists(st.floats(0.1, 5.0, **finite), min_size=n, max_size=n)))
+    b = np.array(draw(st.lists(st.floats(-5, 5, **finite), min_size=n * m, max_size=n * m))).reshape(n, m)
+    switch = draw(st.sampled_from(["sign", "sat"]))
+    ctrl = sidt.SIDT(theta=draw(st.floats(0.01, 5.0, **finite)), eps=draw(st.floats(0.0, 20.0, **finite)),
+                     k0=draw(st.floats(0.01, 2.0, **finite)), switch=switch,
+                     sigma=draw(st.floats(0.01, 2.0, **finite)))
+    y = np.array(draw(st.lists(st.floats(-10, 10, **finite), min_size=n * m, max_size=n * m))).reshape(n, m)
+    net = sidt.Network.from_edges(n, edges)
+    problem = sidt.Problem(net, sidt.plants.single_integrator(n),
+                           sidt.costs.quadratic_scalar(n, a=a, b=b, dim=m), controller=ctrl,
+                           history=y, t_end=1e-3, final_window=1e-3)
+    return problem, a, b, y
+
+
+def own_grads(a, b, y):
+    return 2.0 * a[:, None] * y + b
+
+
+def scale_of(problem, a, b, y):
+    """Magnitude of the largest term entering the sums (for a rounding tolerance)."""
+    c = problem.controller
+    g = np.abs(c.k0 * own_grads(a, b, y))
+    w = problem.network.weights.max()
+    deg = problem.network.degrees().max()
+    return 1.0 + deg * (c.theta * w * 2 * np.abs(y).max() + 2 * c.eps * np.linalg.norm(g, axis=1).max()) + g.max()
+
+
+@SETTINGS
+@given(setups())
+def test_sum_of_inputs_is_minus_k0_total_gradient(setup):
+    problem, a, b, y = setup
+    u = sidt.control_input(problem, y)
+    want = -problem.controller.k0 * own_grads(a, b, y).sum(axis=0)
+    tol = 1e-12 * problem.n * scale_of(problem, a, b, y)
+    np.testing.assert_allclose(u.sum(axis=0), want, rtol=0, atol=tol)
+
+
+@SETTINGS
+@given(setups(), st.lists(st.floats(-10, 10, **finite), min_size=2, max_size=2))
+def test_at_consensus_input_is_local_gradient_step(setup, z):
+    problem, a, b, _ = setup
+    n, m = problem.n, problem.dim
+    y = np.broadcast_to(np.array(z[:m]), (n, m)).copy()
+    u = sidt.control_input(problem, y)
+    k0 = problem.controller.k0
+    grads = own_grads(a, b, y)
+    # consensus and switch terms vanish exactly (all differences are 0, sign(0) = 0)
+    np.testing.assert_allclose(u, -k0 * grads, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(u.mean(axis=0), -(k0 / n) * grads.sum(axis=0), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(grads.sum(axis=0), problem.costs.total_gradient(y[0]), rtol=1e-12, atol=1e-12)
+
+
+@SETTINGS
+@given(setups(), st.sampled_from([1e-3, 1e-2]))
+def test_one_euler_step_moves_mean_by_gradient(setup, dt):
+    problem, a, b, x0 = setup
+    problem = problem.with_(t_end=dt, final_window=dt, dt=dt, method="euler")
+    res = sidt.simulate(problem, save_every=1)
+    assert res.status is sidt.Status.SUCCESS
+    assert res.times.tolist() == [0.0, dt]
+    np.testing.assert_array_equal(res.states[0], x0)
+    k0, n = problem.controller.k0, problem.n
+    want = -dt * (k0 / n) * own_grads(a, b, x0).sum(axis=0)
+    got = res.states[1].mean(axis=0) - res.states[0].mean(axis=0)
+    tol = 1e-12 * dt * scale_of(problem, a, b, x0) + 1e-13 * (1 + np.abs(x0).max())
+    np.testing.assert_allclose(got, want, rtol=0, atol=tol)
