@@ -10,13 +10,16 @@ Measured:
 
 * ``first call``: the first ``sidt.simulate`` in this process (numba loads the kernel from
   its on-disk cache, or compiles it when the cache is missing or stale);
-* ``cold compile`` (unless ``--no-cold``): the first call in a fresh subprocess whose numba
-  cache directory is empty, i.e. a true compilation;
+* ``cache load``: the first (10-step) call in a fresh subprocess using sidt's on-disk numba
+  cache; ``cold compile`` (unless ``--no-cold``): the same with an empty numba cache
+  directory, i.e. a true compilation;
 * ``sidt``: best of ``--repeats`` timed calls after the warm-up, with ``time.perf_counter``
   around ``simulate`` and the kernel-only ``Result.wall_time``;
+* ``sidt call overhead``: a 10-step call (everything in ``simulate`` outside the stepping);
 * ``numpy``: the same algorithm written as a numpy-per-step loop (vectorised over nodes,
-  ring buffer of past states), timed over ``--numpy-steps`` steps and extrapolated linearly
-  to the sidt step count;
+  ring buffer of past states, edge-list form), timed over ``--numpy-steps`` steps and
+  extrapolated linearly to the sidt step count; a dense-matrix variant (Laplacian product,
+  n x n sign matrix) is timed over a fifth of those steps for reference;
 * ``agreement``: both implementations run ``--check-steps`` steps from the same history and
   the final states are compared (must agree to 1e-9, so the comparison is of the same
   algorithm).
@@ -167,17 +170,20 @@ print(json.dumps({"import_s": t1 - t0, "first_call_s": t3 - t2, "wall_time_s": r
 """
 
 
-def cold_compile() -> dict:
-    """First call in a fresh interpreter with an empty numba cache (a real compilation)."""
+def first_call_subprocess(fresh_cache: bool) -> dict:
+    """First (10-step) call in a fresh interpreter: with an empty numba cache directory (a
+    real compilation) or with sidt's own on-disk cache (a cache load)."""
     with tempfile.TemporaryDirectory(prefix="sidt-bench-numba-") as cache:
-        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        env = dict(os.environ)
+        if fresh_cache:
+            env["NUMBA_CACHE_DIR"] = cache
         code = _COLD_CHILD % {"delay": DELAY, "dt": DT}
         t0 = time.perf_counter()
         out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
                              text=True, timeout=600)
         total = time.perf_counter() - t0
     if out.returncode != 0:
-        return {"error": out.stderr.strip().splitlines()[-1:] or ["failed"]}
+        return {"error": (out.stderr.strip().splitlines() or ["failed"])[-1]}
     res = json.loads(out.stdout.strip().splitlines()[-1])
     res["process_s"] = total
     return res
@@ -256,7 +262,8 @@ def main(argv: list[str] | None = None) -> dict:
     numpy_loop_dense(nd)
     dense_per_step = (time.perf_counter() - t0) / nd
 
-    cold = None if args.no_cold else cold_compile()
+    cached = first_call_subprocess(fresh_cache=False)
+    cold = None if args.no_cold else first_call_subprocess(fresh_cache=True)
 
     ns_step = best_total / nsteps * 1e9
     ns_step_kernel = best_wall / nsteps * 1e9
@@ -293,6 +300,7 @@ def main(argv: list[str] | None = None) -> dict:
             "short_call_10_steps_wall_time_s": short_wall,
             "final_state": r.last_state[:, 0].tolist(),
         },
+        "cache_load_subprocess": cached,
         "cold_compile": cold,
         "numpy": {
             "steps_timed": nn,
@@ -311,6 +319,22 @@ def main(argv: list[str] | None = None) -> dict:
             "sidt": x_sidt.tolist(), "numpy": x_np.tolist(), "numpy_dense": x_dense.tolist(),
         },
         "speedup_numpy_over_sidt": speedup,
+        # what benchmarks/run.py puts in its summary table: [label, value, unit]
+        "headline": [
+            ["sidt, 10^6 steps (best warm)", best_total, "s"],
+            ["sidt kernel wall_time (best)", best_wall, "s"],
+            ["sidt first call (10^6 steps)", first_total, "s"],
+            *([["first call, new process, cached kernel", cached["first_call_s"], "s"]]
+              if "error" not in cached else []),
+            *([["first call, new process, cold compile", cold["first_call_s"], "s"]]
+              if cold and "error" not in cold else []),
+            ["sidt per step", ns_step, "ns"],
+            ["sidt per node-step", ns_step / n, "ns"],
+            ["numpy, 10^6 steps" + (" (extrapolated)" if extrapolated else ""), numpy_extrap, "s"],
+            ["numpy per step", numpy_per_step * 1e9, "ns"],
+            ["speedup numpy / sidt", speedup, "x"],
+            ["agreement max |diff|", max(max_abs_diff, max_abs_diff_dense), ""],
+        ],
         "targets": [
             {"name": f"sidt 10^6 steps after compilation < {TARGET_SECONDS} s",
              "value": best_total, "threshold": TARGET_SECONDS, "pass": bool(best_total < TARGET_SECONDS)},
@@ -331,6 +355,11 @@ def main(argv: list[str] | None = None) -> dict:
                                         f"{'present' if cache_before else 'absent'} before; "
                                         f"load/compile cost ~ {fmt_s(max(first_overhead, 0.0))})"),
     ]
+    if "error" in cached:
+        rows.append(("cache load (new process)", f"failed: {cached['error']}"))
+    else:
+        rows.append(("cache load (new process)", f"{fmt_s(cached['first_call_s'])} first 10-step call "
+                                                 f"with the on-disk cache (+ {fmt_s(cached['import_s'])} import)"))
     if cold is not None:
         if "error" in cold:
             rows.append(("cold compile (fresh cache)", f"failed: {cold['error']}"))
