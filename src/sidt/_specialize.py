@@ -42,7 +42,9 @@ def specialize(functions: Sequence[Any], hooks: dict[str, Any], entry: str) -> A
         ns = dict(py.__globals__)
         namespaces.append(ns)
         fn = types.FunctionType(py.__code__, ns, py.__name__, py.__defaults__, py.__closure__)
-        copies[py.__name__] = nb.njit(fn)
+        opts = disp.targetoptions
+        copies[py.__name__] = nb.njit(fn, parallel=bool(opts.get("parallel", False)),
+                                      error_model=opts.get("error_model", "python"))
     for ns in namespaces:
         ns.update(hooks)
         ns.update(copies)

@@ -1,4 +1,4 @@
-"""Command line: ``sidt run | reproduce | list``.
+"""Command line: ``sidt run | reproduce | margin | bound | check | list``.
 
 Exit codes: 0 success, 1 the run diverged (results still written), 2 user error (one line on
 stderr, no traceback).
@@ -32,6 +32,40 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def _float_list(text: str) -> list[float]:
+    try:
+        vals = [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return vals
+
+
+def _add_tolerances(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--tol-consensus", type=float, default=0.5,
+                   help="practical convergence: max final-window consensus error (default 0.5)")
+    p.add_argument("--tol-optimality", type=float, default=0.05,
+                   help="practical convergence: max |final mean - x*| (default 0.05)")
+    p.add_argument("--tol-ultimate", type=float, default=1.0,
+                   help="practical convergence: max final-window ultimate bound (default 1.0)")
+
+
+def _add_solver(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--t-end", type=float, help="horizon (default: the scenario's)")
+    p.add_argument("--final-window", type=float, help="metrics window (default: the scenario's)")
+    p.add_argument("--dt", type=float, help="step size (default: the scenario's)")
+    p.add_argument("--method", choices=["euler", "heun", "rk4"], help="integrator")
+
+
+def _load_with_solver(args: argparse.Namespace):
+    from . import scenarios
+
+    over = {k: v for k, v in {"t_end": args.t_end, "final_window": args.final_window,
+                              "dt": args.dt, "method": args.method}.items() if v is not None}
+    return scenarios.load(args.scenario, **over)
+
+
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="sidt", description="Simulate the SIDT controller on networked nonlinear "
                 "systems with input delay.")
@@ -56,6 +90,36 @@ def _build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--dt", type=_positive_float, help="step size (default: the scenarios' 1e-3)")
     rp.add_argument("--no-dt-check", action="store_true", help="skip the dt/2 re-runs")
     rp.add_argument("--json", action="store_true", help="print the summary JSON")
+
+    mg = sub.add_parser("margin", help="empirical delay margins d_bar(r) over initial balls")
+    mg.add_argument("scenario")
+    mg.add_argument("--radii", type=_float_list, default=[0.5, 1, 2, 5, 10],
+                    help="comma-separated radii (default 0.5,1,2,5,10)")
+    mg.add_argument("--histories", type=int, default=16, help="random histories per radius (default 16; "
+                    "plus 4 extreme patterns)")
+    mg.add_argument("--seed", type=int, default=0, help="seed of the random histories")
+    mg.add_argument("--d-max", type=float, default=0.5, help="upper end of the delay scan (default 0.5)")
+    mg.add_argument("--grid", type=int, default=25, help="scan intervals on [0, d-max] (default 25)")
+    mg.add_argument("--refine", type=int, default=6, help="bisection steps in the bracket (default 6)")
+    _add_tolerances(mg)
+    _add_solver(mg)
+    mg.add_argument("--out", type=Path, default=Path("results"), help="folder for margin JSON + figure")
+    mg.add_argument("--json", action="store_true", help="print the JSON")
+
+    bd = sub.add_parser("bound", help="ultimate bound / spread against the delay (and sigma)")
+    bd.add_argument("scenario")
+    bd.add_argument("--delays", type=_float_list, required=True, help="comma-separated delays")
+    bd.add_argument("--sigmas", type=_float_list, help="comma-separated sigmas (sat variant)")
+    bd.add_argument("--switch", choices=["sign", "sat"], help="default: the scenario's")
+    _add_solver(bd)
+    bd.add_argument("--out", type=Path, default=Path("results"), help="folder for JSON + figure")
+    bd.add_argument("--json", action="store_true", help="print the JSON")
+
+    ck = sub.add_parser("check", help="check the theorems' conditions on a region")
+    ck.add_argument("scenario")
+    ck.add_argument("--radius", type=float, help="region radius around x* (default: the history's)")
+    ck.add_argument("--samples", type=int, default=512, help="sample points (default 512)")
+    ck.add_argument("--json", action="store_true", help="print the JSON")
 
     ls = sub.add_parser("list", help="list the built-in scenarios")
     ls.add_argument("--json", action="store_true", help="print as JSON")
@@ -105,6 +169,82 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0 if all(r["status"] == "success" for r in summary["runs"]) else 1
 
 
+def _cmd_margin(args: argparse.Namespace) -> int:
+    from .analysis import Tolerances, delay_margin
+    from .plots import plot_margins
+
+    problem = _load_with_solver(args)
+    tol = Tolerances(args.tol_consensus, args.tol_optimality, args.tol_ultimate)
+    rows = []
+    for r in args.radii:
+        res = delay_margin(problem, r, n_random=args.histories, seed=args.seed, d_max=args.d_max,
+                           n_grid=args.grid, refine=args.refine, tol=tol)
+        rows.append(res.to_dict())
+    out = {"scenario": problem.name, "tolerances": tol.to_dict(), "histories": args.histories,
+           "seed": args.seed, "d_max": args.d_max, "dt": problem.solver.dt,
+           "t_end": problem.t_end, "radii": rows}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"margin-{problem.name}.json").write_text(json.dumps(out, indent=2))
+    plot_margins({problem.name: rows}, args.out / f"margin-{problem.name}.png")
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{'r':>6s} {'margin':>8s} {'bracket':>18s} {'sims':>5s} {'time/s':>7s}  failing history: reason")
+        for row in rows:
+            lo, hi = row["bracket"]
+            br = f"[{lo if lo is not None else '-'}, {hi if hi is not None else '>d_max'}]"
+            mg = "none" if row["margin"] is None else f"{row['margin']:.4g}"
+            print(f"{row['radius']:6g} {mg:>8s} {br:>18s} {row['n_simulations']:5d} "
+                  f"{row['wall_time']:7.2f}  {row['failing_history'] or '-'}: {row['failing_reason'] or '-'}")
+        print(f"wrote {args.out / f'margin-{problem.name}.json'} and .png")
+    return 0
+
+
+def _cmd_bound(args: argparse.Namespace) -> int:
+    from .analysis import bound_scan
+    from .plots import plot_bounds
+
+    problem = _load_with_solver(args)
+    rows = bound_scan(problem, args.delays, sigmas=args.sigmas, switch=args.switch)
+    out = {"scenario": problem.name, "t_end": problem.t_end, "final_window": problem.final_window,
+           "dt": problem.solver.dt, "rows": rows}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"bound-{problem.name}.json").write_text(json.dumps(out, indent=2))
+    plot_bounds(rows, args.out / f"bound-{problem.name}.png", problem.name)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{'d':>7s} {'sigma':>6s} {'status':>9s} {'spread':>9s} {'consensus':>9s} {'gap':>9s} {'bound':>9s}")
+        f = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
+        for r in rows:
+            print(f"{r['delay']:7g} {r['sigma']:6g} {r['status']:>9s} {f(r['final_spread']):>9s} "
+                  f"{f(r['consensus_error']):>9s} {f(r['optimality_gap']):>9s} {f(r['ultimate_bound']):>9s}")
+    return 0
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from . import scenarios
+    from .analysis import check_conditions
+
+    problem = scenarios.load(args.scenario)
+    rep = check_conditions(problem, args.radius, n_samples=args.samples).to_dict()
+    if args.json:
+        print(json.dumps(rep))
+        return 0
+    yn = lambda b: "holds" if b else "FAILS"  # noqa: E731
+    print(f"region: x* +- {rep['radius']:.4g}  ({rep['n_samples']} samples)")
+    print(f"eps >= 2n:        {yn(rep['eps_ok'])} (eps = {rep['eps']:g}, 2n = {rep['eps_required']:g})")
+    print(f"Assumption 1 (g): {yn(rep['assumption1'])} (min |g| = {min(rep['g_min_abs']):.3g})")
+    print(f"Assumption 2 (L): {yn(rep['assumption2'])} (max L = {max(rep['lipschitz']):.4g})")
+    print(f"Assumption 3 (m): {yn(rep['assumption3'])} (min curvature = {min(rep['strong_convexity']):.4g})")
+    print(f"Assumption 4 (PL): {yn(rep['assumption4'])} (min mu = {min(rep['pl_constant']):.4g})")
+    print(f"Theorem 1 applies: {rep['theorem1_applies']}; Theorem 2 applies: {rep['theorem2_applies']}")
+    print(f"stationary points of Phi: {rep['stationary_points']} (all global: {rep['all_stationary_global']})")
+    for note in rep["notes"]:
+        print(f"note: {note}")
+    return 0
+
+
 def _cmd_list(args: argparse.Namespace) -> int:
     from . import scenarios
 
@@ -126,7 +266,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
     try:
-        return {"run": _cmd_run, "reproduce": _cmd_reproduce, "list": _cmd_list}[args.command](args)
+        return {"run": _cmd_run, "reproduce": _cmd_reproduce, "list": _cmd_list,
+                "margin": _cmd_margin, "bound": _cmd_bound, "check": _cmd_check}[args.command](args)
     except SidtError as exc:
         sys.stderr.write(f"sidt: error: {exc}\n")
         return 2

@@ -333,7 +333,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     stats[S_SAVED] = ptr
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", parallel=True)
 def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
               plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
               zero_hist, save_steps, win_start, blowup, xstar,
@@ -342,10 +342,12 @@ def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
 
     Arrays with a leading batch axis: ``x0, hist_x, hist_dx, dx_hist_end, cost_p, ctrl_p,
     K, frac, xstar, last_x, win_min, win_max, win_mean_sum, stats``; ``out_x`` is
-    (save, batch, node, dim).
+    (save, batch, node, dim).  Members run in parallel over the available cores (numba
+    ``prange``); each writes only its own slices, so the result does not depend on the
+    number of threads.
     """
     B = x0.shape[0]
-    for b in range(B):
+    for b in nb.prange(B):  # members are independent: parallel == serial, bit for bit
         _run_member(x0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
                     indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs,
                     hermite, h, nsteps, K[b], frac[b], zero_hist, save_steps, win_start,

@@ -76,3 +76,55 @@ def plot_costs(results: Sequence[Result], path: str | Path, title: str = "") -> 
 def plot_result(result: Result, path: str | Path) -> Path:
     """States and consensus errors of one run."""
     return plot_states([result], path, title=result.config["name"])
+
+
+def plot_margins(rows_by_scenario: dict, path: str | Path) -> Path:
+    """Empirical delay margin d_bar(r) against r (log-log), one line per scenario; the
+    bracket (margin, first failure) is drawn as an error bar."""
+    fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    for name, rows in rows_by_scenario.items():
+        r = np.array([row["radius"] for row in rows if row["margin"]])
+        d = np.array([row["margin"] for row in rows if row["margin"]])
+        hi = np.array([row["bracket"][1] if row["bracket"][1] is not None else row["margin"]
+                       for row in rows if row["margin"]])
+        if r.size:
+            ax.errorbar(r, d, yerr=[np.zeros_like(d), hi - d], marker="o", capsize=3, label=name)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("initial radius r")
+    ax.set_ylabel(r"empirical delay margin $\bar d(r)$")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_bounds(rows: list, path: str | Path, title: str = "") -> Path:
+    """Final-window residuals (spread, consensus error, optimality gap, ultimate bound)
+    against the delay, one line style per sigma."""
+    fig, axes = plt.subplots(1, 4, figsize=(14, 3.4))
+    keys = ("final_spread", "consensus_error", "optimality_gap", "ultimate_bound")
+    sigmas = sorted({r["sigma"] for r in rows})
+    for ax, key in zip(axes, keys):
+        for s in sigmas:
+            sel = [r for r in rows if r["sigma"] == s and r[key] is not None]
+            label = f"{sel[0]['switch']}" + (f", sigma={s:g}" if sel and sel[0]["switch"] == "sat" else "") \
+                if sel else f"sigma={s:g}"
+            ax.plot([r["delay"] for r in sel], [r[key] for r in sel], marker="o", ms=3, label=label)
+        bad = [r["delay"] for r in rows if r["status"] != "success"]
+        for d in bad:
+            ax.axvline(d, color="r", lw=0.6, alpha=0.5)
+        ax.set_xlabel("delay d")
+        ax.set_title(key.replace("_", " "))
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=7)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -1,5 +1,14 @@
-"""Analysis of problems and results: the reference optimum and final-window metrics."""
+"""Analysis of problems and results: the reference optimum, practical-convergence verdicts,
+ensembles of initial histories, empirical delay margins, ultimate bounds and the theorems'
+conditions."""
 
+from .bound import bound_scan
+from .conditions import ConditionReport, check_conditions
+from .ensembles import LabelledHistory, ball_histories
+from .margin import MarginResult, delay_margin, margin_table
 from .optimum import Optimum, find_optimum
+from .verdict import Tolerances, Verdict, verdict
 
-__all__ = ["Optimum", "find_optimum"]
+__all__ = ["ConditionReport", "LabelledHistory", "MarginResult", "Optimum", "Tolerances", "Verdict",
+           "ball_histories", "bound_scan", "check_conditions", "delay_margin", "find_optimum",
+           "margin_table", "verdict"]

@@ -1,0 +1,38 @@
+"""The ultimate bound against delay (and boundary-layer width).
+
+For each delay (and each sigma, for the sat variant) one run from the scenario's own initial
+history; the final-window metrics are the measured residual: spread (chattering size),
+consensus error, optimality gap and ultimate bound ``max_i ||x_i - x*||``.  The paper
+predicts a residual that grows with d (and is O(sigma) for sat); this measures it.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+from ..problem import Problem
+from ..simulate import simulate_batch
+
+__all__ = ["bound_scan"]
+
+_KEYS = ("final_spread", "consensus_error", "optimality_gap", "ultimate_bound", "cost_gap")
+
+
+def bound_scan(problem: Problem, delays: Sequence[float], *, sigmas: Sequence[float] | None = None,
+               switch: str | None = None, dt: float | None = None,
+               method: str | None = None) -> list[dict[str, Any]]:
+    """Final-window metrics for every delay (x every sigma); one batched call per sigma.
+
+    Returns one row per run: ``delay, sigma, switch, status, final_spread, consensus_error,
+    optimality_gap, ultimate_bound, cost_gap, t_fail``.
+    """
+    rows = []
+    solver = {k: v for k, v in {"dt": dt, "method": method}.items() if v is not None}
+    sw = switch or problem.controller.switch
+    for sigma in (sigmas if sigmas else [problem.controller.sigma]):
+        probs = [problem.with_(delay=float(d), switch=sw, sigma=float(sigma)) for d in delays]
+        for d, r in zip(delays, simulate_batch(probs, **solver, throw=False)):
+            s = r.summary()
+            rows.append({"delay": float(d), "sigma": float(sigma), "switch": sw,
+                         "status": s["status"], **{k: s[k] for k in _KEYS}, "t_fail": s["t_fail"]})
+    return rows
