@@ -124,7 +124,8 @@ def delay_margin(problem: Problem, radius: float, *, histories: Sequence[Labelle
     if not histories:
         raise ConfigError("the history ensemble is empty")
     solver = {k: v for k, v in {"dt": dt, "method": method}.items() if v is not None}
-    grid = np.unique(np.round(np.linspace(0.0, d_max, n_grid + 1) / h) * h)
+    grid = np.unique([float(f"{v:.12g}") for v in
+                      np.round(np.linspace(0.0, d_max, n_grid + 1) / h) * h])
     grid = grid[(grid == 0) | (grid >= h)]
     scanned: list[dict[str, Any]] = []
     nsim = 0
@@ -144,7 +145,7 @@ def delay_margin(problem: Problem, radius: float, *, histories: Sequence[Labelle
     if fail_d is not None and last_ok is not None:
         lo, hi = last_ok, fail_d
         for _ in range(refine):
-            mid = round((lo + hi) / 2 / h) * h
+            mid = float(f"{round((lo + hi) / 2 / h) * h:.12g}")
             if mid <= lo + 1e-12 or mid >= hi - 1e-12:
                 break
             ok, nfail, label, reason, steps = _evaluate(problem, histories, mid, tol, solver)
