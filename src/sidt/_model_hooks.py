@@ -11,7 +11,8 @@ for the state array ``x`` (n, m) and parameter matrix ``p`` (n, P).  For built-i
 ``p[0, 0]`` is the family code (one family per problem) and the hooks dispatch on it once
 per call, then run a tight loop over the nodes: dispatching per node cost ~10 ns per
 node-step, more than the arithmetic.  Every built-in problem runs one cached compiled
-kernel.  Problems with user callables get a kernel copy whose hooks are the user's
+kernel.  The hooks are inlined into the kernels and their node loops are ``prange``: they
+run in parallel in the node-parallel kernel and serially elsewhere.  Problems with user callables get a kernel copy whose hooks are the user's
 functions (see :mod:`sidt._specialize`).
 
 Adding a built-in family: give it the next code, add a branch to the hooks here, and a
@@ -30,7 +31,7 @@ COST_CODES = {"quadratic-scalar": 0.0, "table2": 1.0, "quadratic": 2.0}
 
 
 # ---------------------------------------------------------------- plants
-_J = dict(cache=True, error_model="numpy")
+_J = dict(cache=True, error_model="numpy", inline="always")
 
 
 @nb.njit(**_J)
@@ -39,16 +40,16 @@ def plant_f(x, p, out):  # pragma: no cover - compiled
     n, m = x.shape
     code = p[0, 0]
     if code == 0.0:  # paper: c x^2
-        for i in range(n):
+        for i in nb.prange(n):
             c = p[i, 1]
             for k in range(m):
                 out[i, k] = c * x[i, k] * x[i, k]
     elif code == 1.0:  # single integrator
-        for i in range(n):
+        for i in nb.prange(n):
             for k in range(m):
                 out[i, k] = 0.0
     else:  # linear: a x
-        for i in range(n):
+        for i in nb.prange(n):
             c = p[i, 1]
             for k in range(m):
                 out[i, k] = c * x[i, k]
@@ -59,10 +60,10 @@ def plant_g(x, p, out):  # pragma: no cover - compiled
     """Input gains of a built-in plant: 1, or ``p[i, 2]`` for ``linear``."""
     n = x.shape[0]
     if p[0, 0] == 2.0:
-        for i in range(n):
+        for i in nb.prange(n):
             out[i] = p[i, 2]
     else:
-        for i in range(n):
+        for i in nb.prange(n):
             out[i] = 1.0
 
 
@@ -73,14 +74,14 @@ def cost_values(x, p, out):  # pragma: no cover - compiled
     n, m = x.shape
     code = p[0, 0]
     if code == 0.0:  # a ||x||^2 + b.x + c
-        for i in range(n):
+        for i in nb.prange(n):
             a = p[i, 1]
             s = p[i, 2]
             for k in range(m):
                 s += a * x[i, k] * x[i, k] + p[i, 3 + k] * x[i, k]
             out[i] = s
     elif code == 1.0:  # ||x - c||^2 + a sum sin^2(x - c)
-        for i in range(n):
+        for i in nb.prange(n):
             a = p[i, 1]
             s = 0.0
             for k in range(m):
@@ -89,7 +90,7 @@ def cost_values(x, p, out):  # pragma: no cover - compiled
                 s += e * e + a * sn * sn
             out[i] = s
     else:  # 1/2 x^T Q x + b.x + c
-        for i in range(n):
+        for i in nb.prange(n):
             s = p[i, 1]
             for k in range(m):
                 s += p[i, 2 + k] * x[i, k]
@@ -106,18 +107,18 @@ def cost_grad(x, p, out):  # pragma: no cover - compiled
     n, m = x.shape
     code = p[0, 0]
     if code == 0.0:
-        for i in range(n):
+        for i in nb.prange(n):
             a2 = 2.0 * p[i, 1]
             for k in range(m):
                 out[i, k] = a2 * x[i, k] + p[i, 3 + k]
     elif code == 1.0:
-        for i in range(n):
+        for i in nb.prange(n):
             a = p[i, 1]
             for k in range(m):
                 e = x[i, k] - p[i, 2 + k]
                 out[i, k] = 2.0 * e + a * np.sin(2.0 * e)
     else:
-        for i in range(n):
+        for i in nb.prange(n):
             for k in range(m):
                 acc = p[i, 2 + k]
                 for l in range(m):

@@ -22,6 +22,7 @@ kernel is cached on disk); :func:`kernel_for` returns a copy bound to user calla
 
 from __future__ import annotations
 
+import types
 import warnings
 
 import numba as nb
@@ -30,7 +31,7 @@ import numpy as np
 from ._model_hooks import cost_values, plant_f, plant_g
 from .controllers._dispatch import feedback
 
-__all__ = ["run_batch", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
+__all__ = ["run_batch", "run_batch_nodes", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
 
 STATUS_OK = 0
 STATUS_DIVERGED = 1
@@ -59,7 +60,7 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec, dx_spec, h
     n, m = out.shape
     sa = _slot(ka, R)
     if tau == 0.0:
-        for i in range(n):
+        for i in nb.prange(n):
             for k in range(m):
                 out[i, k] = ring_x[sa, i, k]
         return
@@ -73,7 +74,7 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec, dx_spec, h
         h11 = (t3 - t2) * h
         hist_end = ka + 1 == 0  # interval [-1, 0]: use the history's derivative at 0
         spec = ka + 1 == kspec
-        for i in range(n):
+        for i in nb.prange(n):
             for k in range(m):
                 if hist_end:
                     dxb = dx_hist_end[i, k]
@@ -84,7 +85,7 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec, dx_spec, h
                 out[i, k] = (h00 * ring_x[sa, i, k] + h10 * ring_dx[sa, i, k]
                              + h01 * ring_x[sb, i, k] + h11 * dxb)
     else:
-        for i in range(n):
+        for i in nb.prange(n):
             for k in range(m):
                 out[i, k] = (1.0 - tau) * ring_x[sa, i, k] + tau * ring_x[sb, i, k]
 
@@ -201,7 +202,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     for step in range(nsteps):
         for j in range(ns):
             # stage state
-            for i in range(n):
+            for i in nb.prange(n):
                 for k in range(m):
                     acc = x[i, k]
                     for l in range(j):
@@ -276,26 +277,26 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
             kj = ks[j]
             plant_f(ys, plant_p, kj)
             plant_g(ys, plant_p, work_n2)
-            for i in range(n):
+            for i in nb.prange(n):
                 gi = work_n2[i]
                 for k in range(m):
                     kj[i, k] += gi * xi[i, k]
             if j == 0 and hermite:
                 s0 = _slot(step, R)
-                for i in range(n):
+                for i in nb.prange(n):
                     for k in range(m):
                         ring_dx[s0, i, k] = ks[0, i, k]
         # combine
-        ok = True
-        for i in range(n):
+        nbad = 0
+        for i in nb.prange(n):
             for k in range(m):
                 acc = x[i, k]
                 for j in range(ns):
                     acc += h * bw[j] * ks[j, i, k]
                 xnew[i, k] = acc
                 if not (abs(acc) <= blowup):
-                    ok = False
-        if not ok:
+                    nbad += 1
+        if nbad > 0:
             stats[S_STATUS] = STATUS_DIVERGED
             stats[S_FAIL_STEP] = step + 1
             for i in range(n):
@@ -313,7 +314,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
             have_carry = not carry_invalid
             carry_invalid = False
         s1 = _slot(step + 1, R)
-        for i in range(n):
+        for i in nb.prange(n):
             for k in range(m):
                 x[i, k] = xnew[i, k]
                 ring_x[s1, i, k] = x[i, k]
@@ -364,6 +365,36 @@ def eval_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min, o
                     np.empty((n, m)), np.empty((n, m)), np.empty(n), np.empty(n), out)
 
 
+def _renamed(dispatcher, name):
+    """The Python function behind ``dispatcher`` under another name (own cache entry)."""
+    py = dispatcher.py_func
+    fn = types.FunctionType(py.__code__.replace(co_name=name), py.__globals__, name,
+                            py.__defaults__, py.__closure__)
+    fn.__qualname__ = name
+    return fn
+
+
+# The same member loop compiled with parallel=True: the node loops (prange) of the stages,
+# the feedback and the hooks run on all cores.  Used for one large network (B = 1); batches
+# are parallel over members instead (numba does not nest parallel regions).
+_run_member_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
+    _renamed(_run_member, "_run_member_nodes"))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def run_batch_nodes(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
+                    plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
+                    zero_hist, save_steps, win_start, blowup, xstar,
+                    out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
+    """Like :func:`run_batch`, members one after the other, nodes in parallel."""
+    for b in range(x0.shape[0]):
+        _run_member_nodes(x0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
+                          indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw,
+                          cs, hermite, h, nsteps, K[b], frac[b], zero_hist, save_steps,
+                          win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
+                          win_max[b], win_mean_sum[b], stats[b])
+
+
 _KERNEL_FUNCTIONS = ("_accumulate", "_run_member", "run_batch", "eval_feedback")
 
 
@@ -372,6 +403,8 @@ def kernel_for(plant, costs, entry="run_batch"):
     whose hooks are the user's compiled callables (compiled once per process)."""
     if plant.builtin and costs.builtin:
         return globals()[entry]
+    if entry == "run_batch_nodes":
+        entry = "run_batch"  # user callables: the member-parallel kernel only
     from ._specialize import specialize
     from .controllers import _dispatch, sidt as sidt_mod
 

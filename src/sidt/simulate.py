@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
@@ -18,6 +19,9 @@ from .results import Result, Status
 __all__ = ["simulate", "simulate_batch", "delay_steps", "control_input"]
 
 _TOL = 1e-9
+
+#: networks at least this large run with node-parallel loops by default (single problem)
+NODE_PARALLEL_MIN = 20_000
 
 
 def delay_steps(delay: float, dt: float) -> tuple[int, float]:
@@ -84,6 +88,7 @@ def simulate(
     save_times: Sequence[float] | None = None,
     blowup: float | None = None,
     throw: bool = True,
+    parallel: str = "auto",
 ) -> Result:
     """Integrate ``problem`` with a fixed-step explicit method and the delay ring buffer.
 
@@ -107,6 +112,8 @@ def simulate(
         If True (default), a singular input gain raises :class:`sidt.SimulationError`; if
         False it is returned as status ``singular_gain``.  Divergence never raises: it is a
         result (status ``diverged``, the trajectory kept up to the last finite state).
+    parallel : {"auto", "nodes", "members", "serial"}
+        Use of the cores (see :func:`simulate_batch`); results do not depend on it.
 
     Returns
     -------
@@ -115,7 +122,7 @@ def simulate(
     if not isinstance(problem, Problem):
         raise ConfigError(f"simulate expects a sidt.Problem, got {type(problem).__name__}")
     return simulate_batch([problem], method=method, dt=dt, save_every=save_every,
-                          save_times=save_times, blowup=blowup, throw=throw)[0]
+                          save_times=save_times, blowup=blowup, throw=throw, parallel=parallel)[0]
 
 
 def _check_batch(problems: Sequence[Problem]) -> None:
@@ -154,6 +161,7 @@ def simulate_batch(
     save_times: Sequence[float] | None = None,
     blowup: float | None = None,
     throw: bool = True,
+    parallel: str = "auto",
 ) -> list[Result]:
     """Simulate B problems in one compiled call; returns one Result per problem.
 
@@ -163,6 +171,12 @@ def simulate_batch(
     parameters.  Solver options come from ``problems[0].solver`` unless given here.  Each
     member has its own status: one diverging member does not stop the others.  Results are
     identical to calling :func:`simulate` on each problem.
+
+    ``parallel`` picks how the cores are used: ``members`` (batch members in parallel),
+    ``nodes`` (one member at a time, node loops in parallel: for large networks),
+    ``serial`` (one thread), or ``auto`` (default: ``nodes`` for a single problem with at
+    least :data:`NODE_PARALLEL_MIN` nodes, else ``members``).  The threads are numba's
+    (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``).  All modes give identical results.
     """
     problems = list(problems)
     if not problems:
@@ -201,25 +215,47 @@ def simulate_batch(
     cost_p = np.ascontiguousarray(np.stack([p.costs.params for p in problems]))
     ctrl_p = np.ascontiguousarray(np.stack([p.controller.params() for p in problems]))
     xstar = np.ascontiguousarray(np.stack([o.x_star for o in optima]).astype(float))
-    t0 = time.perf_counter()
-    run = K.kernel_for(first.plant, first.costs)
-    run(
+    if parallel not in ("auto", "members", "nodes", "serial"):
+        raise ConfigError(f"parallel must be auto, members, nodes or serial; got {parallel!r}")
+    mode = parallel
+    if mode == "auto":
+        mode = "nodes" if (B == 1 and n >= NODE_PARALLEL_MIN) else "members"
+    args = (
         x0, hist_x, hist_dx, dx_end,
         first.network.indptr, first.network.indices, first.network.weights,
         first.plant.params, cost_p, ctrl_p,
         float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
         np.asarray(rk.c, float), rk.hermite(), h, nsteps,
         np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
-        first.history_input == "zero",
-        save, nsteps - nwin, float(opts.blowup), xstar,
+        first.history_input == "zero", save, nsteps - nwin, float(opts.blowup), xstar,
         out_x, last_x, win_min, win_max, win_mean, stats,
     )
+    run = K.kernel_for(first.plant, first.costs, "run_batch_nodes" if mode == "nodes" else "run_batch")
+    t0 = time.perf_counter()
+    with _threads(1 if mode == "serial" else None):
+        run(*args)
     wall = time.perf_counter() - t0
     results = []
     for b, problem in enumerate(problems):
         results.append(_finish(problem, opts, optima[b], stats[b], save, out_x[:, b], last_x[b],
                                win_min[b], win_max[b], win_mean[b], nwin, h, wall / B, throw))
     return results
+
+
+@contextlib.contextmanager
+def _threads(count: int | None):
+    """Run with ``count`` numba threads (None: leave the setting alone)."""
+    import numba
+
+    if count is None:
+        yield
+        return
+    old = numba.get_num_threads()
+    numba.set_num_threads(count)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(old)
 
 
 def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, save: np.ndarray,

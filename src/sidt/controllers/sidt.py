@@ -98,17 +98,18 @@ def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
     cost_grad(y, cost_p, work_nm)
     plant_f(y, plant_p, work_nm2)
     plant_g(y, plant_p, work_n2)
-    for i in range(n):
+    for i in range(n):  # Assumption 1 at the delayed state (before any division)
+        if not (abs(work_n2[i]) > g_min):
+            return i
+    for i in nb.prange(n):
         s = 0.0
         for k in range(m):
             v = -k0 * work_nm[i, k]
             work_nm[i, k] = v
             s += v * v
         work_n[i] = np.sqrt(s)
-    for i in range(n):
+    for i in nb.prange(n):
         gi = work_n2[i]
-        if not (abs(gi) > g_min):
-            return i
         for k in range(m):
             out[i, k] = work_nm[i, k]
         for e in range(indptr[i], indptr[i + 1]):

@@ -1,0 +1,66 @@
+"""Parallel equals serial: member-parallel batches, node-parallel loops, one thread."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import sidt
+
+
+def ring_problem(n: int, delay: float = 0.02, switch: str = "sign") -> sidt.Problem:
+    i = np.arange(n)
+    adj = sp.csr_matrix((np.ones(2 * n), (np.r_[i, (i + 1) % n], np.r_[(i + 1) % n, i])), shape=(n, n))
+    c = np.random.default_rng(0).uniform(1, 5, n)
+    x0 = np.tile([-1.0, -0.5, 0.0, 0.5, 1.0], n // 5 + 1)[:n]
+    return sidt.Problem(sidt.Network.from_adjacency(adj), sidt.plants.paper(n),
+                        sidt.costs.quadratic_scalar(n, 1.0, c), sidt.SIDT(eps=4.0, switch=switch),
+                        delay=delay, history=x0, t_end=0.5, final_window=0.1)
+
+
+@pytest.mark.parametrize("method", ["euler", "rk4"])
+def test_node_parallel_equals_serial_bitwise(method):
+    p = ring_problem(300)
+    ref = sidt.simulate(p, method=method, parallel="serial")
+    for mode in ("nodes", "members", "auto"):
+        r = sidt.simulate(p, method=method, parallel=mode)
+        np.testing.assert_array_equal(r.states, ref.states)
+        assert r.summary()["consensus_error"] == ref.summary()["consensus_error"]
+
+
+def test_batch_members_equal_single_runs_bitwise():
+    base = sidt.scenarios.load("paper-convex", t_end=5.0, final_window=1.0)
+    probs = [base.with_(delay=d, history=h, switch=s, sigma=sg)
+             for d, h, s, sg in [(0.01, [-5, -2.5, 0, 2.5, 5], "sign", 0.05),
+                                 (0.05, [1, 1, 1, 1, 1.0], "sat", 0.1),
+                                 (0.6, [-5, -2.5, 0, 2.5, 5], "sign", 0.05),   # diverges
+                                 (0.0, [2, 2, -2, -2, 0], "sat", 0.01)]]
+    batch = sidt.simulate_batch(probs)
+    serial = sidt.simulate_batch(probs, parallel="serial")
+    for p, rb, rs in zip(probs, batch, serial):
+        r1 = sidt.simulate(p)
+        assert rb.status == r1.status == rs.status
+        np.testing.assert_array_equal(rb.states, r1.states)
+        np.testing.assert_array_equal(rs.states, r1.states)
+        assert rb.summary()["final_spread"] == r1.summary()["final_spread"]
+    assert [r.status.value for r in batch] == ["success", "success", "diverged", "success"]
+
+
+def test_batch_validation():
+    a = sidt.scenarios.load("paper-convex")
+    b = sidt.scenarios.load("paper-nonconvex")
+    with pytest.raises(sidt.ConfigError, match="differs from problems\\[0\\].t_end"):
+        sidt.simulate_batch([a, a.with_(t_end=30.0)])
+    with pytest.raises(sidt.ConfigError, match="another network"):
+        sidt.simulate_batch([a, ring_problem(5)])
+    with pytest.raises(sidt.ConfigError, match="parallel must be"):
+        sidt.simulate(a, parallel="gpu")
+    with pytest.raises(sidt.ConfigError, match="costs of another family or shape"):
+        sidt.simulate_batch([a, b])
+    # same family, other parameters: allowed, each member against its own optimum
+    short = a.with_(t_end=20.0, final_window=1.0)
+    other = short.with_(costs=sidt.costs.quadratic_scalar(5, 2.0, [1, 2, 3, 4, 5]))
+    r1, r2 = sidt.simulate_batch([short, other])
+    assert r1.summary()["x_star"] == pytest.approx([-1.5])
+    assert r2.summary()["x_star"] == pytest.approx([-0.75])
