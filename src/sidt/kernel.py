@@ -153,11 +153,12 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     ring_dx = np.empty((R if hermite else 1, n, m))
     for idx in range(-(K + 1), 1):
         s = _slot(idx, R)
+        hi = H - 1 + idx if H > 1 else 0  # H == 1: a constant history, one sample
         for i in range(n):
             for k in range(m):
-                ring_x[s, i, k] = hist_x[H - 1 + idx, i, k]
+                ring_x[s, i, k] = hist_x[hi, i, k]
                 if hermite:
-                    ring_dx[s, i, k] = hist_dx[H - 1 + idx, i, k]
+                    ring_dx[s, i, k] = hist_dx[hi, i, k]
     x = np.empty((n, m))
     for i in range(n):
         for k in range(m):

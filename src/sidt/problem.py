@@ -174,9 +174,14 @@ class Problem:
         else:
             hist = {"kind": "function", "repr": repr(h.fn)}
         hist["input"] = self.history_input
-        return {
+        if self.network.n_edges > _MAX_LISTED:
+            net = {"n": self.network.n, "n_edges": self.network.n_edges,
+                   "sha256": _digest(self.network.indptr, self.network.indices, self.network.weights)}
+        else:
+            net = self.network.to_dict()
+        return _compact({
             "name": self.name,
-            "network": self.network.to_dict(),
+            "network": net,
             "plant": self.plant.spec,
             "costs": self.costs.spec,
             "controller": self.controller.to_dict(),
@@ -185,4 +190,29 @@ class Problem:
             "t_end": self.t_end,
             "final_window": self.final_window,
             "solver": dataclasses.asdict(self.solver),
-        }
+        })
+
+
+#: lists longer than this are replaced by their length and digest in ``Problem.to_dict``
+_MAX_LISTED = 10_000
+
+
+def _digest(*arrays: np.ndarray) -> str:
+    import hashlib
+
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def _compact(obj: Any) -> Any:
+    """Replace very long (per-node) lists by ``{"length", "sha256"}`` so configs of
+    million-node problems stay small; shorter ones are kept verbatim."""
+    if isinstance(obj, dict):
+        return {k: _compact(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        if len(obj) > _MAX_LISTED:
+            return {"length": len(obj), "sha256": _digest(np.asarray(obj, dtype=float))}
+        return obj
+    return obj

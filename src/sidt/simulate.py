@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
+import os
 import time
 from typing import Any, Sequence
 
@@ -16,7 +17,7 @@ from .integrators import get_method
 from .problem import Problem, SolverOptions
 from .results import Result, Status
 
-__all__ = ["simulate", "simulate_batch", "delay_steps", "control_input"]
+__all__ = ["simulate", "simulate_batch", "delay_steps", "control_input", "memory_estimate"]
 
 _TOL = 1e-9
 
@@ -197,14 +198,17 @@ def simulate_batch(
     B = len(problems)
     splits = [delay_steps(p.delay, h) for p in problems]
     kmax = max(k for k, _ in splits)
-    hist_x = np.empty((B, kmax + 2, n, m))
-    hist_dx = np.empty((B, kmax + 2, n, m))
+    # constant histories need one sample each (the kernel broadcasts it over the past)
+    H = 1 if all(p.history.kind == "constant" for p in problems) else kmax + 2
+    save = _save_steps(nsteps, h, save_every, save_times, opts.save_dt)
+    _check_memory(B, n, m, kmax, rk.hermite(), H, save.size)
+    hist_x = np.empty((B, H, n, m))
+    hist_dx = np.empty((B, H, n, m))
     dx_end = np.empty((B, n, m))
     for b, p in enumerate(problems):
-        hist_x[b], hist_dx[b], dx_end[b] = p.history.on_grid(n, m, h, kmax + 2)
+        hist_x[b], hist_dx[b], dx_end[b] = p.history.on_grid(n, m, h, H)
     x0 = np.ascontiguousarray(hist_x[:, -1])
     optima = [p.optimum for p in problems]
-    save = _save_steps(nsteps, h, save_every, save_times, opts.save_dt)
 
     out_x = np.full((save.size, B, n, m), np.nan)
     last_x = np.empty((B, n, m))
@@ -240,6 +244,53 @@ def simulate_batch(
         results.append(_finish(problem, opts, optima[b], stats[b], save, out_x[:, b], last_x[b],
                                win_min[b], win_max[b], win_mean[b], nwin, h, wall / B, throw))
     return results
+
+
+def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
+                    n_saved: int) -> dict[str, int]:
+    """Bytes a batched run allocates, by part.
+
+    ``delay_buffer``: the ring of past states, (K + 3) x B x n x m floats, doubled for
+    Hermite interpolation (RK4 stores derivatives too), with ``K = d / dt``;
+    ``history``: the initial history on the grid (one sample when constant);
+    ``saved``: the decimated trajectory; ``work``: stage and scratch arrays.
+    """
+    f = 8
+    ring = (k_delay + 3) * B * n * m * f * (2 if hermite else 1)
+    hist = 2 * n_hist * B * n * m * f
+    saved = n_saved * B * n * m * f
+    work = B * n * m * f * 16
+    return {"delay_buffer": ring, "history": hist, "saved": saved, "work": work,
+            "total": ring + hist + saved + work}
+
+
+def _available_memory() -> int | None:
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
+                  n_saved: int) -> None:
+    est = memory_estimate(B, n, m, k_delay, hermite, n_hist, n_saved)
+    avail = _available_memory()
+    if avail is not None and est["total"] > 0.9 * avail:
+        gib = 2.0 ** 30
+        raise ConfigError(
+            f"this run needs about {est['total'] / gib:.2f} GiB (delay buffer "
+            f"{est['delay_buffer'] / gib:.2f} GiB = (d/dt + 3) x {B} x {n} x {m} x 8 B"
+            f"{' x 2 for rk4' if hermite else ''}; saved trajectory {est['saved'] / gib:.2f} GiB) but "
+            f"only {avail / gib:.2f} GiB are available; use a larger dt, fewer batch members, "
+            "euler/heun (no stored derivatives), or save less (save_every)"
+        )
 
 
 @contextlib.contextmanager

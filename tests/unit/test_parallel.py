@@ -64,3 +64,26 @@ def test_batch_validation():
     r1, r2 = sidt.simulate_batch([short, other])
     assert r1.summary()["x_star"] == pytest.approx([-1.5])
     assert r2.summary()["x_star"] == pytest.approx([-0.75])
+
+
+def test_memory_estimate_and_early_failure(monkeypatch):
+    import importlib
+
+    sim_mod = importlib.import_module("sidt.simulate")
+
+    est = sim_mod.memory_estimate(B=2, n=1000, m=1, k_delay=50, hermite=True, n_hist=1, n_saved=11)
+    assert est["delay_buffer"] == (50 + 3) * 2 * 1000 * 8 * 2
+    assert est["total"] == sum(v for k, v in est.items() if k != "total")
+    monkeypatch.setattr(sim_mod, "_available_memory", lambda: 10_000)
+    p = sidt.scenarios.load("paper-convex", delay=0.05)
+    with pytest.raises(sidt.ConfigError, match=r"needs about .* GiB .* delay buffer .* available"):
+        sidt.simulate(p)
+
+
+def test_large_configs_are_digested():
+    p = ring_problem(20_005)
+    cfg = p.to_dict()
+    assert cfg["network"]["n_edges"] == 20_005 and len(cfg["network"]["sha256"]) == 64
+    assert cfg["history"]["value"]["length"] == 20_005
+    small = sidt.scenarios.load("paper-convex").to_dict()
+    assert small["network"]["edges"][0] == [0, 1, 1.0]
