@@ -283,14 +283,20 @@ def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: i
     est = memory_estimate(B, n, m, k_delay, hermite, n_hist, n_saved)
     avail = _available_memory()
     if avail is not None and est["total"] > 0.9 * avail:
-        gib = 2.0 ** 30
         raise ConfigError(
-            f"this run needs about {est['total'] / gib:.2f} GiB (delay buffer "
-            f"{est['delay_buffer'] / gib:.2f} GiB = (d/dt + 3) x {B} x {n} x {m} x 8 B"
-            f"{' x 2 for rk4' if hermite else ''}; saved trajectory {est['saved'] / gib:.2f} GiB) but "
-            f"only {avail / gib:.2f} GiB are available; use a larger dt, fewer batch members, "
+            f"this run needs about {_fmt_bytes(est['total'])} (delay buffer "
+            f"{_fmt_bytes(est['delay_buffer'])} = (d/dt + 3) x {B} x {n} x {m} x 8 B"
+            f"{' x 2 for rk4' if hermite else ''}; saved trajectory {_fmt_bytes(est['saved'])}) but "
+            f"only {_fmt_bytes(avail)} are available; use a larger dt, fewer batch members, "
             "euler/heun (no stored derivatives), or save less (save_every)"
         )
+
+
+def _fmt_bytes(b: float) -> str:
+    for unit, size in (("GiB", 2.0 ** 30), ("MiB", 2.0 ** 20), ("KiB", 2.0 ** 10)):
+        if b >= size:
+            return f"{b / size:.2f} {unit}"
+    return f"{b:.0f} B"
 
 
 @contextlib.contextmanager

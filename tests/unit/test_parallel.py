@@ -76,7 +76,7 @@ def test_memory_estimate_and_early_failure(monkeypatch):
     assert est["total"] == sum(v for k, v in est.items() if k != "total")
     monkeypatch.setattr(sim_mod, "_available_memory", lambda: 10_000)
     p = sidt.scenarios.load("paper-convex", delay=0.05)
-    with pytest.raises(sidt.ConfigError, match=r"needs about .* GiB .* delay buffer .* available"):
+    with pytest.raises(sidt.ConfigError, match=r"needs about .*delay buffer .* x 2 for rk4.* available; use a larger dt"):
         sidt.simulate(p)
 
 
