@@ -159,16 +159,13 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 ring_x[s, i, k] = hist_x[hi, i, k]
                 if hermite:
                     ring_dx[s, i, k] = hist_dx[hi, i, k]
-    x = np.empty((n, m))
-    for i in range(n):
-        for k in range(m):
-            x[i, k] = x0[i, k]
+    # the current state is the ring's newest slot (x(0) = the history at s = 0): no copies
+    x = ring_x[_slot(0, R)]
     ks = np.empty((ns, n, m))
     xis = np.zeros((ns + 1, n, m))  # index ns: carry from the previous step's c == 1 stage
     src = np.empty(ns, dtype=np.int64)
     ys = np.empty((n, m))
     yd = np.empty((n, m))
-    xnew = np.empty((n, m))
     work_nm = np.empty((n, m))
     work_nm2 = np.empty((n, m))
     work_n = np.empty(n)
@@ -201,16 +198,21 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     stats[S_LAST_STEP] = 0
 
     for step in range(nsteps):
+        x = ring_x[_slot(step, R)]
         for j in range(ns):
-            # stage state
-            for i in nb.prange(n):
-                for k in range(m):
-                    acc = x[i, k]
-                    for l in range(j):
-                        a = A[j, l]
-                        if a != 0.0:
-                            acc += h * a * ks[l, i, k]
-                    ys[i, k] = acc
+            # stage state (the first stage is the state itself)
+            if j == 0:
+                ysj = x
+            else:
+                for i in nb.prange(n):
+                    for k in range(m):
+                        acc = x[i, k]
+                        for l in range(j):
+                            a = A[j, l]
+                            if a != 0.0:
+                                acc += h * a * ks[l, i, k]
+                        ys[i, k] = acc
+                ysj = ys
             # feedback at the delayed time of this stage
             if delayed:
                 src[j] = j
@@ -243,9 +245,13 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                             for k in range(m):
                                 xis[j, i, k] = 0.0
                     else:
-                        _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec,
-                                dx_spec, h, yd)
-                        bad = feedback(yd, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                        if tau == 0.0:  # on the grid: read the ring slot in place
+                            ydj = ring_x[_slot(ka, R)]
+                        else:
+                            _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec,
+                                    dx_spec, h, yd)
+                            ydj = yd
+                        bad = feedback(ydj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
                                        g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
                         if bad < 0:
                             bad = _g_sign_change(work_n2, gsign)
@@ -255,12 +261,12 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                             stats[S_FAIL_NODE] = bad
                             for i in range(n):
                                 for k in range(m):
-                                    last_x[i, k] = yd[i, k]
+                                    last_x[i, k] = ydj[i, k]
                             stats[S_SAVED] = ptr
                             return
                 xi = xis[src[j]]
             else:
-                bad = feedback(ys, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                bad = feedback(ysj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
                                g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
                 if bad < 0:
                     bad = _g_sign_change(work_n2, gsign)
@@ -270,14 +276,14 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     stats[S_FAIL_NODE] = bad
                     for i in range(n):
                         for k in range(m):
-                            last_x[i, k] = ys[i, k]
+                            last_x[i, k] = ysj[i, k]
                     stats[S_SAVED] = ptr
                     return
                 xi = xis[j]
             # stage derivative
             kj = ks[j]
-            plant_f(ys, plant_p, kj)
-            plant_g(ys, plant_p, work_n2)
+            plant_f(ysj, plant_p, kj)
+            plant_g(ysj, plant_p, work_n2)
             for i in nb.prange(n):
                 gi = work_n2[i]
                 for k in range(m):
@@ -288,6 +294,8 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     for k in range(m):
                         ring_dx[s0, i, k] = ks[0, i, k]
         # combine
+        s1 = _slot(step + 1, R)
+        xnew = ring_x[s1]  # this slot held x(t - d - 2h), no longer read
         nbad = 0
         for i in nb.prange(n):
             for k in range(m):
@@ -314,11 +322,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                         xis[ns, i, k] = xis[c_src, i, k]
             have_carry = not carry_invalid
             carry_invalid = False
-        s1 = _slot(step + 1, R)
-        for i in nb.prange(n):
-            for k in range(m):
-                x[i, k] = xnew[i, k]
-                ring_x[s1, i, k] = x[i, k]
+        x = xnew
         if step + 1 == kspec and hermite:
             plant_f(x, plant_p, dx_spec)
         if ptr < nsave and save_steps[ptr] == step + 1:
