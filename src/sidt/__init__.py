@@ -9,7 +9,7 @@ Quick use::
     result.summary()
 """
 
-from . import analysis, controllers, costs, plants, scenarios
+from . import analysis, controllers, costs, plants, scenarios, topologies
 from .controllers import SIDT
 from .errors import ConfigError, SidtError, SimulationError
 from .history import History
@@ -24,5 +24,5 @@ __version__ = "0.1.0"
 __all__ = [
     "ConfigError", "History", "METHODS", "Network", "Problem", "Result", "SIDT", "SidtError",
     "SimulationError", "SolverOptions", "Status", "analysis", "controllers", "costs", "plants",
-    "scenarios", "simulate", "simulate_batch", "control_input", "__version__",
+    "scenarios", "topologies", "simulate", "simulate_batch", "control_input", "__version__",
 ]
