@@ -5,11 +5,13 @@ Format (every key optional unless marked; unknown keys are rejected with the val
     name = "my-scenario"
     description = "free text"
 
-    [network]                 # exactly one of laplacian / adjacency / edges
+    [network]                 # exactly one of laplacian / adjacency / edges / topology
     laplacian = [[1, -1], [-1, 1]]
     # adjacency = [[0, 1], [1, 0]]
     # edges = [[0, 1, 1.0]]   # (i, j[, weight]), 0-based; needs n
     # n = 2
+    # topology = "ring"       # or grid2d, erdos_renyi, random_geometric, barabasi_albert,
+    # n = 1000                #   with that generator's parameters (sidt.topologies)
 
     [plant]
     kind = "paper"            # "paper" (f = c x^2, g = 1) | "single-integrator" | "linear"
@@ -71,7 +73,7 @@ __all__ = ["problem_from_dict", "load_toml"]
 _TOP = {"name", "description", "network", "plant", "costs", "controller", "delay", "history",
         "simulation"}
 _SECTIONS = {
-    "network": {"laplacian", "adjacency", "edges", "n"},
+    "network": {"laplacian", "adjacency", "edges", "n", "topology"},
     "plant": {"kind", "coefficient", "a", "b"},
     "controller": {"kind", "theta", "eps", "k0", "switch", "sigma"},
     "delay": {"value"},
@@ -96,10 +98,15 @@ def _check_keys(section: dict, allowed: set[str], where: str) -> None:
 
 
 def _network(sec: dict) -> Network:
+    if isinstance(sec, dict) and "topology" in sec:
+        from .topologies import build
+
+        params = {k: v for k, v in sec.items() if k != "topology"}
+        return build(sec["topology"], **params)  # validates the parameter names
     _check_keys(sec, _SECTIONS["network"], "network")
     given = [k for k in ("laplacian", "adjacency", "edges") if k in sec]
     if len(given) != 1:
-        raise ConfigError("[network] needs exactly one of laplacian, adjacency or edges")
+        raise ConfigError("[network] needs exactly one of laplacian, adjacency, edges or topology")
     if "laplacian" in sec:
         return Network.from_laplacian(sec["laplacian"])
     if "adjacency" in sec:

@@ -110,3 +110,36 @@ def test_reproduce_writes_report_figures_and_json(tmp_path, capsys):
     for name in ("paper-convex-states.png", "paper-convex-costs.png",
                  "paper-nonconvex-states.png", "paper-nonconvex-costs.png"):
         assert (tmp_path / name).stat().st_size > 10_000
+
+
+def test_scenario_with_a_generated_topology(tmp_path, capsys):
+    text = """
+name = "ring-200"
+[network]
+topology = "ring"
+n = 200
+k = 2
+[plant]
+kind = "single-integrator"
+[costs]
+kind = "quadratic-scalar"
+a = 1.0
+b = 2.0
+[controller]
+eps = 4.0
+[history]
+value = 1.0
+[simulation]
+t_end = 2.0
+final_window = 1.0
+"""
+    f = tmp_path / "ring.toml"
+    f.write_text(text)
+    assert main(["run", str(f), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["scenario"] == "ring-200" and out["x_star"] == pytest.approx([-1.0])
+    # identical costs and states: every node follows x' = -k0 (2 x + 2) exactly
+    assert out["consensus_error"] < 1e-12
+    f.write_text(text.replace("k = 2", "kk = 2"))
+    assert main(["run", str(f)]) == 2
+    assert "has no parameter 'kk'; valid parameters: n, k, weight" in capsys.readouterr().err
