@@ -16,13 +16,13 @@ from .history import History
 from .integrators import METHODS
 from .network import Network
 from .problem import Problem, SolverOptions
-from .results import Result, Status
+from .results import Result, Status, batch_to_xarray
 from .simulate import control_input, simulate, simulate_batch
 
 __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError", "History", "METHODS", "Network", "Problem", "Result", "SIDT", "SidtError",
-    "SimulationError", "SolverOptions", "Status", "analysis", "controllers", "costs", "plants",
+    "SimulationError", "SolverOptions", "Status", "batch_to_xarray", "analysis", "controllers", "costs", "plants",
     "scenarios", "topologies", "simulate", "simulate_batch", "control_input", "__version__",
 ]

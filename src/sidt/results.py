@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Status", "Result"]
+__all__ = ["Status", "Result", "batch_to_xarray"]
 
 
 class Status(str, Enum):
@@ -159,3 +159,39 @@ class Result:
     def global_cost(self) -> np.ndarray:
         """``Phi(x(t))``, shape (S,) (Figs. 3b/5b)."""
         return self.local_costs().sum(axis=1)
+
+
+def batch_to_xarray(results: "list[Result]"):
+    """Stack the results of one :func:`sidt.simulate_batch` call into an ``xarray.Dataset``
+    with variable ``x`` on ``(time, run, node, dim)``.
+
+    Members that stopped early (``diverged``) hold NaN after their last finite sample —
+    never silently: the per-run variables ``status``, ``t_fail`` and ``last_time`` say so.
+    All members must share the save times (they do within one batch).
+    """
+    import xarray as xr
+
+    if not results:
+        raise ValueError("batch_to_xarray needs at least one result")
+    longest = max(results, key=lambda r: r.times.size)
+    times = longest.times
+    n, m = longest.states.shape[1:]
+    x = np.full((times.size, len(results), n, m), np.nan)
+    for b, r in enumerate(results):
+        k = r.times.size
+        if k and not np.allclose(r.times[: min(k, times.size)], times[: min(k, times.size)]):
+            # a diverged member's appended last state is off the save grid: keep grid points
+            k = int(np.searchsorted(times, r.times[-1], side="right"))
+        x[: min(k, times.size), b] = r.states[: min(k, times.size)]
+    ds = xr.Dataset(
+        {
+            "x": (("time", "run", "node", "dim"), x),
+            "status": (("run",), np.array([r.status.value for r in results])),
+            "t_fail": (("run",), np.array([np.nan if r.t_fail is None else r.t_fail for r in results])),
+            "last_time": (("run",), np.array([r.last_time for r in results])),
+        },
+        coords={"time": times, "run": np.arange(len(results)), "node": np.arange(n),
+                "dim": np.arange(m)},
+    )
+    ds.attrs["summaries"] = json.dumps([r.summary() for r in results])
+    return ds

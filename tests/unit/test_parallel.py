@@ -87,3 +87,17 @@ def test_large_configs_are_digested():
     assert cfg["history"]["value"]["length"] == 20_005
     small = sidt.scenarios.load("paper-convex").to_dict()
     assert small["network"]["edges"][0] == [0, 1, 1.0]
+
+
+def test_batch_to_xarray_dims_and_divergence_marking():
+    base = sidt.scenarios.load("paper-convex", t_end=2.0, final_window=1.0)
+    rs = sidt.simulate_batch([base.with_(delay=0.01), base.with_(delay=0.6)])
+    ds = sidt.batch_to_xarray(rs)
+    assert ds["x"].dims == ("time", "run", "node", "dim")
+    assert ds.sizes["run"] == 2 and ds.sizes["node"] == 5
+    assert list(ds["status"].values) == ["success", "diverged"]
+    np.testing.assert_array_equal(ds["x"].isel(run=0).values, rs[0].states)
+    after = ds["x"].isel(run=1).sel(time=slice(float(ds["t_fail"][1]), None))
+    assert after.size > 0 and bool(after.isnull().all())
+    before = ds["x"].isel(run=1).sel(time=slice(None, float(ds["last_time"][1])))
+    assert bool(before.notnull().all())
