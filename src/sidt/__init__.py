@@ -9,7 +9,11 @@ Quick use::
     result.summary()
 """
 
-from . import analysis, controllers, costs, plants, scenarios, topologies
+from ._cache import configure_numba_cache
+
+configure_numba_cache()  # before any compiled module is imported
+
+from . import analysis, controllers, costs, plants, scenarios, topologies  # noqa: E402
 from .controllers import SIDT
 from .errors import ConfigError, SidtError, SimulationError
 from .history import History

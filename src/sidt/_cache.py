@@ -1,0 +1,53 @@
+"""Where numba caches sidt's compiled kernels.
+
+numba invalidates a cached function only when *its own* source file changes, but the
+kernels inline the model hooks and controller laws from other modules: after editing a
+controller, a stale kernel would silently run the old law.  sidt therefore keys the cache
+directory on a digest of all of its modules that hold compiled code:
+``$SIDT_CACHE_DIR`` (default ``~/.cache/sidt``) ``/numba-<digest>``.  Setting
+``NUMBA_CACHE_DIR`` yourself overrides this (then you own its invalidation).  Only the
+three most recent digests are kept.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+from pathlib import Path
+
+__all__ = ["configure_numba_cache"]
+
+_KEEP = 3
+
+
+def _digest(package_dir: Path) -> str:
+    """Digest of every sidt module that holds compiled (numba) code."""
+    h = hashlib.sha256()
+    for path in sorted(package_dir.rglob("*.py")):
+        data = path.read_bytes()
+        if b"njit" in data:
+            h.update(str(path.relative_to(package_dir)).encode())
+            h.update(data)
+    return h.hexdigest()[:16]
+
+
+def configure_numba_cache() -> str | None:
+    """Point numba's cache at a directory keyed on sidt's source digest; return it."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return None
+    import numba
+
+    base = Path(os.environ.get("SIDT_CACHE_DIR") or Path.home() / ".cache" / "sidt")
+    target = base / f"numba-{_digest(Path(__file__).resolve().parent)}"
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        old = sorted((p for p in base.glob("numba-*") if p != target and p.is_dir()),
+                     key=lambda p: p.stat().st_mtime, reverse=True)
+        for stale in old[_KEEP - 1:]:
+            shutil.rmtree(stale, ignore_errors=True)
+        os.utime(target)
+    except OSError:
+        return None  # read-only home: numba's default (next to the sources)
+    numba.config.CACHE_DIR = str(target)
+    return str(target)
