@@ -24,7 +24,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-__all__ = ["plant_f", "plant_g", "cost_values", "cost_grad", "PLANT_CODES", "COST_CODES"]
+__all__ = ["plant_f", "plant_g", "cost_values", "cost_grad", "cost_hess_row", "PLANT_CODES",
+           "COST_CODES"]
 
 PLANT_CODES = {"paper": 0.0, "single-integrator": 1.0, "linear": 2.0}
 COST_CODES = {"quadratic-scalar": 0.0, "table2": 1.0, "quadratic": 2.0}
@@ -124,3 +125,24 @@ def cost_grad(x, p, out):  # pragma: no cover - compiled
                 for l in range(m):
                     acc += p[i, 2 + m + k * m + l] * x[i, l]
                 out[i, k] = acc
+
+
+@nb.njit(**_J)
+def cost_hess_row(x, i, p, out):  # pragma: no cover - compiled
+    """Hessian of the built-in cost of node ``i`` at ``x[i]`` into ``out`` (m, m)."""
+    m = x.shape[1]
+    code = p[i, 0]
+    for k in range(m):
+        for l in range(m):
+            out[k, l] = 0.0
+    if code == 0.0:
+        for k in range(m):
+            out[k, k] = 2.0 * p[i, 1]
+    elif code == 1.0:
+        for k in range(m):
+            e = x[i, k] - p[i, 2 + k]
+            out[k, k] = 2.0 + 2.0 * p[i, 1] * np.cos(2.0 * e)
+    else:
+        for k in range(m):
+            for l in range(m):
+                out[k, l] = p[i, 2 + m + k * m + l]

@@ -1,4 +1,4 @@
-"""Command line: ``sidt run | reproduce | margin | bound | check | list``.
+"""Command line: ``sidt run | reproduce | margin | bound | check | compare | list``.
 
 Exit codes: 0 success, 1 the run diverged (results still written), 2 user error (one line on
 stderr, no traceback).
@@ -121,6 +121,16 @@ def _build_parser() -> argparse.ArgumentParser:
     ck.add_argument("--samples", type=int, default=512, help="sample points (default 512)")
     ck.add_argument("--json", action="store_true", help="print the JSON")
 
+    cp = sub.add_parser("compare", help="compare controllers over delays")
+    cp.add_argument("scenario")
+    cp.add_argument("--controllers", default="sidt,gradient-consensus,zero-gradient-sum",
+                    help="comma-separated names (default sidt,gradient-consensus,zero-gradient-sum)")
+    cp.add_argument("--delays", type=_float_list, default=[0.0, 0.01, 0.03, 0.05],
+                    help="comma-separated delays (default 0,0.01,0.03,0.05)")
+    _add_solver(cp)
+    cp.add_argument("--out", type=Path, default=Path("results"), help="folder for JSON + figures")
+    cp.add_argument("--json", action="store_true", help="print the JSON")
+
     ls = sub.add_parser("list", help="list the built-in scenarios")
     ls.add_argument("--json", action="store_true", help="print as JSON")
     return p
@@ -222,6 +232,32 @@ def _cmd_bound(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_compare(args: argparse.Namespace) -> int:
+    from .analysis.compare import METRICS, compare
+    from .plots import plot_compare
+
+    problem = _load_with_solver(args)
+    names = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    rows = compare(problem, names, args.delays)
+    out = {"scenario": problem.name, "controllers": names, "delays": args.delays,
+           "t_end": problem.t_end, "final_window": problem.final_window, "rows": rows}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / f"compare-{problem.name}.json").write_text(json.dumps(out, indent=2))
+    for metric in METRICS:
+        plot_compare(rows, metric, args.out / f"compare-{problem.name}-{metric}.png", problem.name)
+    if args.json:
+        print(json.dumps(out))
+        return 0
+    f = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
+    print(f"{'controller':20s} {'d':>6s} {'status':>9s} {'gap':>9s} {'consensus':>9s} {'bound':>9s} "
+          f"{'t_5%':>7s} {'effort':>9s}")
+    for r in rows:
+        print(f"{r['controller']:20s} {r['delay']:6g} {r['status']:>9s} {f(r['optimality_gap']):>9s} "
+              f"{f(r['consensus_error']):>9s} {f(r['ultimate_bound']):>9s} {f(r['band_time']):>7s} "
+              f"{f(r['control_effort']):>9s}")
+    return 0
+
+
 def _cmd_check(args: argparse.Namespace) -> int:
     from . import scenarios
     from .analysis import check_conditions
@@ -267,7 +303,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return {"run": _cmd_run, "reproduce": _cmd_reproduce, "list": _cmd_list,
-                "margin": _cmd_margin, "bound": _cmd_bound, "check": _cmd_check}[args.command](args)
+                "margin": _cmd_margin, "bound": _cmd_bound, "check": _cmd_check,
+                "compare": _cmd_compare}[args.command](args)
     except SidtError as exc:
         sys.stderr.write(f"sidt: error: {exc}\n")
         return 2

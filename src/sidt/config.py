@@ -28,7 +28,7 @@ Format (every key optional unless marked; unknown keys are rejected with the val
     # kind = "quadratic": Q, b, c   (1/2 x^T Q x + b.x + c)
 
     [controller]
-    kind = "sidt"
+    kind = "sidt"             # or "gradient-consensus" (theta, k0), "zero-gradient-sum" (gamma)
     theta = 0.1
     eps = 11.0
     k0 = 0.1
@@ -62,7 +62,7 @@ import numpy as np
 
 from . import costs as costs_mod
 from . import plants as plants_mod
-from .controllers import SIDT
+from .controllers import make as make_controller
 from .errors import ConfigError
 from .history import History
 from .network import Network
@@ -75,7 +75,6 @@ _TOP = {"name", "description", "network", "plant", "costs", "controller", "delay
 _SECTIONS = {
     "network": {"laplacian", "adjacency", "edges", "n", "topology"},
     "plant": {"kind", "coefficient", "a", "b"},
-    "controller": {"kind", "theta", "eps", "k0", "switch", "sigma"},
     "delay": {"value"},
     "history": {"kind", "value", "times", "values", "input"},
     "simulation": {"t_end", "final_window", "method", "dt", "save_dt", "blowup"},
@@ -154,11 +153,10 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
     n = net.n
     plant = _plant(data.get("plant", {}), n)
     costs = _costs(data["costs"], n)
-    csec = data.get("controller", {})
-    _check_keys(csec, _SECTIONS["controller"], "controller")
-    if csec.get("kind", "sidt") != "sidt":
-        raise ConfigError(f"[controller] kind must be 'sidt', got {csec.get('kind')!r}")
-    ctrl = SIDT(**{k: v for k, v in csec.items() if k != "kind"})
+    csec = dict(data.get("controller", {}))
+    if not isinstance(csec, dict):
+        raise ConfigError("[controller] must be a table")
+    ctrl = make_controller(csec.pop("kind", "sidt"), **csec)
     dsec = data.get("delay", {})
     _check_keys(dsec, _SECTIONS["delay"], "delay")
     hsec = data.get("history", {})

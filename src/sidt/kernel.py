@@ -39,8 +39,8 @@ STATUS_SINGULAR = 2
 
 # layout of the per-member stats vector
 S_STATUS, S_FAIL_STEP, S_FAIL_NODE, S_SAVED, S_WIN_COUNT, S_MAX_CONS, S_MAX_UB, S_SUM_COST, \
-    S_LAST_STEP = range(9)
-N_STATS = 9
+    S_LAST_STEP, S_EFFORT = range(10)
+N_STATS = 10
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -280,6 +280,12 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     stats[S_SAVED] = ptr
                     return
                 xi = xis[j]
+            # control effort: the integral of sum_i ||u_i||^2 with the method's weights
+            eff = 0.0
+            for i in range(n):
+                for k in range(m):
+                    eff += xi[i, k] * xi[i, k]
+            stats[S_EFFORT] += h * bw[j] * eff
             # stage derivative
             kj = ks[j]
             plant_f(ysj, plant_p, kj)

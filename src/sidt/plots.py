@@ -128,3 +128,27 @@ def plot_bounds(rows: list, path: str | Path, title: str = "") -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot_compare(rows: list, metric: str, path: str | Path, title: str = "") -> Path:
+    """One metric of a controller comparison against the delay, one line per controller."""
+    fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    for name in dict.fromkeys(r["controller"] for r in rows):
+        sel = [r for r in rows if r["controller"] == name and r[metric] is not None]
+        ax.plot([r["delay"] for r in sel], [r[metric] for r in sel], marker="o", ms=4, label=name)
+        for r in rows:
+            if r["controller"] == name and r["status"] != "success":
+                ax.axvline(r["delay"], color="r", lw=0.5, alpha=0.4)
+    ax.set_xlabel("delay d")
+    ax.set_ylabel(metric.replace("_", " "))
+    if metric != "band_time":
+        ax.set_yscale("log")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

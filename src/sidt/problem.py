@@ -70,8 +70,8 @@ class Problem:
         Node dynamics ``x_i' = f_i(x_i) + g_i(x_i) u_i(t - d)``.
     costs : Costs
         Local costs ``phi_i`` (dimension m).
-    controller : SIDT
-        Controller gains and switch.
+    controller : SIDT, GradientConsensus or ZeroGradientSum
+        The distributed law and its gains (see :mod:`sidt.controllers`).
     delay : float
         Constant input delay ``d >= 0``.
     history : History or array_like or callable
@@ -146,10 +146,17 @@ class Problem:
         """A copy with some fields replaced (``controller`` fields may be given by name:
         ``theta``, ``eps``, ``k0``, ``switch``, ``sigma``; solver fields likewise:
         ``method``, ``dt``, ``save_dt``, ``blowup``)."""
-        ctrl = {k: changes.pop(k) for k in ("theta", "eps", "k0", "switch", "sigma") if k in changes}
+        ctrl = {k: changes.pop(k) for k in ("theta", "eps", "k0", "switch", "sigma", "gamma")
+                if k in changes}
         solv = {k: changes.pop(k) for k in ("method", "dt", "save_dt", "blowup") if k in changes}
         if ctrl:
-            changes["controller"] = dataclasses.replace(changes.get("controller", self.controller), **ctrl)
+            base = changes.get("controller", self.controller)
+            valid = {f.name for f in dataclasses.fields(base)}
+            bad = sorted(set(ctrl) - valid)
+            if bad:
+                raise ConfigError(f"controller {base.name!r} has no gain {bad[0]!r}; valid: "
+                                  f"{', '.join(sorted(valid))}")
+            changes["controller"] = dataclasses.replace(base, **ctrl)
         if solv:
             changes["solver"] = dataclasses.replace(changes.get("solver", self.solver), **solv)
         valid = {f.name for f in dataclasses.fields(self)}

@@ -93,7 +93,9 @@ class Result:
           (the chattering amplitude);
         * ``optimality_gap`` — ``||final_mean - x*||``;
         * ``ultimate_bound`` — max over the window of ``max_i ||x_i - x*||``;
-        * ``cost_gap`` — time average of ``Phi(x) - Phi*``.
+        * ``cost_gap`` — time average of ``Phi(x) - Phi*``;
+        * ``control_effort`` — ``int_0^T sum_i ||u_i(t)||^2 dt`` of the applied inputs
+          (integrated with the method's weights; up to the stop for a diverged run).
         """
         cfg = self.config
         out = {

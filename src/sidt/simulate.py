@@ -365,6 +365,7 @@ def _metrics(problem: Problem, opt: Any, status: Status, st: np.ndarray, wmin: n
         "window_start": problem.t_end - problem.final_window,
     }
     count = st[K.S_WIN_COUNT]
+    base["control_effort"] = float(st[K.S_EFFORT])
     keys = ("final_mean", "consensus_error", "final_spread", "optimality_gap", "ultimate_bound", "cost_gap")
     if status is not Status.SUCCESS or count == 0:
         return {**base, **{k: None for k in keys}}

@@ -6,6 +6,29 @@ the ``feedback`` hook of :mod:`sidt.controllers._dispatch`.  Adding a controller
 one such module and one branch in the dispatch.
 """
 
-from .sidt import SIDT
+from typing import Any
 
-__all__ = ["SIDT"]
+from ..errors import ConfigError
+from .gradient_consensus import GradientConsensus
+from .sidt import SIDT
+from .zero_gradient_sum import ZeroGradientSum
+
+__all__ = ["SIDT", "GradientConsensus", "ZeroGradientSum", "CONTROLLERS", "make"]
+
+#: controllers selectable by name (``sidt compare --controllers``, ``[controller] kind``)
+CONTROLLERS = {"sidt": SIDT, "gradient-consensus": GradientConsensus,
+               "zero-gradient-sum": ZeroGradientSum}
+
+
+def make(kind: str, **gains: Any):
+    """Build a controller by name; unknown names or gains raise ConfigError."""
+    if kind not in CONTROLLERS:
+        raise ConfigError(f"controller kind must be one of {', '.join(CONTROLLERS)}; got {kind!r}")
+    cls = CONTROLLERS[kind]
+    import dataclasses
+
+    valid = {f.name for f in dataclasses.fields(cls)}
+    bad = sorted(set(gains) - valid)
+    if bad:
+        raise ConfigError(f"controller {kind!r} has no gain {bad[0]!r}; valid: {', '.join(sorted(valid))}")
+    return cls(**gains)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numba as nb
 
 from .sidt import sidt_feedback
+from .zero_gradient_sum import zgs_feedback
 
 __all__ = ["feedback"]
 
@@ -26,5 +27,8 @@ __all__ = ["feedback"]
 def feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
              work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
     """Controller output from states ``y`` (see module docstring)."""
+    if ctrl_p[0] == 2.0:
+        return zgs_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+                            work_nm, work_nm2, work_n, work_n2, out)
     return sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
                          work_nm, work_nm2, work_n, work_n2, out)

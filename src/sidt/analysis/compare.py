@@ -1,0 +1,77 @@
+"""Compare controllers on the same problem, plants and delays.
+
+For each controller and delay one run; the table reports status, optimality gap, consensus
+error, ultimate bound, the time to enter the 5 % band and the control effort.  Controllers
+are built by name (:data:`sidt.controllers.CONTROLLERS`) with their default gains unless
+given; ``zero-gradient-sum`` starts from the local minimisers (its invariant needs it), all
+others from the scenario's history.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from ..controllers import make
+from ..problem import Problem
+from ..simulate import simulate_batch
+
+__all__ = ["compare", "band_time", "METRICS"]
+
+METRICS = ("optimality_gap", "consensus_error", "ultimate_bound", "band_time", "control_effort")
+
+
+def band_time(result: Any, fraction: float = 0.05) -> float | None:
+    """First saved time after which ``max_i ||x_i - x*|| <= fraction * max_i ||x_i(0) - x*||``
+    holds at every later saved sample (``None`` if it never settles, or the run failed)."""
+    if not result.success or result.states.shape[0] == 0:
+        return None
+    xs = np.asarray(result.metrics["x_star"], float)
+    err = np.max(np.linalg.norm(result.states - xs, axis=2), axis=1)
+    band = fraction * max(err[0], 1e-300)
+    outside = np.flatnonzero(err > band)
+    if outside.size == 0:
+        return float(result.times[0])
+    if outside[-1] == err.size - 1:
+        return None
+    return float(result.times[outside[-1] + 1])
+
+
+def _local_minimisers(problem: Problem) -> np.ndarray:
+    from scipy import optimize
+
+    costs = problem.costs
+    out = np.empty((problem.n, problem.dim))
+    for i in range(problem.n):
+        r = optimize.minimize(lambda z: costs.node_value(i, z), problem.optimum.x_star,
+                              jac=lambda z: costs.node_gradient(i, z), method="BFGS",
+                              options={"gtol": 1e-12})
+        out[i] = r.x
+    return out
+
+
+def compare(problem: Problem, controllers: Sequence[str], delays: Sequence[float], *,
+            gains: dict[str, dict] | None = None, band: float = 0.05) -> list[dict[str, Any]]:
+    """One row per (controller, delay): ``controller, delay, status`` and :data:`METRICS`.
+
+    Runs of one controller over all delays are one batched call.
+    """
+    gains = gains or {}
+    rows = []
+    for name in controllers:
+        ctrl = make(name, **gains.get(name, {}))
+        base = problem.with_(controller=ctrl)
+        if name == "zero-gradient-sum":
+            base = base.with_(history=_local_minimisers(problem))
+        results = simulate_batch([base.with_(delay=float(d)) for d in delays], throw=False)
+        for d, r in zip(delays, results):
+            s = r.summary()
+            rows.append({"controller": name, "delay": float(d), "status": s["status"],
+                         "optimality_gap": s["optimality_gap"],
+                         "consensus_error": s["consensus_error"],
+                         "ultimate_bound": s["ultimate_bound"],
+                         "band_time": band_time(r, band),
+                         "control_effort": s["control_effort"] if r.success else None,
+                         "t_fail": s["t_fail"]})
+    return rows
