@@ -13,7 +13,7 @@ from ._cache import configure_numba_cache
 
 configure_numba_cache()  # before any compiled module is imported
 
-from . import analysis, controllers, costs, plants, scenarios, topologies  # noqa: E402
+from . import analysis, controllers, costs, delays, plants, scenarios, topologies  # noqa: E402
 from .controllers import SIDT
 from .errors import ConfigError, SidtError, SimulationError
 from .history import History
@@ -27,6 +27,6 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ConfigError", "History", "METHODS", "Network", "Problem", "Result", "SIDT", "SidtError",
-    "SimulationError", "SolverOptions", "Status", "batch_to_xarray", "analysis", "controllers", "costs", "plants",
+    "SimulationError", "SolverOptions", "Status", "batch_to_xarray", "analysis", "controllers", "costs", "delays", "plants",
     "scenarios", "topologies", "simulate", "simulate_batch", "control_input", "__version__",
 ]

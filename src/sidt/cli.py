@@ -42,6 +42,32 @@ def _float_list(text: str) -> list[float]:
     return vals
 
 
+def _delay_spec(text: str) -> tuple[str, list[float]]:
+    kind, _, rest = text.partition(":")
+    try:
+        vals = [float(v) for v in rest.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"bad delay model {text!r}") from None
+    need = {"periodic": (3, 3), "random": (3, 4), "sampled": (1, 3)}
+    if kind not in need or not (need[kind][0] <= len(vals) <= need[kind][1]):
+        raise argparse.ArgumentTypeError(
+            f"bad delay model {text!r}; use periodic:D0,AMP,OMEGA, random:DMIN,DMAX,HOLD[,SEED] "
+            "or sampled:PERIOD[,JITTER[,SEED]]")
+    return kind, vals
+
+
+def _make_delay_model(spec: tuple[str, list[float]], delay: float | None):
+    from .delays import SampledDelay, TimeVaryingDelay
+
+    kind, v = spec
+    if kind == "periodic":
+        return TimeVaryingDelay.periodic(v[0], v[1], v[2])
+    if kind == "random":
+        return TimeVaryingDelay.piecewise_random(v[0], v[1], v[2], int(v[3]) if len(v) > 3 else 0)
+    return SampledDelay(v[0], delay or 0.0, v[1] if len(v) > 1 else 0.0,
+                        int(v[2]) if len(v) > 2 else 0)
+
+
 def _add_tolerances(p: argparse.ArgumentParser) -> None:
     p.add_argument("--tol-consensus", type=float, default=0.5,
                    help="practical convergence: max final-window consensus error (default 0.5)")
@@ -80,6 +106,9 @@ def _build_parser() -> argparse.ArgumentParser:
     r.add_argument("--method", choices=["euler", "heun", "rk4"], help="integrator")
     r.add_argument("--switch", choices=["sign", "sat"], help="sign term or its boundary layer")
     r.add_argument("--sigma", type=_positive_float, help="boundary-layer width of sat")
+    r.add_argument("--delay-model", type=_delay_spec, metavar="SPEC",
+                   help="periodic:D0,AMP,OMEGA | random:DMIN,DMAX,HOLD[,SEED] | "
+                        "sampled:PERIOD[,JITTER[,SEED]] (the sample's delay is --delay)")
     r.add_argument("--history-input", choices=["feedback", "zero"],
                    help="input applied while t < d: feedback of the history (default) or zero")
     r.add_argument("--out", type=Path, help="write summary.json, trajectory.nc, states.png here")
@@ -127,6 +156,8 @@ def _build_parser() -> argparse.ArgumentParser:
                     help="comma-separated names (default sidt,gradient-consensus,zero-gradient-sum)")
     cp.add_argument("--delays", type=_float_list, default=[0.0, 0.01, 0.03, 0.05],
                     help="comma-separated delays (default 0,0.01,0.03,0.05)")
+    cp.add_argument("--time-varying", type=float, metavar="OMEGA",
+                    help="also run d(t) = 3d/4 + d/4 sin(OMEGA t) for each delay (same maximum d)")
     _add_solver(cp)
     cp.add_argument("--out", type=Path, default=Path("results"), help="folder for JSON + figures")
     cp.add_argument("--json", action="store_true", help="print the JSON")
@@ -146,6 +177,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
         "history_input": args.history_input,
     }.items() if v is not None}
     problem = scenarios.load(args.scenario, **overrides)
+    if args.delay_model is not None:
+        problem = problem.with_(delay_model=_make_delay_model(args.delay_model, args.delay))
     result = simulate(problem)
     summary = result.summary()
     if args.out is not None:
@@ -238,7 +271,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     problem = _load_with_solver(args)
     names = [c.strip() for c in args.controllers.split(",") if c.strip()]
-    rows = compare(problem, names, args.delays)
+    rows = compare(problem, names, args.delays, time_varying_omega=args.time_varying)
     out = {"scenario": problem.name, "controllers": names, "delays": args.delays,
            "t_end": problem.t_end, "final_window": problem.final_window, "rows": rows}
     args.out.mkdir(parents=True, exist_ok=True)
@@ -249,10 +282,11 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         print(json.dumps(out))
         return 0
     f = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
-    print(f"{'controller':20s} {'d':>6s} {'status':>9s} {'gap':>9s} {'consensus':>9s} {'bound':>9s} "
-          f"{'t_5%':>7s} {'effort':>9s}")
+    print(f"{'controller':20s} {'d':>6s} {'kind':>9s} {'status':>9s} {'gap':>9s} {'consensus':>9s} "
+          f"{'bound':>9s} {'t_5%':>7s} {'effort':>9s}")
     for r in rows:
-        print(f"{r['controller']:20s} {r['delay']:6g} {r['status']:>9s} {f(r['optimality_gap']):>9s} "
+        print(f"{r['controller']:20s} {r['delay']:6g} {r['delay_kind']:>9s} {r['status']:>9s} "
+              f"{f(r['optimality_gap']):>9s} "
               f"{f(r['consensus_error']):>9s} {f(r['ultimate_bound']):>9s} {f(r['band_time']):>7s} "
               f"{f(r['control_effort']):>9s}")
     return 0

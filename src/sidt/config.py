@@ -37,6 +37,9 @@ Format (every key optional unless marked; unknown keys are rejected with the val
 
     [delay]
     value = 0.03
+    # kind = "periodic": d0, amplitude, omega, phase  (d(t) = d0 + amplitude sin(omega t + phase))
+    # kind = "piecewise-random": d_min, d_max, hold, seed
+    # kind = "sampled": period, value (delay of the sample), jitter, seed  (zero-order hold)
 
     [history]
     kind = "constant"         # or "samples" (times, values)
@@ -75,7 +78,8 @@ _TOP = {"name", "description", "network", "plant", "costs", "controller", "delay
 _SECTIONS = {
     "network": {"laplacian", "adjacency", "edges", "n", "topology"},
     "plant": {"kind", "coefficient", "a", "b"},
-    "delay": {"value"},
+    "delay": {"value", "kind", "d0", "amplitude", "omega", "phase", "d_min", "d_max", "hold",
+              "seed", "period", "jitter"},
     "history": {"kind", "value", "times", "values", "input"},
     "simulation": {"t_end", "final_window", "method", "dt", "save_dt", "blowup"},
 }
@@ -143,6 +147,39 @@ def _costs(sec: dict, n: int) -> costs_mod.Costs:
     return costs_mod.quadratic(n, sec["Q"], sec.get("b", 0.0), sec.get("c", 0.0))
 
 
+_DELAY_KEYS = {
+    "constant": {"kind", "value"},
+    "periodic": {"kind", "d0", "amplitude", "omega", "phase"},
+    "piecewise-random": {"kind", "d_min", "d_max", "hold", "seed"},
+    "sampled": {"kind", "period", "value", "jitter", "seed"},
+}
+
+
+def delay_model_from_dict(sec: dict) -> Any:
+    """The [delay] table: ``value`` alone (constant) or ``kind`` = periodic (d0, amplitude,
+    omega, phase), piecewise-random (d_min, d_max, hold, seed) or sampled (period, value =
+    the delay of the sample, jitter, seed).  Returns None for a constant delay."""
+    from .delays import SampledDelay, TimeVaryingDelay
+
+    kind = sec.get("kind", "constant")
+    if kind not in _DELAY_KEYS:
+        raise ConfigError(f"[delay] kind must be one of {', '.join(_DELAY_KEYS)}; got {kind!r}")
+    _check_keys(sec, _DELAY_KEYS[kind], f"delay] (kind = {kind}")
+    try:
+        if kind == "constant":
+            return None
+        if kind == "periodic":
+            return TimeVaryingDelay.periodic(float(sec["d0"]), float(sec["amplitude"]),
+                                             float(sec["omega"]), float(sec.get("phase", 0.0)))
+        if kind == "piecewise-random":
+            return TimeVaryingDelay.piecewise_random(float(sec["d_min"]), float(sec["d_max"]),
+                                                     float(sec["hold"]), int(sec.get("seed", 0)))
+        return SampledDelay(float(sec["period"]), float(sec.get("value", 0.0)),
+                            float(sec.get("jitter", 0.0)), int(sec.get("seed", 0)))
+    except KeyError as exc:
+        raise ConfigError(f"[delay] kind = {kind} needs {exc.args[0]}") from None
+
+
 def problem_from_dict(data: dict[str, Any]) -> Problem:
     """Build a Problem from a parsed scenario (see the module docstring for the format)."""
     _check_keys(data, _TOP, "top level")
@@ -159,6 +196,7 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
     ctrl = make_controller(csec.pop("kind", "sidt"), **csec)
     dsec = data.get("delay", {})
     _check_keys(dsec, _SECTIONS["delay"], "delay")
+    delay_model = delay_model_from_dict(dsec)
     hsec = data.get("history", {})
     _check_keys(hsec, _SECTIONS["history"], "history")
     hkind = hsec.get("kind", "constant")
@@ -175,7 +213,8 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
     solver = SolverOptions(**{k: ssec[k] for k in ("method", "dt", "save_dt", "blowup") if k in ssec})
     return Problem(
         network=net, plant=plant, costs=costs, controller=ctrl,
-        delay=float(dsec.get("value", 0.0)), history=hist,
+        delay=float(dsec.get("value", 0.0)) if delay_model is None else 0.0,
+        delay_model=delay_model, history=hist,
         history_input=hsec.get("input", "feedback"),
         t_end=float(ssec.get("t_end", 60.0)), final_window=float(ssec.get("final_window", 10.0)),
         name=str(data.get("name", "custom")), description=str(data.get("description", "")),

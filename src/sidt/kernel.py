@@ -142,7 +142,7 @@ def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_bu
 @nb.njit(cache=True, error_model="numpy")
 def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-                zero_hist, save_steps, win_start, blowup, xstar,
+                s_tab, use_tab, zero_hist, save_steps, win_start, blowup, xstar,
                 out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     n, m = x0.shape
     ns = cs.shape[0]
@@ -174,12 +174,13 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     mean_buf = np.empty(m)
     # zero history input with d on the grid: x' jumps at t = d (u switches on); keep the
     # left derivative there, f(x(d)) (u = 0 just before d), for Hermite interpolation.
-    kspec = K if (zero_hist and delayed and frac == 0.0) else -(K + 5)
+    kspec = K if (zero_hist and delayed and frac == 0.0 and not use_tab) else -(K + 5)
     dx_spec = np.zeros((n, m))
     # sign of g_i at the last feedback evaluation: a sign change means g crossed zero
     gsign = np.zeros(n)
     have_carry = False
     carry_invalid = False
+    carry_s = 0.0
     carry_stage = -1
     for j in range(ns):
         if cs[j] == 1.0:
@@ -216,7 +217,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
             # feedback at the delayed time of this stage
             if delayed:
                 src[j] = j
-                if cs[j] == 0.0 and have_carry:
+                if cs[j] == 0.0 and have_carry and (not use_tab or s_tab[step, j] == carry_s):
                     src[j] = ns
                 else:
                     for l in range(j):
@@ -224,16 +225,26 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                             src[j] = src[l]
                             break
                 if src[j] == j:
-                    q = cs[j] - frac
-                    if q >= 0.0:
-                        ka = step - K
-                        tau = q
-                        if tau >= 1.0:
+                    if use_tab:  # delay model: the delayed time (in steps) is tabulated
+                        sv = s_tab[step, j]
+                        ka = int(np.floor(sv))
+                        tau = sv - ka
+                        if tau >= 1.0 - 1e-12:
                             ka += 1
                             tau = 0.0
+                        elif tau <= 1e-12:
+                            tau = 0.0
                     else:
-                        ka = step - K - 1
-                        tau = 1.0 + q
+                        q = cs[j] - frac
+                        if q >= 0.0:
+                            ka = step - K
+                            tau = q
+                            if tau >= 1.0:
+                                ka += 1
+                                tau = 0.0
+                        else:
+                            ka = step - K - 1
+                            tau = 1.0 + q
                     # zero history input: u = 0 for t < d, then the feedback.  A stage at the
                     # right end of a step (c > 0) that lands exactly on t = d takes the left
                     # limit (0): the input jumps at the step boundary, not inside the step.
@@ -257,7 +268,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                             bad = _g_sign_change(work_n2, gsign)
                         if bad >= 0:
                             stats[S_STATUS] = STATUS_SINGULAR
-                            stats[S_FAIL_STEP] = step + cs[j] - (K + frac)
+                            stats[S_FAIL_STEP] = ka + tau
                             stats[S_FAIL_NODE] = bad
                             for i in range(n):
                                 for k in range(m):
@@ -328,6 +339,8 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                         xis[ns, i, k] = xis[c_src, i, k]
             have_carry = not carry_invalid
             carry_invalid = False
+            if use_tab:
+                carry_s = s_tab[step, carry_stage]
         x = xnew
         if step + 1 == kspec and hermite:
             plant_f(x, plant_p, dx_spec)
@@ -348,7 +361,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
 @nb.njit(cache=True, error_model="numpy", parallel=True)
 def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
               plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-              zero_hist, save_steps, win_start, blowup, xstar,
+              s_tab, use_tab, zero_hist, save_steps, win_start, blowup, xstar,
               out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     """Advance every batch member ``b`` independently (see ``_run_member``).
 
@@ -362,7 +375,7 @@ def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     for b in nb.prange(B):  # members are independent: parallel == serial, bit for bit
         _run_member(x0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
                     indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs,
-                    hermite, h, nsteps, K[b], frac[b], zero_hist, save_steps, win_start,
+                    hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], zero_hist, save_steps, win_start,
                     blowup, xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
                     win_mean_sum[b], stats[b])
 
@@ -395,13 +408,13 @@ _run_member_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
 @nb.njit(cache=True, error_model="numpy")
 def run_batch_nodes(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-                    zero_hist, save_steps, win_start, blowup, xstar,
+                    s_tab, use_tab, zero_hist, save_steps, win_start, blowup, xstar,
                     out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     """Like :func:`run_batch`, members one after the other, nodes in parallel."""
     for b in range(x0.shape[0]):
         _run_member_nodes(x0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
                           indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw,
-                          cs, hermite, h, nsteps, K[b], frac[b], zero_hist, save_steps,
+                          cs, hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], zero_hist, save_steps,
                           win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
                           win_max[b], win_mean_sum[b], stats[b])
 

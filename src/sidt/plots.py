@@ -134,8 +134,12 @@ def plot_compare(rows: list, metric: str, path: str | Path, title: str = "") -> 
     """One metric of a controller comparison against the delay, one line per controller."""
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
     for name in dict.fromkeys(r["controller"] for r in rows):
-        sel = [r for r in rows if r["controller"] == name and r[metric] is not None]
-        ax.plot([r["delay"] for r in sel], [r[metric] for r in sel], marker="o", ms=4, label=name)
+        for kind, style in (("constant", "-"), ("periodic", "--")):
+            sel = [r for r in rows if r["controller"] == name and r[metric] is not None
+                   and r.get("delay_kind", "constant") == kind]
+            if sel:
+                ax.plot([r["delay"] for r in sel], [r[metric] for r in sel], style, marker="o",
+                        ms=4, label=name + ("" if kind == "constant" else " (d(t) periodic)"))
         for r in rows:
             if r["controller"] == name and r["status"] != "success":
                 ax.axvline(r["delay"], color="r", lw=0.5, alpha=0.4)

@@ -74,6 +74,9 @@ class Problem:
         The distributed law and its gains (see :mod:`sidt.controllers`).
     delay : float
         Constant input delay ``d >= 0``.
+    delay_model : sidt.delays.DelayModel, optional
+        A time-varying or sampled-data delay (:mod:`sidt.delays`); when given it replaces
+        ``delay``, which is then set to the model's ``d_max`` (for reporting).
     history : History or array_like or callable
         Initial history on ``[-d, 0]``; ``x(0)`` is its value at 0.
     history_input : {"feedback", "zero"}
@@ -95,6 +98,7 @@ class Problem:
     costs: Costs
     controller: SIDT = field(default_factory=SIDT)
     delay: float = 0.0
+    delay_model: Any = None
     history: Any = 0.0
     history_input: str = "feedback"
     t_end: float = 60.0
@@ -124,6 +128,17 @@ class Problem:
             )
         object.__setattr__(self, "history", as_history(self.history))
         object.__setattr__(self, "delay", float(d))
+        if self.delay_model is not None:
+            from .delays import ConstantDelay, DelayModel
+
+            if not isinstance(self.delay_model, DelayModel):
+                raise ConfigError("delay_model must be a sidt.delays model (TimeVaryingDelay, "
+                                  f"SampledDelay, ConstantDelay), got {type(self.delay_model).__name__}")
+            if isinstance(self.delay_model, ConstantDelay):
+                object.__setattr__(self, "delay", float(self.delay_model.value))
+                object.__setattr__(self, "delay_model", None)
+            else:
+                object.__setattr__(self, "delay", float(self.delay_model.d_max))
         # shape check of the history now, not at run time
         self.history.initial_state(n, self.dim)
 
@@ -193,6 +208,7 @@ class Problem:
             "costs": self.costs.spec,
             "controller": self.controller.to_dict(),
             "delay": self.delay,
+            "delay_model": None if self.delay_model is None else self.delay_model.describe(),
             "history": hist,
             "t_end": self.t_end,
             "final_window": self.final_window,

@@ -104,6 +104,7 @@ class Result:
             "message": self.message,
             "t_end": cfg["t_end"],
             "delay": cfg["delay"],
+            "delay_model": cfg.get("delay_model"),
             "dt": cfg["solver"]["dt"],
             "method": cfg["solver"]["method"],
             "switch": cfg["controller"].get("switch"),

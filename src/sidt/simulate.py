@@ -13,6 +13,7 @@ import numpy as np
 
 from . import kernel as K
 from .errors import ConfigError, SimulationError
+from .delays import delay_table
 from .integrators import get_method
 from .problem import Problem, SolverOptions
 from .results import Result, Status
@@ -196,8 +197,26 @@ def simulate_batch(
     nwin = _steps(first.final_window, h, "final_window")
     n, m = first.n, first.dim
     B = len(problems)
-    splits = [delay_steps(p.delay, h) for p in problems]
+    splits = []
+    tables = []
+    for p in problems:
+        if p.delay_model is None:
+            splits.append(delay_steps(p.delay, h))
+            tables.append(None)
+        else:
+            tab = delay_table(p.delay_model, nsteps, h, np.asarray(rk.c, float))
+            lag = np.arange(nsteps)[:, None] - tab
+            splits.append((max(1, int(np.ceil(lag.max() - 1e-9))), 0.0))
+            tables.append(tab)
     kmax = max(k for k, _ in splits)
+    use_tab = np.array([t is not None for t in tables])
+    if use_tab.any():
+        s_tab = np.zeros((B, nsteps, rk.c.size))
+        for b, t in enumerate(tables):
+            if t is not None:
+                s_tab[b] = t
+    else:
+        s_tab = np.zeros((B, 1, 1))
     # constant histories need one sample each (the kernel broadcasts it over the past)
     H = 1 if all(p.history.kind == "constant" for p in problems) else kmax + 2
     save = _save_steps(nsteps, h, save_every, save_times, opts.save_dt)
@@ -231,7 +250,7 @@ def simulate_batch(
         float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
         np.asarray(rk.c, float), rk.hermite(), h, nsteps,
         np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
-        first.history_input == "zero", save, nsteps - nwin, float(opts.blowup), xstar,
+        s_tab, use_tab, first.history_input == "zero", save, nsteps - nwin, float(opts.blowup), xstar,
         out_x, last_x, win_min, win_max, win_mean, stats,
     )
     run = K.kernel_for(first.plant, first.costs, "run_batch_nodes" if mode == "nodes" else "run_batch")

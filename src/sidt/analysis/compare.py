@@ -52,22 +52,35 @@ def _local_minimisers(problem: Problem) -> np.ndarray:
 
 
 def compare(problem: Problem, controllers: Sequence[str], delays: Sequence[float], *,
-            gains: dict[str, dict] | None = None, band: float = 0.05) -> list[dict[str, Any]]:
-    """One row per (controller, delay): ``controller, delay, status`` and :data:`METRICS`.
+            gains: dict[str, dict] | None = None, band: float = 0.05,
+            time_varying_omega: float | None = None) -> list[dict[str, Any]]:
+    """One row per (controller, delay): ``controller, delay, delay_kind, status`` and
+    :data:`METRICS`.
 
-    Runs of one controller over all delays are one batched call.
+    With ``time_varying_omega`` every nonzero delay d is also run as the time-varying delay
+    of the same maximum ``d(t) = 3d/4 + d/4 sin(omega t)`` (range [d/2, d]) (``delay_kind = "periodic"``).
+    Runs of one controller are one batched call.
     """
+    from ..delays import TimeVaryingDelay
+
     gains = gains or {}
+    cases: list[tuple[float, str, Any]] = [(float(d), "constant", None) for d in delays]
+    if time_varying_omega is not None:
+        cases += [(float(d), "periodic", TimeVaryingDelay.periodic(0.75 * d, 0.25 * d, time_varying_omega))
+                  for d in delays if d > 0]
     rows = []
     for name in controllers:
         ctrl = make(name, **gains.get(name, {}))
         base = problem.with_(controller=ctrl)
         if name == "zero-gradient-sum":
             base = base.with_(history=_local_minimisers(problem))
-        results = simulate_batch([base.with_(delay=float(d)) for d in delays], throw=False)
-        for d, r in zip(delays, results):
+        probs = [base.with_(delay=d) if model is None else base.with_(delay_model=model)
+                 for d, _, model in cases]
+        results = simulate_batch(probs, throw=False)
+        for (d, kind, _), r in zip(cases, results):
             s = r.summary()
-            rows.append({"controller": name, "delay": float(d), "status": s["status"],
+            rows.append({"controller": name, "delay": float(d), "delay_kind": kind,
+                         "status": s["status"],
                          "optimality_gap": s["optimality_gap"],
                          "consensus_error": s["consensus_error"],
                          "ultimate_bound": s["ultimate_bound"],
