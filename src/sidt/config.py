@@ -57,6 +57,7 @@ Format (every key optional unless marked; unknown keys are rejected with the val
 
 from __future__ import annotations
 
+import dataclasses
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -65,6 +66,7 @@ import numpy as np
 
 from . import costs as costs_mod
 from . import plants as plants_mod
+from .controllers import CONTROLLERS
 from .controllers import make as make_controller
 from .errors import ConfigError
 from .history import History
@@ -193,7 +195,10 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
     csec = dict(data.get("controller", {}))
     if not isinstance(csec, dict):
         raise ConfigError("[controller] must be a table")
-    ctrl = make_controller(csec.pop("kind", "sidt"), **csec)
+    kind = csec.pop("kind", "sidt")
+    if kind in CONTROLLERS:
+        _check_keys(csec, {f.name for f in dataclasses.fields(CONTROLLERS[kind])}, "controller")
+    ctrl = make_controller(kind, **csec)
     dsec = data.get("delay", {})
     _check_keys(dsec, _SECTIONS["delay"], "delay")
     delay_model = delay_model_from_dict(dsec)

@@ -94,5 +94,5 @@ def test_controller_config_and_validation(tmp_path):
     with pytest.raises(sidt.ConfigError, match="has no gain 'eps'"):
         p.with_(eps=3.0)
     f.write_text(text.replace("k0 = 0.1", "k0 = 0.1\nsigma = 1"))
-    with pytest.raises(sidt.ConfigError, match="controller 'gradient-consensus' has no gain 'sigma'"):
+    with pytest.raises(sidt.ConfigError, match="unknown key 'sigma' in \\[controller\\]; valid keys: k0, theta"):
         sidt.scenarios.load(str(f))
