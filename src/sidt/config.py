@@ -40,6 +40,8 @@ Format (every key optional unless marked; unknown keys are rejected with the val
     # kind = "periodic": d0, amplitude, omega, phase  (d(t) = d0 + amplitude sin(omega t + phase))
     # kind = "piecewise-random": d_min, d_max, hold, seed
     # kind = "sampled": period, value (delay of the sample), jitter, seed  (zero-order hold)
+    # actuator = [0.01, 0.02]   # per-node actuator delays (instead of value)
+    # edge = 0.01               # per-edge communication delay, or [[i, j, tau], ...]
 
     [history]
     kind = "constant"         # or "samples" (times, values)
@@ -80,7 +82,7 @@ _TOP = {"name", "description", "network", "plant", "costs", "controller", "delay
 _SECTIONS = {
     "network": {"laplacian", "adjacency", "edges", "n", "topology"},
     "plant": {"kind", "coefficient", "a", "b"},
-    "delay": {"value", "kind", "d0", "amplitude", "omega", "phase", "d_min", "d_max", "hold",
+    "delay": {"value", "kind", "d0", "amplitude", "omega", "phase", "d_min", "d_max", "hold", "actuator", "edge",
               "seed", "period", "jitter"},
     "history": {"kind", "value", "times", "values", "input"},
     "simulation": {"t_end", "final_window", "method", "dt", "save_dt", "blowup"},
@@ -150,7 +152,7 @@ def _costs(sec: dict, n: int) -> costs_mod.Costs:
 
 
 _DELAY_KEYS = {
-    "constant": {"kind", "value"},
+    "constant": {"kind", "value", "actuator", "edge"},
     "periodic": {"kind", "d0", "amplitude", "omega", "phase"},
     "piecewise-random": {"kind", "d_min", "d_max", "hold", "seed"},
     "sampled": {"kind", "period", "value", "jitter", "seed"},
@@ -202,6 +204,15 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
     dsec = data.get("delay", {})
     _check_keys(dsec, _SECTIONS["delay"], "delay")
     delay_model = delay_model_from_dict(dsec)
+    actuator, edge = dsec.get("actuator"), dsec.get("edge")
+    if isinstance(edge, list):  # [[i, j, tau], ...]: what node i receives from j
+        import scipy.sparse as sp
+
+        try:
+            rows, cols, vals = zip(*[(int(a), int(b), float(c)) for a, b, c in edge])
+        except (TypeError, ValueError):
+            raise ConfigError("[delay] edge must be a number or a list of [i, j, tau]") from None
+        edge = sp.csr_matrix((vals, (rows, cols)), shape=(net.n, net.n))
     hsec = data.get("history", {})
     _check_keys(hsec, _SECTIONS["history"], "history")
     hkind = hsec.get("kind", "constant")
@@ -219,7 +230,7 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
     return Problem(
         network=net, plant=plant, costs=costs, controller=ctrl,
         delay=float(dsec.get("value", 0.0)) if delay_model is None else 0.0,
-        delay_model=delay_model, history=hist,
+        delay_model=delay_model, actuator_delays=actuator, edge_delays=edge, history=hist,
         history_input=hsec.get("input", "feedback"),
         t_end=float(ssec.get("t_end", 60.0)), final_window=float(ssec.get("final_window", 10.0)),
         name=str(data.get("name", "custom")), description=str(data.get("description", "")),

@@ -30,6 +30,7 @@ import numpy as np
 
 from ._model_hooks import cost_values, plant_f, plant_g
 from .controllers._dispatch import feedback
+from .hetero import hetero_feedback
 
 __all__ = ["run_batch", "run_batch_nodes", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
 
@@ -142,7 +143,7 @@ def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_bu
 @nb.njit(cache=True, error_model="numpy")
 def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-                s_tab, use_tab, zero_hist, save_steps, win_start, blowup, xstar,
+                s_tab, use_tab, node_d, edge_d, hetero, zero_hist, save_steps, win_start, blowup, xstar,
                 out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     n, m = x0.shape
     ns = cs.shape[0]
@@ -215,7 +216,21 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                         ys[i, k] = acc
                 ysj = ys
             # feedback at the delayed time of this stage
-            if delayed:
+            if hetero:  # per-node actuator / per-edge communication delays
+                bad = hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, h, step + cs[j],
+                                      ysj, node_d, edge_d, zero_hist, indptr, indices, weights,
+                                      plant_p, cost_p, ctrl_p, g_min, xis[j])
+                if bad >= 0:
+                    stats[S_STATUS] = STATUS_SINGULAR
+                    stats[S_FAIL_STEP] = step + cs[j] - node_d[bad]
+                    stats[S_FAIL_NODE] = bad
+                    for i in range(n):
+                        for k in range(m):
+                            last_x[i, k] = ysj[i, k]
+                    stats[S_SAVED] = ptr
+                    return
+                xi = xis[j]
+            elif delayed:
                 src[j] = j
                 if cs[j] == 0.0 and have_carry and (not use_tab or s_tab[step, j] == carry_s):
                     src[j] = ns
@@ -331,7 +346,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
             stats[S_LAST_STEP] = step
             stats[S_SAVED] = ptr
             return
-        if delayed and carry_stage >= 0:
+        if delayed and not hetero and carry_stage >= 0:
             c_src = src[carry_stage]
             if c_src != ns:
                 for i in range(n):
@@ -361,7 +376,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
 @nb.njit(cache=True, error_model="numpy", parallel=True)
 def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
               plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-              s_tab, use_tab, zero_hist, save_steps, win_start, blowup, xstar,
+              s_tab, use_tab, node_d, edge_d, hetero, zero_hist, save_steps, win_start, blowup, xstar,
               out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     """Advance every batch member ``b`` independently (see ``_run_member``).
 
@@ -375,7 +390,8 @@ def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     for b in nb.prange(B):  # members are independent: parallel == serial, bit for bit
         _run_member(x0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
                     indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs,
-                    hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], zero_hist, save_steps, win_start,
+                    hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], node_d[b], edge_d[b],
+                    hetero[b], zero_hist, save_steps, win_start,
                     blowup, xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
                     win_mean_sum[b], stats[b])
 
@@ -408,13 +424,14 @@ _run_member_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
 @nb.njit(cache=True, error_model="numpy")
 def run_batch_nodes(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-                    s_tab, use_tab, zero_hist, save_steps, win_start, blowup, xstar,
+                    s_tab, use_tab, node_d, edge_d, hetero, zero_hist, save_steps, win_start, blowup, xstar,
                     out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     """Like :func:`run_batch`, members one after the other, nodes in parallel."""
     for b in range(x0.shape[0]):
         _run_member_nodes(x0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
                           indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw,
-                          cs, hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], zero_hist, save_steps,
+                          cs, hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], node_d[b], edge_d[b],
+                    hetero[b], zero_hist, save_steps,
                           win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
                           win_max[b], win_mean_sum[b], stats[b])
 

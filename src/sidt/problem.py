@@ -77,6 +77,13 @@ class Problem:
     delay_model : sidt.delays.DelayModel, optional
         A time-varying or sampled-data delay (:mod:`sidt.delays`); when given it replaces
         ``delay``, which is then set to the model's ``d_max`` (for reporting).
+    actuator_delays : array_like (n,), optional
+        Heterogeneous delays: node i's input was computed ``d_i`` earlier (see
+        :mod:`sidt.hetero` for exactly which signals each delay acts on).
+    edge_delays : float, array_like (n, n) or scipy sparse, optional
+        Communication delay ``tau_ij`` of what node i receives from neighbour j (a scalar
+        applies to every edge).  With either of these, ``delay`` and ``delay_model`` must be
+        unset; the reported ``delay`` is the largest ``d_i + tau_ij``.
     history : History or array_like or callable
         Initial history on ``[-d, 0]``; ``x(0)`` is its value at 0.
     history_input : {"feedback", "zero"}
@@ -99,6 +106,8 @@ class Problem:
     controller: SIDT = field(default_factory=SIDT)
     delay: float = 0.0
     delay_model: Any = None
+    actuator_delays: Any = None
+    edge_delays: Any = None
     history: Any = 0.0
     history_input: str = "feedback"
     t_end: float = 60.0
@@ -128,6 +137,8 @@ class Problem:
             )
         object.__setattr__(self, "history", as_history(self.history))
         object.__setattr__(self, "delay", float(d))
+        if self.actuator_delays is not None or self.edge_delays is not None:
+            self._set_hetero()
         if self.delay_model is not None:
             from .delays import ConstantDelay, DelayModel
 
@@ -141,6 +152,42 @@ class Problem:
                 object.__setattr__(self, "delay", float(self.delay_model.d_max))
         # shape check of the history now, not at run time
         self.history.initial_state(n, self.dim)
+
+    def _set_hetero(self) -> None:
+        import scipy.sparse as sp
+
+        n = self.network.n
+        nd = np.zeros(n) if self.actuator_delays is None else np.asarray(self.actuator_delays, float)
+        if nd.ndim == 0:
+            nd = np.full(n, float(nd))
+        if nd.shape != (n,) or not np.all(np.isfinite(nd)) or np.any(nd < 0):
+            raise ConfigError(f"actuator_delays must be {n} finite values >= 0 (one per node)")
+        net = self.network
+        rows = np.repeat(np.arange(n), np.diff(net.indptr))
+        ed = self.edge_delays
+        if ed is None:
+            tau = np.zeros(net.indices.size)
+        elif np.ndim(ed) == 0:
+            tau = np.full(net.indices.size, float(ed))
+        else:
+            mat = sp.csr_matrix(ed) if not sp.issparse(ed) else sp.csr_matrix(ed)
+            if mat.shape != (n, n):
+                raise ConfigError(f"edge_delays must be a scalar or an ({n}, {n}) matrix, got {mat.shape}")
+            tau = np.asarray(mat[rows, net.indices]).ravel()
+        if not np.all(np.isfinite(tau)) or np.any(tau < 0):
+            raise ConfigError("edge_delays must be finite and >= 0")
+        worst = float(max(nd.max(), (nd[rows] + tau).max(initial=0.0)))
+        if (self.delay not in (0.0, worst)) or self.delay_model is not None:
+            raise ConfigError("actuator_delays / edge_delays replace the input delay: leave delay = 0 "
+                              "and delay_model unset (an input delay d is actuator_delays = d)")
+        object.__setattr__(self, "actuator_delays", nd)
+        object.__setattr__(self, "edge_delays", tau)
+        object.__setattr__(self, "delay", worst)
+
+    @property
+    def hetero(self) -> bool:
+        """Whether per-node / per-edge delays are set."""
+        return self.actuator_delays is not None
 
     @property
     def n(self) -> int:
@@ -209,6 +256,8 @@ class Problem:
             "controller": self.controller.to_dict(),
             "delay": self.delay,
             "delay_model": None if self.delay_model is None else self.delay_model.describe(),
+            "actuator_delays": None if self.actuator_delays is None else self.actuator_delays.tolist(),
+            "edge_delays": None if self.edge_delays is None else self.edge_delays.tolist(),
             "history": hist,
             "t_end": self.t_end,
             "final_window": self.final_window,

@@ -197,10 +197,31 @@ def simulate_batch(
     nwin = _steps(first.final_window, h, "final_window")
     n, m = first.n, first.dim
     B = len(problems)
-    splits = []
-    tables = []
-    for p in problems:
-        if p.delay_model is None:
+    splits: list = []
+    tables: list = []
+    nnz = first.network.indices.size
+    node_d = np.zeros((B, n))
+    edge_d = np.zeros((B, nnz))
+    hetero = np.zeros(B, dtype=np.bool_)
+    for b, p in enumerate(problems):
+        if p.hetero:
+            if p.controller.params()[0] != 0.0:
+                raise ConfigError("per-node / per-edge delays are implemented for the SIDT law "
+                                  "(and gradient-consensus), not for " + p.controller.name)
+            nd, ed = p.actuator_delays / h, p.edge_delays / h
+            nd = np.where(np.abs(nd - np.rint(nd)) < 1e-9, np.rint(nd), nd)
+            ed = np.where(np.abs(ed - np.rint(ed)) < 1e-9, np.rint(ed), ed)
+            rows = np.repeat(np.arange(n), np.diff(first.network.indptr))
+            lags = np.concatenate([nd, nd[rows] + ed])
+            pos = lags[lags > 0]
+            if pos.size and pos.min() < 1 - _TOL:
+                raise ConfigError(f"a per-node / per-edge delay of {pos.min() * h:g} is below dt = {h:g}; "
+                                  "use dt <= the smallest nonzero delay")
+            hetero[b] = pos.size > 0
+            node_d[b], edge_d[b] = nd, ed
+            splits.append((int(np.ceil(lags.max() - _TOL)) if pos.size else 0, 0.0))
+            tables.append(None)
+        elif p.delay_model is None:
             splits.append(delay_steps(p.delay, h))
             tables.append(None)
         else:
@@ -250,7 +271,7 @@ def simulate_batch(
         float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
         np.asarray(rk.c, float), rk.hermite(), h, nsteps,
         np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
-        s_tab, use_tab, first.history_input == "zero", save, nsteps - nwin, float(opts.blowup), xstar,
+        s_tab, use_tab, node_d, edge_d, hetero, first.history_input == "zero", save, nsteps - nwin, float(opts.blowup), xstar,
         out_x, last_x, win_min, win_max, win_mean, stats,
     )
     run = K.kernel_for(first.plant, first.costs, "run_batch_nodes" if mode == "nodes" else "run_batch")

@@ -1,0 +1,148 @@
+"""Heterogeneous delays: a delay per node's actuator and per edge's communication.
+
+Node i's controller computes at time ``t' = t - d_i`` (``d_i``: its actuator delay, so the
+input applied at t was computed then) from
+
+* its own state ``y_i = x_i(t - d_i)``,
+* each neighbour's state and gradient term received over the edge ``j -> i`` with the
+  communication delay ``tau_ij``: ``y_ij = x_j(t - d_i - tau_ij)`` and
+  ``ueta_j(t - d_i - tau_ij) = -k0 grad phi_j(y_ij)``,
+
+so the SIDT law of node i reads::
+
+    u_i = g_i(y_i)^-1 ( theta sum_j a_ij (y_ij - y_i)
+                        + eps sum_j (||ueta_i|| + ||ueta_ij||) S(y_ij - y_i)
+                        - k0 grad phi_i(y_i) - f_i(y_i) )
+
+A node's own value is as fresh as its actuator delay allows; its neighbours' values are
+older by the edge delays.  The two models coincide exactly when every ``tau_ij = 0`` and
+every ``d_i = d``: that is the paper's input delay d (tested bit for bit... to rounding).
+Edge delays all equal to ``tau`` with ``d_i = 0`` are *not* an input delay: the own state,
+the gradient and the feedback-linearising ``f_i`` are then undelayed.
+
+The law is evaluated node by node (O(n + |E|) interpolations of the past per stage), in the
+same compiled loop; a zero delay reads the current stage state.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ._model_hooks import cost_grad, plant_f, plant_g
+
+__all__ = ["hetero_feedback"]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _slot(k, R):  # pragma: no cover
+    return (k % R + R) % R
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _row_at(ring_x, ring_dx, R, j, s, hermite, dx_hist_end, h, ysj, lag, out):  # pragma: no cover
+    """x_j at time s (steps): the stage state if the lag is 0, else interpolation."""
+    m = out.shape[1]
+    if lag == 0.0:
+        for k in range(m):
+            out[0, k] = ysj[j, k]
+        return
+    ka = int(np.floor(s))
+    tau = s - ka
+    if tau >= 1.0 - 1e-12:
+        ka += 1
+        tau = 0.0
+    elif tau <= 1e-12:
+        tau = 0.0
+    sa = _slot(ka, R)
+    if tau == 0.0:
+        for k in range(m):
+            out[0, k] = ring_x[sa, j, k]
+        return
+    sb = _slot(ka + 1, R)
+    if hermite:
+        t2 = tau * tau
+        t3 = t2 * tau
+        h00 = 2.0 * t3 - 3.0 * t2 + 1.0
+        h10 = (t3 - 2.0 * t2 + tau) * h
+        h01 = -2.0 * t3 + 3.0 * t2
+        h11 = (t3 - t2) * h
+        for k in range(m):
+            dxb = dx_hist_end[j, k] if ka + 1 == 0 else ring_dx[sb, j, k]
+            out[0, k] = (h00 * ring_x[sa, j, k] + h10 * ring_dx[sa, j, k]
+                         + h01 * ring_x[sb, j, k] + h11 * dxb)
+    else:
+        for k in range(m):
+            out[0, k] = (1.0 - tau) * ring_x[sa, j, k] + tau * ring_x[sb, j, k]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, h, t_steps, ysj, node_d, edge_d,
+                    zero_hist, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+                    out):  # pragma: no cover - compiled
+    """SIDT inputs with per-node actuator and per-edge communication delays (module
+    docstring); ``t_steps`` is the stage time in steps.  Returns -1 or a singular node."""
+    n, m = ysj.shape
+    theta = ctrl_p[1]
+    eps = ctrl_p[2]
+    k0 = ctrl_p[3]
+    sigma = ctrl_p[4]
+    use_sat = ctrl_p[5] > 0.5
+    yi = np.empty((1, m))
+    yj = np.empty((1, m))
+    gi_ = np.empty((1, m))
+    gj_ = np.empty((1, m))
+    fi = np.empty((1, m))
+    gv = np.empty(1)
+    for i in range(n):
+        si = t_steps - node_d[i]
+        if zero_hist and si < 0.0:
+            for k in range(m):
+                out[i, k] = 0.0
+            continue
+        _row_at(ring_x, ring_dx, R, i, si, hermite, dx_hist_end, h, ysj, node_d[i], yi)
+        pi_ = plant_p[i:i + 1]
+        ci = cost_p[i:i + 1]
+        cost_grad(yi, ci, gi_)
+        ni = 0.0
+        for k in range(m):
+            gi_[0, k] = -k0 * gi_[0, k]
+            ni += gi_[0, k] * gi_[0, k]
+        ni = np.sqrt(ni)
+        for k in range(m):
+            out[i, k] = gi_[0, k]
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            lag = node_d[i] + edge_d[e]
+            _row_at(ring_x, ring_dx, R, j, t_steps - lag, hermite, dx_hist_end, h, ysj, lag, yj)
+            cost_grad(yj, cost_p[j:j + 1], gj_)
+            nj = 0.0
+            for k in range(m):
+                v = -k0 * gj_[0, k]
+                nj += v * v
+            wp = eps * (ni + np.sqrt(nj))
+            ta = theta * weights[e]
+            if use_sat:
+                nrm = 0.0
+                for k in range(m):
+                    dk = yj[0, k] - yi[0, k]
+                    nrm += dk * dk
+                nrm = np.sqrt(nrm)
+                c = wp / (sigma if nrm < sigma else nrm)
+                for k in range(m):
+                    dk = yj[0, k] - yi[0, k]
+                    out[i, k] += ta * dk + c * dk
+            else:
+                for k in range(m):
+                    dk = yj[0, k] - yi[0, k]
+                    if dk > 0.0:
+                        out[i, k] += ta * dk + wp
+                    elif dk < 0.0:
+                        out[i, k] += ta * dk - wp
+        plant_g(yi, pi_, gv)
+        if not (abs(gv[0]) > g_min):
+            return i
+        plant_f(yi, pi_, fi)
+        for k in range(m):
+            out[i, k] = (out[i, k] - fi[0, k]) / gv[0]
+    return -1

@@ -1,0 +1,83 @@
+"""Per-node actuator and per-edge communication delays."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+import sidt
+
+
+@pytest.fixture(scope="module")
+def base():
+    return sidt.scenarios.load("paper-convex", t_end=5.0, final_window=1.0)
+
+
+@pytest.mark.parametrize("method", ["euler", "heun", "rk4"])
+@pytest.mark.parametrize("d", [0.03, 0.0305])
+def test_equal_actuator_delays_and_no_edge_delay_are_the_input_delay(base, method, d):
+    """The models coincide exactly when every d_i = d and every tau_ij = 0 (own and
+    neighbour states, gradients and f all read at t - d)."""
+    a = sidt.simulate(base.with_(delay=d), method=method)
+    b = sidt.simulate(base.with_(actuator_delays=np.full(5, d)), method=method)
+    np.testing.assert_array_equal(a.states, b.states)
+    for sw in ("sat",):
+        a = sidt.simulate(base.with_(delay=d, switch=sw), method=method)
+        b = sidt.simulate(base.with_(actuator_delays=np.full(5, d), switch=sw), method=method)
+        np.testing.assert_array_equal(a.states, b.states)
+
+
+def test_edge_delays_alone_are_not_an_input_delay(base):
+    """With d_i = 0 and tau_ij = d the own state and f_i are fresh: different dynamics."""
+    a = sidt.simulate(base.with_(delay=0.03))
+    b = sidt.simulate(base.with_(edge_delays=0.03))
+    assert b.summary()["delay"] == 0.03
+    assert np.abs(a.states - b.states).max() > 1e-3
+
+
+def test_neighbour_values_are_read_with_the_edge_delay(base):
+    """Naive reference: Euler, 2 nodes, tau_01 = 2 dt and tau_10 = 5 dt, own states fresh;
+    each step u_i uses x_i(t) and x_j(t - tau_ij) from the full history."""
+    net = sidt.Network.from_edges(2, [(0, 1)])
+    costs = sidt.costs.quadratic_scalar(2, 1.0, [1.0, -1.0])
+    ctrl = sidt.SIDT(theta=0.5, eps=2.0, k0=0.3)
+    h = 1e-3
+    tau = sp.csr_matrix(np.array([[0, 2 * h], [5 * h, 0]]))
+    p = sidt.Problem(net, sidt.plants.single_integrator(2), costs, ctrl, edge_delays=tau,
+                     history=[1.0, -0.5], t_end=0.05, final_window=0.01,
+                     solver=sidt.SolverOptions(method="euler", dt=h))
+    r = sidt.simulate(p, save_every=1)
+    xs = [np.array([1.0, -0.5])]
+    lag = {(0, 1): 2, (1, 0): 5}
+    b = np.array([1.0, -1.0])
+    for k in range(50):
+        x = xs[-1]
+        u = np.empty(2)
+        for i, j in ((0, 1), (1, 0)):
+            yj = xs[max(0, k - lag[(i, j)])][j]
+            ui = -0.3 * (2 * x[i] + b[i])
+            uj = -0.3 * (2 * yj + b[j])
+            diff = yj - x[i]
+            u[i] = ui + 0.5 * diff + 2.0 * (abs(ui) + abs(uj)) * np.sign(diff)
+        xs.append(x + h * u)
+    np.testing.assert_allclose(r.states[:, :, 0], np.array(xs), atol=1e-13)
+
+
+def test_validation_and_config(base, tmp_path):
+    with pytest.raises(sidt.ConfigError, match="replace the input delay"):
+        base.with_(delay=0.02, actuator_delays=np.full(5, 0.01))
+    with pytest.raises(sidt.ConfigError, match="one per node"):
+        base.with_(actuator_delays=[0.01, 0.02])
+    with pytest.raises(sidt.ConfigError, match="below dt"):
+        sidt.simulate(base.with_(edge_delays=0.0005))
+    src = sidt.scenarios.path_of("paper-convex").read_text()
+    f = tmp_path / "h.toml"
+    f.write_text(src.replace("[delay]\nvalue = 0.0",
+                             "[delay]\nactuator = [0.01, 0.02, 0.03, 0.04, 0.05]\nedge = [[0, 1, 0.01]]"))
+    p = sidt.scenarios.load(str(f))
+    assert p.delay == pytest.approx(0.06) and p.actuator_delays[4] == 0.05
+    net = p.network
+    e01 = [e for e in range(net.indptr[0], net.indptr[1]) if net.indices[e] == 1][0]
+    assert p.edge_delays[e01] == 0.01 and p.edge_delays.sum() == pytest.approx(0.01)
+    assert sidt.simulate(p.with_(t_end=2.0, final_window=1.0)).success
