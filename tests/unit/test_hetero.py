@@ -76,7 +76,7 @@ def test_validation_and_config(base, tmp_path):
     f.write_text(src.replace("[delay]\nvalue = 0.0",
                              "[delay]\nactuator = [0.01, 0.02, 0.03, 0.04, 0.05]\nedge = [[0, 1, 0.01]]"))
     p = sidt.scenarios.load(str(f))
-    assert p.delay == pytest.approx(0.06) and p.actuator_delays[4] == 0.05
+    assert p.delay == pytest.approx(0.05) and p.actuator_delays[4] == 0.05   # max d_i + tau_ij
     net = p.network
     e01 = [e for e in range(net.indptr[0], net.indptr[1]) if net.indices[e] == 1][0]
     assert p.edge_delays[e01] == 0.01 and p.edge_delays.sum() == pytest.approx(0.01)
