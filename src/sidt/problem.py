@@ -82,7 +82,7 @@ class Problem:
         :mod:`sidt.hetero` for exactly which signals each delay acts on).
     edge_delays : float, array_like (n, n) or scipy sparse, optional
         Communication delay ``tau_ij`` of what node i receives from neighbour j (a scalar
-        applies to every edge).  With either of these, ``delay`` and ``delay_model`` must be
+        applies to every edge; a 1-D array gives one value per CSR entry of the network).  With either of these, ``delay`` and ``delay_model`` must be
         unset; the reported ``delay`` is the largest ``d_i + tau_ij``.
     history : History or array_like or callable
         Initial history on ``[-d, 0]``; ``x(0)`` is its value at 0.
@@ -169,6 +169,8 @@ class Problem:
             tau = np.zeros(net.indices.size)
         elif np.ndim(ed) == 0:
             tau = np.full(net.indices.size, float(ed))
+        elif np.ndim(ed) == 1 and np.size(ed) == net.indices.size:
+            tau = np.asarray(ed, float)  # already one value per CSR edge entry
         else:
             mat = sp.csr_matrix(ed) if not sp.issparse(ed) else sp.csr_matrix(ed)
             if mat.shape != (n, n):
