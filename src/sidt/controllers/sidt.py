@@ -101,13 +101,19 @@ def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
     for i in range(n):  # Assumption 1 at the delayed state (before any division)
         if not (abs(work_n2[i]) > g_min):
             return i
-    for i in nb.prange(n):
-        s = 0.0
-        for k in range(m):
-            v = -k0 * work_nm[i, k]
-            work_nm[i, k] = v
-            s += v * v
-        work_n[i] = np.sqrt(s)
+    if m == 1:  # ||v|| = |v| (sqrt(fl(v^2)) == |v| exactly, so this changes no bit)
+        for i in nb.prange(n):
+            v = -k0 * work_nm[i, 0]
+            work_nm[i, 0] = v
+            work_n[i] = abs(v)
+    else:
+        for i in nb.prange(n):
+            s = 0.0
+            for k in range(m):
+                v = -k0 * work_nm[i, k]
+                work_nm[i, k] = v
+                s += v * v
+            work_n[i] = np.sqrt(s)
     for i in nb.prange(n):
         gi = work_n2[i]
         for k in range(m):
