@@ -40,6 +40,16 @@ def _slot(k, R):  # pragma: no cover
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def hermite_weights(tau, h):  # pragma: no cover
+    """Cubic Hermite basis at ``tau`` in [0, 1] for an interval of length ``h``:
+    ``x(tau) = h00 x_a + h10 x'_a + h01 x_b + h11 x'_b`` (h10, h11 include h)."""
+    t2 = tau * tau
+    t3 = t2 * tau
+    return (2.0 * t3 - 3.0 * t2 + 1.0, (t3 - 2.0 * t2 + tau) * h, -2.0 * t3 + 3.0 * t2,
+            (t3 - t2) * h)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _row_at(ring_x, ring_dx, R, j, s, hermite, dx_hist_end, h, ysj, lag, out):  # pragma: no cover
     """x_j at time s (steps): the stage state if the lag is 0, else interpolation."""
     m = out.shape[1]
@@ -61,12 +71,7 @@ def _row_at(ring_x, ring_dx, R, j, s, hermite, dx_hist_end, h, ysj, lag, out):  
         return
     sb = _slot(ka + 1, R)
     if hermite:
-        t2 = tau * tau
-        t3 = t2 * tau
-        h00 = 2.0 * t3 - 3.0 * t2 + 1.0
-        h10 = (t3 - 2.0 * t2 + tau) * h
-        h01 = -2.0 * t3 + 3.0 * t2
-        h11 = (t3 - t2) * h
+        h00, h10, h01, h11 = hermite_weights(tau, h)
         for k in range(m):
             dxb = dx_hist_end[j, k] if ka + 1 == 0 else ring_dx[sb, j, k]
             out[0, k] = (h00 * ring_x[sa, j, k] + h10 * ring_dx[sa, j, k]

@@ -30,7 +30,7 @@ import numpy as np
 
 from ._model_hooks import cost_values, plant_f, plant_g
 from .controllers._dispatch import feedback
-from .hetero import hetero_feedback
+from .hetero import _slot, hermite_weights, hetero_feedback
 
 __all__ = ["run_batch", "run_batch_nodes", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
 
@@ -44,9 +44,6 @@ S_STATUS, S_FAIL_STEP, S_FAIL_NODE, S_SAVED, S_WIN_COUNT, S_MAX_CONS, S_MAX_UB, 
 N_STATS = 10
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _slot(k, R):  # pragma: no cover - compiled
-    return (k % R + R) % R
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -67,12 +64,7 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec, dx_spec, h
         return
     sb = _slot(ka + 1, R)
     if hermite:
-        t2 = tau * tau
-        t3 = t2 * tau
-        h00 = 2.0 * t3 - 3.0 * t2 + 1.0
-        h10 = (t3 - 2.0 * t2 + tau) * h
-        h01 = -2.0 * t3 + 3.0 * t2
-        h11 = (t3 - t2) * h
+        h00, h10, h01, h11 = hermite_weights(tau, h)
         hist_end = ka + 1 == 0  # interval [-1, 0]: use the history's derivative at 0
         spec = ka + 1 == kspec
         for i in nb.prange(n):
@@ -89,6 +81,18 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec, dx_spec, h
         for i in nb.prange(n):
             for k in range(m):
                 out[i, k] = (1.0 - tau) * ring_x[sa, i, k] + tau * ring_x[sb, i, k]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _stop_singular(stats, t_steps, node, state, last_x, ptr):  # pragma: no cover
+    """Record a singular input gain at node ``node``, time ``t_steps`` (in steps)."""
+    stats[S_STATUS] = STATUS_SINGULAR
+    stats[S_FAIL_STEP] = t_steps
+    stats[S_FAIL_NODE] = node
+    for i in range(state.shape[0]):
+        for k in range(state.shape[1]):
+            last_x[i, k] = state[i, k]
+    stats[S_SAVED] = ptr
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -221,13 +225,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                                       ysj, node_d, edge_d, zero_hist, indptr, indices, weights,
                                       plant_p, cost_p, ctrl_p, g_min, xis[j])
                 if bad >= 0:
-                    stats[S_STATUS] = STATUS_SINGULAR
-                    stats[S_FAIL_STEP] = step + cs[j] - node_d[bad]
-                    stats[S_FAIL_NODE] = bad
-                    for i in range(n):
-                        for k in range(m):
-                            last_x[i, k] = ysj[i, k]
-                    stats[S_SAVED] = ptr
+                    _stop_singular(stats, step + cs[j] - node_d[bad], bad, ysj, last_x, ptr)
                     return
                 xi = xis[j]
             elif delayed:
@@ -282,13 +280,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                         if bad < 0:
                             bad = _g_sign_change(work_n2, gsign)
                         if bad >= 0:
-                            stats[S_STATUS] = STATUS_SINGULAR
-                            stats[S_FAIL_STEP] = ka + tau
-                            stats[S_FAIL_NODE] = bad
-                            for i in range(n):
-                                for k in range(m):
-                                    last_x[i, k] = ydj[i, k]
-                            stats[S_SAVED] = ptr
+                            _stop_singular(stats, ka + tau, bad, ydj, last_x, ptr)
                             return
                 xi = xis[src[j]]
             else:
@@ -297,13 +289,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 if bad < 0:
                     bad = _g_sign_change(work_n2, gsign)
                 if bad >= 0:
-                    stats[S_STATUS] = STATUS_SINGULAR
-                    stats[S_FAIL_STEP] = step + cs[j]
-                    stats[S_FAIL_NODE] = bad
-                    for i in range(n):
-                        for k in range(m):
-                            last_x[i, k] = ysj[i, k]
-                    stats[S_SAVED] = ptr
+                    _stop_singular(stats, step + cs[j], bad, ysj, last_x, ptr)
                     return
                 xi = xis[j]
             # control effort: the integral of sum_i ||u_i||^2 with the method's weights
