@@ -1,4 +1,5 @@
-"""Command line: ``sidt run | reproduce | margin | bound | check | compare | list``.
+"""Command line: ``sidt run | reproduce | margin | bound | check | compare | sweep |
+sweep-report | list``.
 
 Exit codes: 0 success, 1 the run diverged (results still written), 2 user error (one line on
 stderr, no traceback).
@@ -161,6 +162,10 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_solver(cp)
     cp.add_argument("--out", type=Path, default=Path("results"), help="folder for JSON + figures")
     cp.add_argument("--json", action="store_true", help="print the JSON")
+
+    from .sweep.cli import add_parsers as add_sweep_parsers
+
+    add_sweep_parsers(sub, _Parser)
 
     ls = sub.add_parser("list", help="list the built-in scenarios")
     ls.add_argument("--json", action="store_true", help="print as JSON")
@@ -336,6 +341,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _build_parser()
     args = parser.parse_args(argv)
     try:
+        from .sweep.cli import COMMANDS as SWEEP_COMMANDS, run as run_sweep
+
+        if args.command in SWEEP_COMMANDS:
+            return run_sweep(args)
         return {"run": _cmd_run, "reproduce": _cmd_reproduce, "list": _cmd_list,
                 "margin": _cmd_margin, "bound": _cmd_bound, "check": _cmd_check,
                 "compare": _cmd_compare}[args.command](args)

@@ -22,8 +22,6 @@ __all__ = ["simulate", "simulate_batch", "delay_steps", "control_input", "memory
 
 _TOL = 1e-9
 
-#: networks at least this large run with node-parallel loops by default (single problem)
-NODE_PARALLEL_MIN = 20_000
 
 
 def delay_steps(delay: float, dt: float) -> tuple[int, float]:
@@ -174,10 +172,10 @@ def simulate_batch(
     member has its own status: one diverging member does not stop the others.  Results are
     identical to calling :func:`simulate` on each problem.
 
-    ``parallel`` picks how the cores are used: ``members`` (batch members in parallel),
-    ``nodes`` (one member at a time, node loops in parallel: for large networks),
-    ``serial`` (one thread), or ``auto`` (default: ``nodes`` for a single problem with at
-    least :data:`NODE_PARALLEL_MIN` nodes, else ``members``).  The threads are numba's
+    ``parallel`` picks how the cores are used: ``members`` (batch members in parallel; the
+    default ``auto``), ``nodes`` (one member at a time, node loops in parallel: opt-in for
+    one large network on otherwise idle cores — about 2x on 2 idle cores at n = 10^6, much
+    slower when the cores are shared), or ``serial`` (one thread).  The threads are numba's
     (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``).  All modes give identical results.
     """
     problems = list(problems)
@@ -263,7 +261,10 @@ def simulate_batch(
         raise ConfigError(f"parallel must be auto, members, nodes or serial; got {parallel!r}")
     mode = parallel
     if mode == "auto":
-        mode = "nodes" if (B == 1 and n >= NODE_PARALLEL_MIN) else "members"
+        # node-parallel loops pay a thread hand-off per loop (~10 per step); measured on this
+        # 2-core machine they are ~2x faster only when the cores are otherwise idle and up to
+        # 10x slower when another process competes, so they are opt-in ("nodes")
+        mode = "members"
     args = (
         x0, hist_x, hist_dx, dx_end,
         first.network.indptr, first.network.indices, first.network.weights,

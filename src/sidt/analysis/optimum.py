@@ -55,6 +55,10 @@ class Optimum:
 
 
 def _local_minimisers(costs: Costs) -> np.ndarray:
+    if costs.builtin:
+        closed = _closed_form_minimisers(costs)
+        if closed is not None:
+            return closed
     pts = []
     for i in range(costs.n):
 
@@ -67,6 +71,22 @@ def _local_minimisers(costs: Costs) -> np.ndarray:
         res = optimize.minimize(fun, np.zeros(costs.dim), jac=jac, method="BFGS")
         pts.append(res.x)
     return np.array(pts)
+
+
+def _closed_form_minimisers(costs: Costs) -> np.ndarray | None:
+    """Each node's own minimiser for the built-in families (vectorised; None if a node's
+    family has none in closed form)."""
+    p, m = costs.params, costs.dim
+    code = p[:, 0]
+    if np.all(code == 0.0) and np.all(p[:, 1] > 0):      # a ||x||^2 + b.x + c
+        return -p[:, 3:3 + m] / (2.0 * p[:, 1:2])
+    if np.all(code == 1.0) and np.all(p[:, 1] >= 0):     # ||x - c||^2 + a sin^2: min at c
+        return p[:, 2:2 + m].copy()
+    if np.all(code == 2.0):                              # 1/2 x^T Q x + b.x + c
+        Q = p[:, 2 + m:].reshape(-1, m, m)
+        if np.all(np.linalg.eigvalsh(Q) > 0):
+            return -np.linalg.solve(Q, p[:, 2:2 + m][..., None])[..., 0]
+    return None
 
 
 def _dedupe(points: list[np.ndarray], tol: float) -> list[np.ndarray]:
