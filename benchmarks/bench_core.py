@@ -203,7 +203,16 @@ def main(argv: list[str] | None = None) -> dict:
                          "1000000 runs it in full")
     ap.add_argument("--check-steps", type=int, default=2000, help="steps of the agreement run")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-compile subprocess")
-    args = ap.parse_args(argv)
+    ap.add_argument("--quick", action="store_true",
+                    help="--no-cold, --repeats 1, --numpy-steps 20000 (unless given)")
+    # run.py passes its extra arguments to every benchmark: ignore the other benchmarks' ones
+    args, _unknown = ap.parse_known_args(argv)
+    if args.quick:
+        args.no_cold = True
+        if "--repeats" not in (argv or sys.argv[1:]):
+            args.repeats = 1
+        if "--numpy-steps" not in (argv or sys.argv[1:]):
+            args.numpy_steps = 20_000
 
     cache_before = kernel_cache_present()
     t0 = time.perf_counter()

@@ -7,11 +7,17 @@ summary (headline numbers and PASS/FAIL of each target) goes to stdout and to
 
 Usage::
 
-    .venv/bin/python benchmarks/run.py [--only NAME] [--strict] [BENCHMARK ARGS...]
+    .venv/bin/python benchmarks/run.py [--only NAME[,NAME]] [--quick] [--strict] [BENCHMARK ARGS...]
 
-Unrecognised arguments are passed to every benchmark (e.g. ``--no-cold``,
-``--numpy-steps 1000000``).  ``--strict`` exits with status 1 when a target fails
-(by default the run only reports).
+Benchmarks (``--only`` takes the name without ``bench_`` and ``.py``): ``core`` (kernel vs
+numpy loop), ``paper`` (accuracy vs runtime against jitcdde / ddeint), ``scale`` (rings up
+to 10^6 nodes: cost per node-step vs a bandwidth bound, peak RSS), ``ensemble``
+(``simulate_batch`` vs sequential calls).  ``--quick`` is passed to every benchmark: each
+then does a shorter version of its run (fewer repeats, smaller budgets; each says what).
+Other unrecognised arguments are passed to every benchmark too, and a benchmark ignores
+those it does not know (e.g. ``--no-cold``, ``--numpy-steps 1000000``, ``--max-n 1e5``,
+``--steps 100``).  ``--strict`` exits with status 1 when a target fails (by default the
+run only reports).
 """
 
 from __future__ import annotations
@@ -44,13 +50,23 @@ def _fmt(value, unit: str) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="Run the sidt benchmarks.")
     ap.add_argument("--only", action="append", default=[],
-                    help="run only this benchmark (name without bench_ and .py); repeatable")
+                    help="run only this benchmark (name without bench_ and .py); repeatable or "
+                         "comma-separated")
+    ap.add_argument("--quick", action="store_true", help="shorter runs (passed to every benchmark)")
     ap.add_argument("--strict", action="store_true", help="exit 1 if a target fails")
     args, passthrough = ap.parse_known_args(argv)
+    if args.quick:
+        passthrough = ["--quick", *passthrough]
 
     scripts = sorted(HERE.glob("bench_*.py"))
-    if args.only:
-        scripts = [s for s in scripts if s.stem.removeprefix("bench_") in args.only or s.stem in args.only]
+    only = {name.strip() for item in args.only for name in item.split(",") if name.strip()}
+    if only:
+        unknown = only - {s.stem.removeprefix("bench_") for s in scripts} - {s.stem for s in scripts}
+        if unknown:
+            print(f"unknown benchmark(s): {', '.join(sorted(unknown))}; have: "
+                  + ", ".join(s.stem.removeprefix("bench_") for s in scripts), file=sys.stderr)
+            return 2
+        scripts = [s for s in scripts if s.stem.removeprefix("bench_") in only or s.stem in only]
     if not scripts:
         print("no benchmarks selected", file=sys.stderr)
         return 2
