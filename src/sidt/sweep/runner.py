@@ -165,11 +165,23 @@ def _start_client(scheduler: str | None, workers: int, threads_per_worker: int):
     env = {"NUMBA_NUM_THREADS": str(threads_per_worker) if threads_per_worker > 1 else "1",
            "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
            "MALLOC_TRIM_THRESHOLD_": "65536"}
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker,
-                               processes=True, dashboard_address=None,
-                               silence_logs=logging.CRITICAL)
-    client = Client(cluster)
+    import os
+
+    saved = {k: os.environ.get(k) for k in env}
+    try:
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": env}):
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=threads_per_worker,
+                                   processes=True, dashboard_address=None,
+                                   silence_logs=logging.CRITICAL)
+        client = Client(cluster)
+    finally:
+        # the nanny writes the workers' environment into this process too: restore it, or
+        # numba here refuses to compile later ("Cannot set NUMBA_NUM_THREADS ...")
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
     return client, cluster
 
 
