@@ -144,3 +144,21 @@ def test_cli_validation_error_is_one_line(tmp_path, capsys):
         main(["sweep", str(bad), "--chunk-size", "0"])
     assert exc.value.code == 2
     assert "expected an integer >= 1" in capsys.readouterr().err
+
+
+def test_a_local_sweep_leaves_this_process_environment_alone(plan, tmp_path):
+    """The Dask nanny writes the workers' NUMBA_NUM_THREADS=1 into the parent too; numba
+    then refuses to compile anything new in this process.  The runner restores it."""
+    import os
+
+    before = {k: os.environ.get(k) for k in ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS")}
+    run_sweep(plan, tmp_path / "env.sqlite", workers=1, progress=False, echo=lambda *a, **k: None)
+    assert {k: os.environ.get(k) for k in before} == before
+    # and compiling a new function afterwards still works
+    import numba
+
+    @numba.njit
+    def twice(x):
+        return 2 * x
+
+    assert twice(2) == 4
