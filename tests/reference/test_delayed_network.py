@@ -90,8 +90,9 @@ def test_rk4_delayed_matches_method_of_steps(references, plant_name):
 
 @pytest.mark.parametrize("method, order", [("rk4", 4), ("heun", 2)])
 @pytest.mark.parametrize("plant_name", list(PLANTS))
-def test_bug_zero_history_input_degrades_to_first_order(references, plant_name, method, order):
-    """KNOWN BUG (src/sidt/kernel.py, _run_member, the `if zero_hist and ka < 0` branch).
+def test_regression_zero_history_input_keeps_the_order(references, plant_name, method, order):
+    """Regression (fixed in kernel._run_member: left limit at t = d, no carry across the
+    jump, Hermite left derivative f(x(d)) there).  The bug it caught:
 
     With history_input="zero" the input jumps at t = d from 0 to xi(x(0)).  d = K dt is on
     the grid, so each step sees a smooth right-hand side -- except that in the step

@@ -87,8 +87,8 @@ def test_samples_too_short_raise(paper):
         sidt.simulate(paper.with_(history=h))
 
 
-def test_bug_samples_covering_exactly_minus_d_to_0_rejected(paper):
-    """KNOWN BUG (src/sidt/history.py, History.on_grid; called from simulate.simulate with
+def test_regression_samples_covering_exactly_minus_d_to_0_are_accepted(paper):
+    """Regression (fixed) (src/sidt/history.py, History.on_grid; called from simulate.simulate with
     count = K + 2): the grid always includes s = -(K + 1) dt, one step *before* -d, even when
     d = K dt exactly (frac = 0, where that point is never read).  So samples covering exactly
     [-d, 0] -- what History.from_samples documents -- are rejected with
@@ -102,8 +102,8 @@ def test_bug_samples_covering_exactly_minus_d_to_0_rejected(paper):
     np.testing.assert_allclose(res.states, ref.states, atol=1e-12)
 
 
-def test_bug_single_sample_history_rejected_at_zero_delay(paper):
-    """KNOWN BUG (same cause as above): with d = 0 only x(0) is needed, but a one-sample
+def test_regression_single_sample_history_at_zero_delay(paper):
+    """Regression (fixed) (same cause as above): with d = 0 only x(0) is needed, but a one-sample
     history ``from_samples([0.0], [x0])`` is rejected ("... needs them from s = -0.001")."""
     x0 = np.array([-5.0, -2.5, 0.0, 2.5, 5.0])
     p0 = paper.with_(delay=0.0)

@@ -72,8 +72,8 @@ def test_table2_paper_nonconvex():
     assert opt.phi_star == pytest.approx(Phi.min(), abs=1e-8)
 
 
-def test_bug_paper_nonconvex_description_states_wrong_x_star():
-    """KNOWN BUG (src/sidt/scenarios/paper-nonconvex.toml, `description`): it says
+def test_regression_paper_nonconvex_description_states_x_star():
+    """Regression (fixed) (src/sidt/scenarios/paper-nonconvex.toml, `description`): it says
     "Exact optimum x* = 1.3773", but the exact optimum is x* = 1.37294 (1.3773 looks like the
     decimals of phi* = 3.37737).  Fails until the description is corrected."""
     problem = sidt.scenarios.load("paper-nonconvex")
