@@ -30,6 +30,7 @@ import numba as nb
 import numpy as np
 
 from ._model_hooks import cost_grad, plant_f, plant_g
+from .controllers.sidt import edge_term
 
 __all__ = ["hetero_feedback"]
 
@@ -125,25 +126,8 @@ def hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, h, t_steps, ysj, n
             for k in range(m):
                 v = -k0 * gj_[0, k]
                 nj += v * v
-            wp = eps * (ni + np.sqrt(nj))
-            ta = theta * weights[e]
-            if use_sat:
-                nrm = 0.0
-                for k in range(m):
-                    dk = yj[0, k] - yi[0, k]
-                    nrm += dk * dk
-                nrm = np.sqrt(nrm)
-                c = wp / (sigma if nrm < sigma else nrm)
-                for k in range(m):
-                    dk = yj[0, k] - yi[0, k]
-                    out[i, k] += ta * dk + c * dk
-            else:
-                for k in range(m):
-                    dk = yj[0, k] - yi[0, k]
-                    if dk > 0.0:
-                        out[i, k] += ta * dk + wp
-                    elif dk < 0.0:
-                        out[i, k] += ta * dk - wp
+            edge_term(out, i, yi, 0, yj, 0, theta * weights[e], eps * (ni + np.sqrt(nj)),
+                      sigma, use_sat)
         plant_g(yi, pi_, gv)
         if not (abs(gv[0]) > g_min):
             return i

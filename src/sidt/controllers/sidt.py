@@ -86,6 +86,31 @@ class SIDT:
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def edge_term(out, i, ya, ia, yb, ib, ta, wp, sigma, use_sat):  # pragma: no cover - compiled
+    """Add one edge's share of the SIDT law to ``out[i]``, with ``s = yb[ib] - ya[ia]``:
+    ``ta s + wp S(s)``, ``S`` = componentwise sign or ``sat_sigma(s) = s / max(sigma, ||s||)``.
+    Shared by the uniform-delay law and the heterogeneous-delay law (:mod:`sidt.hetero`)."""
+    m = out.shape[1]
+    if use_sat:
+        nrm = 0.0
+        for k in range(m):
+            dk = yb[ib, k] - ya[ia, k]
+            nrm += dk * dk
+        nrm = np.sqrt(nrm)
+        c = wp / (sigma if nrm < sigma else nrm)
+        for k in range(m):
+            dk = yb[ib, k] - ya[ia, k]
+            out[i, k] += ta * dk + c * dk
+    else:
+        for k in range(m):
+            dk = yb[ib, k] - ya[ia, k]
+            if dk > 0.0:
+                out[i, k] += ta * dk + wp
+            elif dk < 0.0:
+                out[i, k] += ta * dk - wp
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
                   work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
     """Write the SIDT input computed from states ``y`` into ``out``; see module docstring."""
@@ -120,25 +145,8 @@ def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
             out[i, k] = work_nm[i, k]
         for e in range(indptr[i], indptr[i + 1]):
             j = indices[e]
-            ta = theta * weights[e]
-            wp = eps * (work_n[i] + work_n[j])
-            if use_sat:
-                nrm = 0.0
-                for k in range(m):
-                    dk = y[j, k] - y[i, k]
-                    nrm += dk * dk
-                nrm = np.sqrt(nrm)
-                c = wp / (sigma if nrm < sigma else nrm)
-                for k in range(m):
-                    dk = y[j, k] - y[i, k]
-                    out[i, k] += ta * dk + c * dk
-            else:
-                for k in range(m):
-                    dk = y[j, k] - y[i, k]
-                    if dk > 0.0:
-                        out[i, k] += ta * dk + wp
-                    elif dk < 0.0:
-                        out[i, k] += ta * dk - wp
+            edge_term(out, i, y, i, y, j, theta * weights[e], eps * (work_n[i] + work_n[j]),
+                      sigma, use_sat)
         for k in range(m):
             out[i, k] = (out[i, k] - work_nm2[i, k]) / gi
     return -1
