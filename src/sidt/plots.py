@@ -16,6 +16,22 @@ from .results import Result  # noqa: E402
 __all__ = ["plot_states", "plot_costs", "plot_result"]
 
 
+def _two_rows(cols: int):
+    """A 2 x cols grid of axes sharing the time axis (one column per run)."""
+    return plt.subplots(2, cols, figsize=(3.6 * cols, 5.2), sharex=True, squeeze=False)
+
+
+def _save(fig, path: str | Path, title: str = "") -> Path:
+    """Title, lay out, write (120 dpi) and close ``fig``; return the path."""
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def _title(r: Result) -> str:
     return f"d = {r.config['delay']:g}" + ("" if r.success else f" ({r.status.value})")
 
@@ -23,8 +39,7 @@ def _title(r: Result) -> str:
 def plot_states(results: Sequence[Result], path: str | Path, title: str = "") -> Path:
     """x_i(t) (top row) and e_xi(t) = x_i - mean (bottom row), one column per result
     (the paper's Figs. 2 and 4); component 0 for m > 1."""
-    cols = len(results)
-    fig, axes = plt.subplots(2, cols, figsize=(3.6 * cols, 5.2), sharex=True, squeeze=False)
+    fig, axes = _two_rows(len(results))
     for c, r in enumerate(results):
         x = r.states[:, :, 0]
         e = r.consensus_errors()[:, :, 0]
@@ -38,20 +53,13 @@ def plot_states(results: Sequence[Result], path: str | Path, title: str = "") ->
     axes[0, 0].set_ylabel("$x_i(t)$")
     axes[1, 0].set_ylabel("$e_{x_i}(t)$")
     axes[0, -1].legend(fontsize=7, loc="upper right")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def plot_costs(results: Sequence[Result], path: str | Path, title: str = "") -> Path:
     """phi_i(x_i(t)) (top) and Phi(x(t)) with Phi* (bottom), one column per result
     (the paper's Figs. 3 and 5)."""
-    cols = len(results)
-    fig, axes = plt.subplots(2, cols, figsize=(3.6 * cols, 5.2), sharex=True, squeeze=False)
+    fig, axes = _two_rows(len(results))
     for c, r in enumerate(results):
         loc = r.local_costs()
         for i in range(loc.shape[1]):
@@ -64,13 +72,7 @@ def plot_costs(results: Sequence[Result], path: str | Path, title: str = "") -> 
     axes[1, 0].set_ylabel("$\\Phi(x(t))$")
     axes[0, -1].legend(fontsize=7, loc="upper right")
     axes[1, -1].legend(fontsize=7, loc="upper right")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def plot_result(result: Result, path: str | Path) -> Path:
@@ -95,11 +97,7 @@ def plot_margins(rows_by_scenario: dict, path: str | Path) -> Path:
     ax.set_ylabel(r"empirical delay margin $\bar d(r)$")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend()
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def plot_bounds(rows: list, path: str | Path, title: str = "") -> Path:
@@ -121,13 +119,7 @@ def plot_bounds(rows: list, path: str | Path, title: str = "") -> Path:
         ax.set_title(key.replace("_", " "))
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, path, title)
 
 
 def plot_compare(rows: list, metric: str, path: str | Path, title: str = "") -> Path:
@@ -151,8 +143,4 @@ def plot_compare(rows: list, metric: str, path: str | Path, title: str = "") -> 
     ax.legend(fontsize=8)
     if title:
         ax.set_title(title)
-    fig.tight_layout()
-    path = Path(path)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
