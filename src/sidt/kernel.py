@@ -2,7 +2,11 @@
 
 Closed loop integrated here (one batch member at a time)::
 
-    x_i'(t) = f_i(x_i(t)) + g_i(x_i(t)) * xi_i(t),     xi(t) = feedback(x(t - d))
+    x_i'(t) = f_i(x_i(t)) + g_i(x_i(t)) * xi_i(t),     xi(t) = feedback(x(t - d), z(t - d))
+    z_i'(t) = controller_state_rhs(x(t), z(t))
+
+``z`` (n, nz) are the controller's own states (``nz = 0`` for a stateless law such as
+SIDT); they live in a second ring buffer next to x and are integrated by the same method.
 
 * ``d = (K + frac) h`` with integer ``K >= 1`` (or ``d = 0``: the feedback then reads the
   stage state itself, the delay-free law).
@@ -29,7 +33,7 @@ import numba as nb
 import numpy as np
 
 from ._model_hooks import cost_values, plant_f, plant_g
-from .controllers._dispatch import feedback
+from .controllers._dispatch import controller_state_rhs, feedback
 from .hetero import _slot, hermite_weights, hetero_feedback
 
 __all__ = ["run_batch", "run_batch_nodes", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
@@ -145,17 +149,22 @@ def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_bu
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
+def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
                 s_tab, use_tab, node_d, edge_d, hetero, zero_hist, save_steps, win_start, blowup, xstar,
                 out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     n, m = x0.shape
+    nz = z0.shape[1]
     ns = cs.shape[0]
     delayed = K > 0
     R = K + 3
     H = hist_x.shape[0]
     ring_x = np.empty((R, n, m))
     ring_dx = np.empty((R if hermite else 1, n, m))
+    # controller states: constant z0 before t = 0 (derivative 0)
+    ring_z = np.empty((R, n, nz))
+    ring_dz = np.zeros((R if hermite else 1, n, nz))
+    dz_zero = np.zeros((n, nz))
     for idx in range(-(K + 1), 1):
         s = _slot(idx, R)
         hi = H - 1 + idx if H > 1 else 0  # H == 1: a constant history, one sample
@@ -164,8 +173,14 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 ring_x[s, i, k] = hist_x[hi, i, k]
                 if hermite:
                     ring_dx[s, i, k] = hist_dx[hi, i, k]
+            for k in range(nz):
+                ring_z[s, i, k] = z0[i, k]
     # the current state is the ring's newest slot (x(0) = the history at s = 0): no copies
     x = ring_x[_slot(0, R)]
+    z = ring_z[_slot(0, R)]
+    kz = np.empty((ns, n, nz))
+    zs = np.empty((n, nz))
+    zd = np.empty((n, nz))
     ks = np.empty((ns, n, m))
     xis = np.zeros((ns + 1, n, m))  # index ns: carry from the previous step's c == 1 stage
     src = np.empty(ns, dtype=np.int64)
@@ -205,10 +220,12 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
 
     for step in range(nsteps):
         x = ring_x[_slot(step, R)]
+        z = ring_z[_slot(step, R)]
         for j in range(ns):
             # stage state (the first stage is the state itself)
             if j == 0:
                 ysj = x
+                zsj = z
             else:
                 for i in nb.prange(n):
                     for k in range(m):
@@ -218,7 +235,15 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                             if a != 0.0:
                                 acc += h * a * ks[l, i, k]
                         ys[i, k] = acc
+                    for k in range(nz):
+                        acc = z[i, k]
+                        for l in range(j):
+                            a = A[j, l]
+                            if a != 0.0:
+                                acc += h * a * kz[l, i, k]
+                        zs[i, k] = acc
                 ysj = ys
+                zsj = zs
             # feedback at the delayed time of this stage
             if hetero:  # per-node actuator / per-edge communication delays
                 bad = hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, h, step + cs[j],
@@ -271,11 +296,16 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     else:
                         if tau == 0.0:  # on the grid: read the ring slot in place
                             ydj = ring_x[_slot(ka, R)]
+                            zdj = ring_z[_slot(ka, R)]
                         else:
                             _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec,
                                     dx_spec, h, yd)
                             ydj = yd
-                        bad = feedback(ydj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                            if nz > 0:  # z' is continuous: no breaking point but t = 0
+                                _interp(ring_z, ring_dz, R, ka, tau, hermite, dz_zero, -(K + 5),
+                                        dz_zero, h, zd)
+                            zdj = zd
+                        bad = feedback(ydj, zdj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
                                        g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
                         if bad < 0:
                             bad = _g_sign_change(work_n2, gsign)
@@ -284,7 +314,7 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                             return
                 xi = xis[src[j]]
             else:
-                bad = feedback(ysj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                bad = feedback(ysj, zsj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
                                g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
                 if bad < 0:
                     bad = _g_sign_change(work_n2, gsign)
@@ -306,11 +336,15 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 gi = work_n2[i]
                 for k in range(m):
                     kj[i, k] += gi * xi[i, k]
+            if nz > 0:
+                controller_state_rhs(ysj, zsj, indptr, indices, weights, ctrl_p, kz[j])
             if j == 0 and hermite:
                 s0 = _slot(step, R)
                 for i in nb.prange(n):
                     for k in range(m):
                         ring_dx[s0, i, k] = ks[0, i, k]
+                    for k in range(nz):
+                        ring_dz[s0, i, k] = kz[0, i, k]
         # combine
         s1 = _slot(step + 1, R)
         xnew = ring_x[s1]  # this slot held x(t - d - 2h), no longer read
@@ -321,6 +355,15 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 for j in range(ns):
                     acc += h * bw[j] * ks[j, i, k]
                 xnew[i, k] = acc
+                if not (abs(acc) <= blowup):
+                    nbad += 1
+        znew = ring_z[s1]
+        for i in range(n):
+            for k in range(nz):
+                acc = z[i, k]
+                for j in range(ns):
+                    acc += h * bw[j] * kz[j, i, k]
+                znew[i, k] = acc
                 if not (abs(acc) <= blowup):
                     nbad += 1
         if nbad > 0:
@@ -360,13 +403,13 @@ def _run_member(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
 
 
 @nb.njit(cache=True, error_model="numpy", parallel=True)
-def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
+def run_batch(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
               plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
               s_tab, use_tab, node_d, edge_d, hetero, zero_hist, save_steps, win_start, blowup, xstar,
               out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     """Advance every batch member ``b`` independently (see ``_run_member``).
 
-    Arrays with a leading batch axis: ``x0, hist_x, hist_dx, dx_hist_end, cost_p, ctrl_p,
+    Arrays with a leading batch axis: ``x0, z0, hist_x, hist_dx, dx_hist_end, cost_p, ctrl_p,
     K, frac, xstar, last_x, win_min, win_max, win_mean_sum, stats``; ``out_x`` is
     (save, batch, node, dim).  Members run in parallel over the available cores (numba
     ``prange``); each writes only its own slices, so the result does not depend on the
@@ -374,7 +417,7 @@ def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     """
     B = x0.shape[0]
     for b in nb.prange(B):  # members are independent: parallel == serial, bit for bit
-        _run_member(x0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
+        _run_member(x0[b], z0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
                     indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs,
                     hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], node_d[b], edge_d[b],
                     hetero[b], zero_hist, save_steps, win_start,
@@ -383,11 +426,11 @@ def run_batch(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
 
 
 @nb.njit(cache=True, error_model="numpy")
-def eval_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min, out):  # pragma: no cover
-    """The controller output for states ``y`` (n, m), written into ``out``; returns -1 or
-    the index of a node with a singular input gain."""
+def eval_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min, out):  # pragma: no cover
+    """The controller output for states ``y`` (n, m) and controller states ``z`` (n, nz),
+    written into ``out``; returns -1 or the index of a node with a singular input gain."""
     n, m = y.shape
-    return feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+    return feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
                     np.empty((n, m)), np.empty((n, m)), np.empty(n), np.empty(n), out)
 
 
@@ -408,13 +451,13 @@ _run_member_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
 
 
 @nb.njit(cache=True, error_model="numpy")
-def run_batch_nodes(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
+def run_batch_nodes(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
                     s_tab, use_tab, node_d, edge_d, hetero, zero_hist, save_steps, win_start, blowup, xstar,
                     out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     """Like :func:`run_batch`, members one after the other, nodes in parallel."""
     for b in range(x0.shape[0]):
-        _run_member_nodes(x0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
+        _run_member_nodes(x0[b], z0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
                           indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw,
                           cs, hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], node_d[b], edge_d[b],
                     hetero[b], zero_hist, save_steps,
@@ -446,5 +489,10 @@ def kernel_for(plant, costs, entry="run_batch"):
 
         hooks["cost_grad"] = builtin_grad
     funcs = [globals()[name] for name in _KERNEL_FUNCTIONS]
-    funcs += [_dispatch.feedback, sidt_mod.sidt_feedback]
+    from . import hetero as hetero_mod
+    from .controllers import pi_consensus as pi_mod, zero_gradient_sum as zgs_mod
+
+    # every compiled function that calls a model hook, directly or through another one
+    funcs += [_dispatch.feedback, _dispatch.controller_state_rhs, sidt_mod.sidt_feedback,
+              pi_mod.pi_feedback, zgs_mod.zgs_feedback, hetero_mod.hetero_feedback]
     return specialize(funcs, hooks, entry)

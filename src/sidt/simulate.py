@@ -246,6 +246,8 @@ def simulate_batch(
     for b, p in enumerate(problems):
         hist_x[b], hist_dx[b], dx_end[b] = p.history.on_grid(n, m, h, H)
     x0 = np.ascontiguousarray(hist_x[:, -1])
+    nz = _controller_states(first)
+    z0 = np.zeros((B, n, nz))  # controller states start at 0
     optima = [p.optimum for p in problems]
 
     out_x = np.full((save.size, B, n, m), np.nan)
@@ -266,7 +268,7 @@ def simulate_batch(
         # 10x slower when another process competes, so they are opt-in ("nodes")
         mode = "members"
     args = (
-        x0, hist_x, hist_dx, dx_end,
+        x0, z0, hist_x, hist_dx, dx_end,
         first.network.indptr, first.network.indices, first.network.weights,
         first.plant.params, cost_p, ctrl_p,
         float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
@@ -285,6 +287,17 @@ def simulate_batch(
         results.append(_finish(problem, opts, optima[b], stats[b], save, out_x[:, b], last_x[b],
                                win_min[b], win_max[b], win_mean[b], nwin, h, wall / B, throw))
     return results
+
+
+def _controller_states(problem: Problem) -> int:
+    """Controller states per node of ``problem``'s law; rejects laws the costs cannot serve."""
+    ctrl = problem.controller
+    code = ctrl.params()[0]
+    if code == 2.0 and not problem.costs.builtin:
+        raise ConfigError("zero-gradient-sum needs the Hessians of the costs: use a built-in cost "
+                          "family (sidt.costs), or another controller for user-defined costs")
+    state_dim = getattr(ctrl, "state_dim", None)
+    return int(state_dim(problem.dim)) if state_dim is not None else 0
 
 
 def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
@@ -424,7 +437,8 @@ def _metrics(problem: Problem, opt: Any, status: Status, st: np.ndarray, wmin: n
 
 def control_input(problem: Problem, y: np.ndarray) -> np.ndarray:
     """The controller output ``u = xi(y)`` for states ``y`` (shape (n, m)), computed by the
-    same compiled law the simulator applies (``y`` plays the delayed state ``x(t - d)``).
+    same compiled law the simulator applies (``y`` plays the delayed state ``x(t - d)``;
+    a controller with internal states, such as pi-consensus, is evaluated at ``z = 0``).
 
     Raises SimulationError if ``|g_i(y_i)| <= g_min`` for some node.
     """
@@ -432,8 +446,9 @@ def control_input(problem: Problem, y: np.ndarray) -> np.ndarray:
     if y.shape != (problem.n, problem.dim):
         raise ConfigError(f"y must have shape ({problem.n}, {problem.dim}), got {y.shape}")
     out = np.empty_like(y)
+    z = np.zeros((problem.n, _controller_states(problem)))
     fn = K.kernel_for(problem.plant, problem.costs, "eval_feedback")
-    bad = fn(y, problem.network.indptr, problem.network.indices, problem.network.weights,
+    bad = fn(y, z, problem.network.indptr, problem.network.indices, problem.network.weights,
              problem.plant.params, problem.costs.params, problem.controller.params(),
              float(problem.plant.g_min), out)
     if bad >= 0:

@@ -81,3 +81,18 @@ def test_validation_and_config(base, tmp_path):
     e01 = [e for e in range(net.indptr[0], net.indptr[1]) if net.indices[e] == 1][0]
     assert p.edge_delays[e01] == 0.01 and p.edge_delays.sum() == pytest.approx(0.01)
     assert sidt.simulate(p.with_(t_end=2.0, final_window=1.0)).success
+
+
+def test_regression_user_plant_with_per_node_delays_uses_the_user_functions(base):
+    """The per-node-delay law used to keep the built-in hooks in a user-callable kernel
+    copy (it was missing from the specialised functions): a user plant equal to the
+    paper's, but with a different coefficient, must change the run."""
+    delays = np.array([0.01, 0.02, 0.03, 0.02, 0.01])
+    builtin = sidt.simulate(base.with_(actuator_delays=delays))
+    same = sidt.plants.custom(5, 1, lambda x, p: x * x, lambda x, p: 1.0)
+    r_same = sidt.simulate(base.with_(plant=same, actuator_delays=delays))
+    np.testing.assert_allclose(r_same.states, builtin.states, rtol=0, atol=1e-12)
+    other = sidt.plants.custom(5, 1, lambda x, p: 0.5 * x * x, lambda x, p: 1.0)
+    r_other = sidt.simulate(base.with_(plant=other, actuator_delays=delays))
+    # feedback linearisation cancels f at the delayed state only: a different f shows
+    assert np.abs(r_other.states - builtin.states).max() > 1e-4

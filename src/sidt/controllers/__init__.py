@@ -10,14 +10,15 @@ from typing import Any
 
 from ..errors import ConfigError
 from .gradient_consensus import GradientConsensus
+from .pi_consensus import PIConsensus
 from .sidt import SIDT
 from .zero_gradient_sum import ZeroGradientSum
 
-__all__ = ["SIDT", "GradientConsensus", "ZeroGradientSum", "CONTROLLERS", "make"]
+__all__ = ["SIDT", "GradientConsensus", "PIConsensus", "ZeroGradientSum", "CONTROLLERS", "make"]
 
 #: controllers selectable by name (``sidt compare --controllers``, ``[controller] kind``)
 CONTROLLERS = {"sidt": SIDT, "gradient-consensus": GradientConsensus,
-               "zero-gradient-sum": ZeroGradientSum}
+               "pi-consensus": PIConsensus, "zero-gradient-sum": ZeroGradientSum}
 
 
 def make(kind: str, **gains: Any):
