@@ -7,6 +7,8 @@ Closed loop integrated here (one batch member at a time)::
 
 ``z`` (n, nz) are the controller's own states (``nz = 0`` for a stateless law such as
 SIDT); they live in a second ring buffer next to x and are integrated by the same method.
+The predictor law (``sidt-predictor``) also keeps the applied inputs, by half-step, in a
+third ring (see :mod:`sidt.controllers.sidt_predictor`).
 
 * ``d = (K + frac) h`` with integer ``K >= 1`` (or ``d = 0``: the feedback then reads the
   stage state itself, the delay-free law).
@@ -34,6 +36,7 @@ import numpy as np
 
 from ._model_hooks import cost_values, plant_f, plant_g
 from .controllers._dispatch import controller_state_rhs, feedback
+from .controllers.sidt_predictor import CONTROLLER_CODE as PREDICTOR_CODE, predict_state
 from .hetero import _slot, hermite_weights, hetero_feedback
 
 __all__ = ["run_batch", "run_batch_nodes", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
@@ -181,6 +184,11 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     kz = np.empty((ns, n, nz))
     zs = np.empty((n, nz))
     zd = np.empty((n, nz))
+    # predictor feedback: the applied inputs by half-step index over the last d (+ margin)
+    pred = ctrl_p[0] == PREDICTOR_CODE and delayed
+    RU = 2 * K + 4 if pred else 1
+    ring_u = np.zeros((RU, n, m))
+    yp = np.empty((n, m) if pred else (1, m))
     ks = np.empty((ns, n, m))
     xis = np.zeros((ns + 1, n, m))  # index ns: carry from the previous step's c == 1 stage
     src = np.empty(ns, dtype=np.int64)
@@ -253,9 +261,11 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     _stop_singular(stats, step + cs[j] - node_d[bad], bad, ysj, last_x, ptr)
                     return
                 xi = xis[j]
-            elif delayed:
+            elif delayed and not (pred and step + cs[j] >= K):
                 src[j] = j
-                if cs[j] == 0.0 and have_carry and (not use_tab or s_tab[step, j] == carry_s):
+                if pred:
+                    pass  # the predictor's law depends on the stage state: nothing is shared
+                elif cs[j] == 0.0 and have_carry and (not use_tab or s_tab[step, j] == carry_s):
                     src[j] = ns
                 else:
                     for l in range(j):
@@ -305,6 +315,10 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                                 _interp(ring_z, ring_dz, R, ka, tau, hermite, dz_zero, -(K + 5),
                                         dz_zero, h, zd)
                             zdj = zd
+                        if pred:  # t < d: the law sees the prediction from the history
+                            predict_state(ydj, ring_u, RU, int(round(2.0 * (step + cs[j]))), K,
+                                          h, plant_p, work_nm, work_n, yp)
+                            ydj = yp
                         bad = feedback(ydj, zdj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
                                        g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
                         if bad < 0:
@@ -312,8 +326,13 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                         if bad >= 0:
                             _stop_singular(stats, ka + tau, bad, ydj, last_x, ptr)
                             return
+                    if pred:  # record the input applied at this stage time
+                        su = _slot(int(round(2.0 * (step + cs[j]))), RU)
+                        for i in range(n):
+                            for k in range(m):
+                                ring_u[su, i, k] = xis[j, i, k]
                 xi = xis[src[j]]
-            else:
+            else:  # d = 0, or the predictor once t >= d (its prediction is the stage state)
                 bad = feedback(ysj, zsj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
                                g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
                 if bad < 0:
@@ -375,7 +394,7 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
             stats[S_LAST_STEP] = step
             stats[S_SAVED] = ptr
             return
-        if delayed and not hetero and carry_stage >= 0:
+        if delayed and not hetero and not pred and carry_stage >= 0:
             c_src = src[carry_stage]
             if c_src != ns:
                 for i in range(n):
@@ -493,6 +512,9 @@ def kernel_for(plant, costs, entry="run_batch"):
     from .controllers import pi_consensus as pi_mod, zero_gradient_sum as zgs_mod
 
     # every compiled function that calls a model hook, directly or through another one
+    from .controllers import sidt_predictor as pred_mod
+
     funcs += [_dispatch.feedback, _dispatch.controller_state_rhs, sidt_mod.sidt_feedback,
+              pred_mod.predict_state,
               pi_mod.pi_feedback, zgs_mod.zgs_feedback, hetero_mod.hetero_feedback]
     return specialize(funcs, hooks, entry)

@@ -228,6 +228,11 @@ def simulate_batch(
             splits.append((max(1, int(np.ceil(lag.max() - 1e-9))), 0.0))
             tables.append(tab)
     kmax = max(k for k, _ in splits)
+    for b, p in enumerate(problems):
+        if p.controller.params()[0] == 4.0 and (tables[b] is not None or splits[b][1] != 0.0):
+            raise ConfigError(f"sidt-predictor predicts over a constant delay that is a multiple of "
+                              f"dt; got {'a delay model' if tables[b] is not None else f'd = {p.delay:g}'}"
+                              f" with dt = {h:g}: pick dt = d / k (integer k) or another controller")
     use_tab = np.array([t is not None for t in tables])
     if use_tab.any():
         s_tab = np.zeros((B, nsteps, rk.c.size))

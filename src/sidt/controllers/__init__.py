@@ -12,13 +12,15 @@ from ..errors import ConfigError
 from .gradient_consensus import GradientConsensus
 from .pi_consensus import PIConsensus
 from .sidt import SIDT
+from .sidt_predictor import SIDTPredictor
 from .zero_gradient_sum import ZeroGradientSum
 
-__all__ = ["SIDT", "GradientConsensus", "PIConsensus", "ZeroGradientSum", "CONTROLLERS", "make"]
+__all__ = ["SIDT", "GradientConsensus", "PIConsensus", "SIDTPredictor", "ZeroGradientSum", "CONTROLLERS", "make"]
 
 #: controllers selectable by name (``sidt compare --controllers``, ``[controller] kind``)
 CONTROLLERS = {"sidt": SIDT, "gradient-consensus": GradientConsensus,
-               "pi-consensus": PIConsensus, "zero-gradient-sum": ZeroGradientSum}
+               "pi-consensus": PIConsensus, "zero-gradient-sum": ZeroGradientSum,
+               "sidt-predictor": SIDTPredictor}
 
 
 def make(kind: str, **gains: Any):
