@@ -153,8 +153,10 @@ def _build_parser() -> argparse.ArgumentParser:
 
     cp = sub.add_parser("compare", help="compare controllers over delays")
     cp.add_argument("scenario")
-    cp.add_argument("--controllers", default="sidt,gradient-consensus,zero-gradient-sum",
-                    help="comma-separated names (default sidt,gradient-consensus,zero-gradient-sum)")
+    cp.add_argument("--controllers",
+                    default="sidt,gradient-consensus,pi-consensus,zero-gradient-sum,sidt-predictor",
+                    help="comma-separated names (default: all of sidt, gradient-consensus, "
+                         "pi-consensus, zero-gradient-sum, sidt-predictor)")
     cp.add_argument("--delays", type=_float_list, default=[0.0, 0.01, 0.03, 0.05],
                     help="comma-separated delays (default 0,0.01,0.03,0.05)")
     cp.add_argument("--time-varying", type=float, metavar="OMEGA",

@@ -28,7 +28,8 @@ Format (every key optional unless marked; unknown keys are rejected with the val
     # kind = "quadratic": Q, b, c   (1/2 x^T Q x + b.x + c)
 
     [controller]
-    kind = "sidt"             # or "gradient-consensus" (theta, k0), "zero-gradient-sum" (gamma)
+    kind = "sidt"             # or "gradient-consensus" (theta, k0), "zero-gradient-sum" (gamma),
+                              # "pi-consensus" (alpha, beta, k0), "sidt-predictor" (as sidt)
     theta = 0.1
     eps = 11.0
     k0 = 0.1

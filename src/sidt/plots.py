@@ -133,7 +133,7 @@ def plot_compare(rows: list, metric: str, path: str | Path, title: str = "") -> 
                 ax.plot([r["delay"] for r in sel], [r[metric] for r in sel], style, marker="o",
                         ms=4, label=name + ("" if kind == "constant" else " (d(t) periodic)"))
         for r in rows:
-            if r["controller"] == name and r["status"] != "success":
+            if r["controller"] == name and r["status"] not in ("success", "not applicable"):
                 ax.axvline(r["delay"], color="r", lw=0.5, alpha=0.4)
     ax.set_xlabel("delay d")
     ax.set_ylabel(metric.replace("_", " "))

@@ -70,7 +70,7 @@ class Problem:
         Node dynamics ``x_i' = f_i(x_i) + g_i(x_i) u_i(t - d)``.
     costs : Costs
         Local costs ``phi_i`` (dimension m).
-    controller : SIDT, GradientConsensus or ZeroGradientSum
+    controller : SIDT, GradientConsensus, PIConsensus, ZeroGradientSum or SIDTPredictor
         The distributed law and its gains (see :mod:`sidt.controllers`).
     delay : float
         Constant input delay ``d >= 0``.

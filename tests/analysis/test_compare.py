@@ -96,3 +96,22 @@ def test_controller_config_and_validation(tmp_path):
     f.write_text(text.replace("k0 = 0.1", "k0 = 0.1\nsigma = 1"))
     with pytest.raises(sidt.ConfigError, match="unknown key 'sigma' in \\[controller\\]; valid keys: k0, theta"):
         sidt.scenarios.load(str(f))
+
+
+def test_compare_all_baselines_with_a_time_varying_delay(tmp_path, capsys):
+    """Every controller by name; the predictor has no time-varying-delay rows to run."""
+    p = sidt.scenarios.load("paper-convex", t_end=10.0, final_window=2.0)
+    rows = compare(p, ["pi-consensus", "sidt-predictor"], [0.0, 0.02], time_varying_omega=2.0)
+    kinds = [(r["controller"], r["delay"], r["delay_kind"], r["status"]) for r in rows]
+    assert kinds == [
+        ("pi-consensus", 0.0, "constant", "success"), ("pi-consensus", 0.02, "constant", "success"),
+        ("pi-consensus", 0.02, "periodic", "success"),
+        ("sidt-predictor", 0.0, "constant", "success"),
+        ("sidt-predictor", 0.02, "constant", "success"),
+        ("sidt-predictor", 0.02, "periodic", "not applicable")]
+    assert rows[-1]["optimality_gap"] is None
+    rc = main(["compare", "paper-convex", "--delays", "0.02", "--time-varying", "2", "--t-end", "4",
+               "--final-window", "1", "--out", str(tmp_path), "--json"])
+    assert rc == 0
+    out = json.loads(capsys.readouterr().out)
+    assert {r["controller"] for r in out["rows"]} == set(sidt.controllers.CONTROLLERS)

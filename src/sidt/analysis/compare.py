@@ -4,7 +4,8 @@ For each controller and delay one run; the table reports status, optimality gap,
 error, ultimate bound, the time to enter the 5 % band and the control effort.  Controllers
 are built by name (:data:`sidt.controllers.CONTROLLERS`) with their default gains unless
 given; ``zero-gradient-sum`` starts from the local minimisers (its invariant needs it), all
-others from the scenario's history.
+others from the scenario's history.  ``sidt-predictor`` needs a constant delay that is a
+multiple of dt: its time-varying-delay rows have status ``not applicable``.
 """
 
 from __future__ import annotations
@@ -74,10 +75,18 @@ def compare(problem: Problem, controllers: Sequence[str], delays: Sequence[float
         base = problem.with_(controller=ctrl)
         if name == "zero-gradient-sum":
             base = base.with_(history=_local_minimisers(problem))
+        # the predictor needs a constant delay (a multiple of dt)
+        ok = [not (name == "sidt-predictor" and model is not None) for _, _, model in cases]
         probs = [base.with_(delay=d) if model is None else base.with_(delay_model=model)
-                 for d, _, model in cases]
-        results = simulate_batch(probs, throw=False)
-        for (d, kind, _), r in zip(cases, results):
+                 for (d, _, model), run in zip(cases, ok) if run]
+        results = iter(simulate_batch(probs, throw=False) if probs else [])
+        for (d, kind, _), run in zip(cases, ok):
+            if not run:
+                rows.append({"controller": name, "delay": float(d), "delay_kind": kind,
+                             "status": "not applicable", **{k: None for k in METRICS},
+                             "t_fail": None})
+                continue
+            r = next(results)
             s = r.summary()
             rows.append({"controller": name, "delay": float(d), "delay_kind": kind,
                          "status": s["status"],
