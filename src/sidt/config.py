@@ -56,6 +56,7 @@ Format (every key optional unless marked; unknown keys are rejected with the val
     dt = 0.001
     save_dt = 0.01
     blowup = 1e6
+    kinks = "step"            # or "locate": split steps at the law's kinks (accuracy, sat)
 """
 
 from __future__ import annotations
@@ -86,7 +87,7 @@ _SECTIONS = {
     "delay": {"value", "kind", "d0", "amplitude", "omega", "phase", "d_min", "d_max", "hold", "actuator", "edge",
               "seed", "period", "jitter"},
     "history": {"kind", "value", "times", "values", "input"},
-    "simulation": {"t_end", "final_window", "method", "dt", "save_dt", "blowup"},
+    "simulation": {"t_end", "final_window", "method", "dt", "save_dt", "blowup", "kinks"},
 }
 _COST_KEYS = {
     "quadratic-scalar": {"kind", "dim", "a", "b", "c"},
@@ -227,7 +228,8 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
         raise ConfigError(f"[history] kind must be constant or samples; got {hkind!r}")
     ssec = data.get("simulation", {})
     _check_keys(ssec, _SECTIONS["simulation"], "simulation")
-    solver = SolverOptions(**{k: ssec[k] for k in ("method", "dt", "save_dt", "blowup") if k in ssec})
+    solver = SolverOptions(**{k: ssec[k] for k in ("method", "dt", "save_dt", "blowup", "kinks")
+                              if k in ssec})
     return Problem(
         network=net, plant=plant, costs=costs, controller=ctrl,
         delay=float(dsec.get("value", 0.0)) if delay_model is None else 0.0,

@@ -34,7 +34,7 @@ import warnings
 import numba as nb
 import numpy as np
 
-from ._model_hooks import cost_values, plant_f, plant_g
+from ._model_hooks import cost_grad, cost_values, plant_f, plant_g
 from .controllers._dispatch import controller_state_rhs, feedback
 from .controllers.sidt_predictor import CONTROLLER_CODE as PREDICTOR_CODE, predict_state
 from .hetero import _slot, hermite_weights, hetero_feedback
@@ -88,6 +88,133 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec, dx_spec, h
         for i in nb.prange(n):
             for k in range(m):
                 out[i, k] = (1.0 - tau) * ring_x[sa, i, k] + tau * ring_x[sb, i, k]
+
+
+MAX_KINKS = 16  # kinks located per step at most (the rest are stepped over)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _value_at(ring_x, ring_dx, R, i, k, sv, hermite, dx_hist_end, kspec, dx_spec, h):  # pragma: no cover
+    """Component k of node i at time ``sv`` (in steps, in the stored past), read exactly
+    as :func:`_interp` reads it."""
+    ka = int(np.floor(sv))
+    tau = sv - ka
+    if tau >= 1.0 - 1e-12:
+        ka += 1
+        tau = 0.0
+    elif tau <= 1e-12:
+        tau = 0.0
+    sa = _slot(ka, R)
+    if tau == 0.0:
+        return ring_x[sa, i, k]
+    sb = _slot(ka + 1, R)
+    if hermite:
+        h00, h10, h01, h11 = hermite_weights(tau, h)
+        if ka + 1 == 0:
+            dxb = dx_hist_end[i, k]
+        elif ka + 1 == kspec:
+            dxb = dx_spec[i, k]
+        else:
+            dxb = ring_dx[sb, i, k]
+        return h00 * ring_x[sa, i, k] + h10 * ring_dx[sa, i, k] + h01 * ring_x[sb, i, k] + h11 * dxb
+    return (1.0 - tau) * ring_x[sa, i, k] + tau * ring_x[sb, i, k]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _kink_fn(kind, ring_x, ring_dx, R, i, j, k, sv, hermite, dx_hist_end, kspec, dx_spec, h,
+             sigma, cost_p, yv, gv):  # pragma: no cover
+    """The function whose zero is a kink of the SIDT law at the delayed time ``sv``:
+    kind 0: ``||x_j - x_i|| - sigma`` (sat boundary layer), kind 1: ``x_jk - x_ik`` (a sign
+    switch), kind 2: ``grad phi_i(x_i)`` (m = 1: the corner of ``||ueta_i||``)."""
+    m = yv.shape[1]
+    if kind == 0:
+        s2 = 0.0
+        for c in range(m):
+            dk = (_value_at(ring_x, ring_dx, R, j, c, sv, hermite, dx_hist_end, kspec, dx_spec, h)
+                  - _value_at(ring_x, ring_dx, R, i, c, sv, hermite, dx_hist_end, kspec, dx_spec, h))
+            s2 += dk * dk
+        return np.sqrt(s2) - sigma
+    if kind == 1:
+        return (_value_at(ring_x, ring_dx, R, j, k, sv, hermite, dx_hist_end, kspec, dx_spec, h)
+                - _value_at(ring_x, ring_dx, R, i, k, sv, hermite, dx_hist_end, kspec, dx_spec, h))
+    yv[0, 0] = _value_at(ring_x, ring_dx, R, i, 0, sv, hermite, dx_hist_end, kspec, dx_spec, h)
+    cost_grad(yv, cost_p[i:i + 1], gv)
+    return gv[0, 0]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h, s0, indptr,
+                indices, cost_p, ctrl_p, yv, gv, thetas):  # pragma: no cover
+    """Locate the kinks (and, for the sign switch, the jumps) of the SIDT law inside the
+    step whose delayed interval is ``[s0, s0 + 1]`` (steps, all in the stored past).
+
+    The law is smooth in the delayed state except where a pair crosses the boundary layer
+    ``||x_j - x_i|| = sigma`` (sat), a difference changes sign (sign), or (m = 1) a gradient
+    crosses zero (the corner of ``||ueta_i||``).  A sign change of such a function between
+    the interval's ends is bisected on the same interpolant the stages read; the sorted
+    fractions go to ``thetas[1:nsub]`` with ``thetas[0] = 0``, ``thetas[nsub] = 1``.
+    Returns the number of substeps ``nsub``."""
+    n = indptr.shape[0] - 1
+    m = yv.shape[1]
+    eps = ctrl_p[2]
+    sigma = ctrl_p[4]
+    use_sat = ctrl_p[5] > 0.5
+    cnt = 0
+    thetas[0] = 0.0
+    if eps != 0.0:
+        for i in range(n):
+            # kind 0/1 on each undirected edge once (i < j); kind 2 on each node (m == 1)
+            for e in range(indptr[i], indptr[i + 1] + 1):
+                if e < indptr[i + 1]:
+                    j = indices[e]
+                    if j <= i:
+                        continue
+                    kinds0, kinds1 = (0, 1) if use_sat else (0, m)
+                    kind = 0 if use_sat else 1
+                else:
+                    if m != 1:
+                        continue
+                    j = i
+                    kinds0, kinds1 = 0, 1
+                    kind = 2
+                for k in range(kinds0, kinds1):
+                    fa = _kink_fn(kind, ring_x, ring_dx, R, i, j, k, s0, hermite, dx_hist_end,
+                                  kspec, dx_spec, h, sigma, cost_p, yv, gv)
+                    fb = _kink_fn(kind, ring_x, ring_dx, R, i, j, k, s0 + 1.0, hermite,
+                                  dx_hist_end, kspec, dx_spec, h, sigma, cost_p, yv, gv)
+                    if (fa < 0.0) == (fb < 0.0) or fa == 0.0 or fb == 0.0 or cnt >= MAX_KINKS:
+                        continue
+                    lo = 0.0
+                    hi = 1.0
+                    for _ in range(40):
+                        mid = 0.5 * (lo + hi)
+                        fm = _kink_fn(kind, ring_x, ring_dx, R, i, j, k, s0 + mid, hermite,
+                                      dx_hist_end, kspec, dx_spec, h, sigma, cost_p, yv, gv)
+                        if (fm < 0.0) == (fa < 0.0):
+                            lo = mid
+                        else:
+                            hi = mid
+                    th = 0.5 * (lo + hi)
+                    if 1e-6 < th < 1.0 - 1e-6:
+                        cnt += 1
+                        thetas[cnt] = th
+    # sort, then drop near-duplicates
+    for a in range(2, cnt + 1):
+        v = thetas[a]
+        b = a - 1
+        while b >= 1 and thetas[b] > v:
+            thetas[b + 1] = thetas[b]
+            b -= 1
+        thetas[b + 1] = v
+    kept = 0
+    for a in range(1, cnt + 1):
+        if thetas[a] - thetas[kept] > 1e-6:
+            kept += 1
+            thetas[kept] = thetas[a]
+    if 1.0 - thetas[kept] <= 1e-6 and kept > 0:
+        kept -= 1
+    thetas[kept + 1] = 1.0
+    return kept + 1
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -154,8 +281,8 @@ def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_bu
 @nb.njit(cache=True, error_model="numpy")
 def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-                s_tab, use_tab, node_d, edge_d, hetero, zero_hist, save_steps, win_start, blowup, xstar,
-                out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
+                s_tab, use_tab, node_d, edge_d, hetero, zero_hist, locate, save_steps, win_start,
+                blowup, xstar, out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     n, m = x0.shape
     nz = z0.shape[1]
     ns = cs.shape[0]
@@ -189,6 +316,13 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     RU = 2 * K + 4 if pred else 1
     ring_u = np.zeros((RU, n, m))
     yp = np.empty((n, m) if pred else (1, m))
+    # located kinks: substep fractions of the step, and the substep states
+    locate = locate and delayed and not hetero and not use_tab and ctrl_p[0] == 0.0
+    thetas = np.empty(MAX_KINKS + 2)
+    xsub = np.empty((n, m) if locate else (1, m))
+    zsub = np.empty((n, nz) if locate else (1, nz))
+    kink_y = np.empty((1, m))
+    kink_g = np.empty((1, m))
     ks = np.empty((ns, n, m))
     xis = np.zeros((ns + 1, n, m))  # index ns: carry from the previous step's c == 1 stage
     src = np.empty(ns, dtype=np.int64)
@@ -229,182 +363,204 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     for step in range(nsteps):
         x = ring_x[_slot(step, R)]
         z = ring_z[_slot(step, R)]
-        for j in range(ns):
-            # stage state (the first stage is the state itself)
-            if j == 0:
-                ysj = x
-                zsj = z
-            else:
-                for i in nb.prange(n):
-                    for k in range(m):
-                        acc = x[i, k]
-                        for l in range(j):
-                            a = A[j, l]
-                            if a != 0.0:
-                                acc += h * a * ks[l, i, k]
-                        ys[i, k] = acc
-                    for k in range(nz):
-                        acc = z[i, k]
-                        for l in range(j):
-                            a = A[j, l]
-                            if a != 0.0:
-                                acc += h * a * kz[l, i, k]
-                        zs[i, k] = acc
-                ysj = ys
-                zsj = zs
-            # feedback at the delayed time of this stage
-            if hetero:  # per-node actuator / per-edge communication delays
-                bad = hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, h, step + cs[j],
-                                      ysj, node_d, edge_d, zero_hist, indptr, indices, weights,
-                                      plant_p, cost_p, ctrl_p, g_min, xis[j])
-                if bad >= 0:
-                    _stop_singular(stats, step + cs[j] - node_d[bad], bad, ysj, last_x, ptr)
-                    return
-                xi = xis[j]
-            elif delayed and not (pred and step + cs[j] >= K):
-                src[j] = j
-                if pred:
-                    pass  # the predictor's law depends on the stage state: nothing is shared
-                elif cs[j] == 0.0 and have_carry and (not use_tab or s_tab[step, j] == carry_s):
-                    src[j] = ns
+        s1 = _slot(step + 1, R)
+        # substeps: [0, 1] unless kinks of the law are located inside the step
+        nsub = 1
+        if locate and step - K - frac >= 0.0:
+            nsub = _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h,
+                               step - K - frac, indptr, indices, cost_p, ctrl_p, kink_y, kink_g,
+                               thetas)
+        for q in range(nsub):
+            th0 = thetas[q] if nsub > 1 else 0.0
+            th1 = thetas[q + 1] if nsub > 1 else 1.0
+            hq = (th1 - th0) * h if nsub > 1 else h
+            last = q == nsub - 1
+            xb = x if q == 0 else xsub
+            zb = z if q == 0 else zsub
+            for j in range(ns):
+                # stage state (the first stage is the state itself)
+                if j == 0:
+                    ysj = xb
+                    zsj = zb
                 else:
-                    for l in range(j):
-                        if cs[l] == cs[j]:
-                            src[j] = src[l]
-                            break
-                if src[j] == j:
-                    if use_tab:  # delay model: the delayed time (in steps) is tabulated
-                        sv = s_tab[step, j]
-                        ka = int(np.floor(sv))
-                        tau = sv - ka
-                        if tau >= 1.0 - 1e-12:
-                            ka += 1
-                            tau = 0.0
-                        elif tau <= 1e-12:
-                            tau = 0.0
+                    for i in nb.prange(n):
+                        for k in range(m):
+                            acc = xb[i, k]
+                            for l in range(j):
+                                a = A[j, l]
+                                if a != 0.0:
+                                    acc += hq * a * ks[l, i, k]
+                            ys[i, k] = acc
+                        for k in range(nz):
+                            acc = zb[i, k]
+                            for l in range(j):
+                                a = A[j, l]
+                                if a != 0.0:
+                                    acc += hq * a * kz[l, i, k]
+                            zs[i, k] = acc
+                    ysj = ys
+                    zsj = zs
+                # feedback at the delayed time of this stage
+                if hetero:  # per-node actuator / per-edge communication delays
+                    bad = hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, h, step + cs[j],
+                                          ysj, node_d, edge_d, zero_hist, indptr, indices, weights,
+                                          plant_p, cost_p, ctrl_p, g_min, xis[j])
+                    if bad >= 0:
+                        _stop_singular(stats, step + cs[j] - node_d[bad], bad, ysj, last_x, ptr)
+                        return
+                    xi = xis[j]
+                elif delayed and not (pred and step + cs[j] >= K):
+                    src[j] = j
+                    if pred:
+                        pass  # the predictor's law depends on the stage state: nothing is shared
+                    elif cs[j] == 0.0 and have_carry and (not use_tab or s_tab[step, j] == carry_s):
+                        src[j] = ns
                     else:
-                        q = cs[j] - frac
-                        if q >= 0.0:
-                            ka = step - K
-                            tau = q
-                            if tau >= 1.0:
+                        for l in range(j):
+                            if cs[l] == cs[j]:
+                                src[j] = src[l]
+                                break
+                    if src[j] == j:
+                        if use_tab:  # delay model: the delayed time (in steps) is tabulated
+                            sv = s_tab[step, j]
+                            ka = int(np.floor(sv))
+                            tau = sv - ka
+                            if tau >= 1.0 - 1e-12:
                                 ka += 1
                                 tau = 0.0
+                            elif tau <= 1e-12:
+                                tau = 0.0
+                        elif locate:  # a substep: the delayed time of the stage, in steps
+                            sv = step + th0 + cs[j] * (th1 - th0) - K - frac
+                            ka = int(np.floor(sv))
+                            tau = sv - ka
+                            if tau >= 1.0 - 1e-12:
+                                ka += 1
+                                tau = 0.0
+                            elif tau <= 1e-12:
+                                tau = 0.0
                         else:
-                            ka = step - K - 1
-                            tau = 1.0 + q
-                    # zero history input: u = 0 for t < d, then the feedback.  A stage at the
-                    # right end of a step (c > 0) that lands exactly on t = d takes the left
-                    # limit (0): the input jumps at the step boundary, not inside the step.
-                    left = cs[j] > 0.0 and ka == 0 and tau == 0.0
-                    if zero_hist and (ka < 0 or left):
-                        if left and j == carry_stage:
-                            carry_invalid = True
-                        for i in range(n):
-                            for k in range(m):
-                                xis[j, i, k] = 0.0
-                    else:
-                        if tau == 0.0:  # on the grid: read the ring slot in place
-                            ydj = ring_x[_slot(ka, R)]
-                            zdj = ring_z[_slot(ka, R)]
+                            q = cs[j] - frac
+                            if q >= 0.0:
+                                ka = step - K
+                                tau = q
+                                if tau >= 1.0:
+                                    ka += 1
+                                    tau = 0.0
+                            else:
+                                ka = step - K - 1
+                                tau = 1.0 + q
+                        # zero history input: u = 0 for t < d, then the feedback.  A stage at the
+                        # right end of a step (c > 0) that lands exactly on t = d takes the left
+                        # limit (0): the input jumps at the step boundary, not inside the step.
+                        left = cs[j] > 0.0 and ka == 0 and tau == 0.0
+                        if zero_hist and (ka < 0 or left):
+                            if left and j == carry_stage:
+                                carry_invalid = True
+                            for i in range(n):
+                                for k in range(m):
+                                    xis[j, i, k] = 0.0
                         else:
-                            _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec,
-                                    dx_spec, h, yd)
-                            ydj = yd
-                            if nz > 0:  # z' is continuous: no breaking point but t = 0
-                                _interp(ring_z, ring_dz, R, ka, tau, hermite, dz_zero, -(K + 5),
-                                        dz_zero, h, zd)
-                            zdj = zd
-                        if pred:  # t < d: the law sees the prediction from the history
-                            predict_state(ydj, ring_u, RU, int(round(2.0 * (step + cs[j]))), K,
-                                          h, plant_p, work_nm, work_n, yp)
-                            ydj = yp
-                        bad = feedback(ydj, zdj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
-                                       g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
-                        if bad < 0:
-                            bad = _g_sign_change(work_n2, gsign)
-                        if bad >= 0:
-                            _stop_singular(stats, ka + tau, bad, ydj, last_x, ptr)
-                            return
-                    if pred:  # record the input applied at this stage time
-                        su = _slot(int(round(2.0 * (step + cs[j]))), RU)
-                        for i in range(n):
-                            for k in range(m):
-                                ring_u[su, i, k] = xis[j, i, k]
-                xi = xis[src[j]]
-            else:  # d = 0, or the predictor once t >= d (its prediction is the stage state)
-                bad = feedback(ysj, zsj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
-                               g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
-                if bad < 0:
-                    bad = _g_sign_change(work_n2, gsign)
-                if bad >= 0:
-                    _stop_singular(stats, step + cs[j], bad, ysj, last_x, ptr)
-                    return
-                xi = xis[j]
-            # control effort: the integral of sum_i ||u_i||^2 with the method's weights
-            eff = 0.0
-            for i in range(n):
-                for k in range(m):
-                    eff += xi[i, k] * xi[i, k]
-            stats[S_EFFORT] += h * bw[j] * eff
-            # stage derivative
-            kj = ks[j]
-            plant_f(ysj, plant_p, kj)
-            plant_g(ysj, plant_p, work_n2)
-            for i in nb.prange(n):
-                gi = work_n2[i]
-                for k in range(m):
-                    kj[i, k] += gi * xi[i, k]
-            if nz > 0:
-                controller_state_rhs(ysj, zsj, indptr, indices, weights, ctrl_p, kz[j])
-            if j == 0 and hermite:
-                s0 = _slot(step, R)
-                for i in nb.prange(n):
-                    for k in range(m):
-                        ring_dx[s0, i, k] = ks[0, i, k]
-                    for k in range(nz):
-                        ring_dz[s0, i, k] = kz[0, i, k]
-        # combine
-        s1 = _slot(step + 1, R)
-        xnew = ring_x[s1]  # this slot held x(t - d - 2h), no longer read
-        nbad = 0
-        for i in nb.prange(n):
-            for k in range(m):
-                acc = x[i, k]
-                for j in range(ns):
-                    acc += h * bw[j] * ks[j, i, k]
-                xnew[i, k] = acc
-                if not (abs(acc) <= blowup):
-                    nbad += 1
-        znew = ring_z[s1]
-        for i in range(n):
-            for k in range(nz):
-                acc = z[i, k]
-                for j in range(ns):
-                    acc += h * bw[j] * kz[j, i, k]
-                znew[i, k] = acc
-                if not (abs(acc) <= blowup):
-                    nbad += 1
-        if nbad > 0:
-            stats[S_STATUS] = STATUS_DIVERGED
-            stats[S_FAIL_STEP] = step + 1
-            for i in range(n):
-                for k in range(m):
-                    last_x[i, k] = x[i, k]
-            stats[S_LAST_STEP] = step
-            stats[S_SAVED] = ptr
-            return
-        if delayed and not hetero and not pred and carry_stage >= 0:
-            c_src = src[carry_stage]
-            if c_src != ns:
+                            if tau == 0.0:  # on the grid: read the ring slot in place
+                                ydj = ring_x[_slot(ka, R)]
+                                zdj = ring_z[_slot(ka, R)]
+                            else:
+                                _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec,
+                                        dx_spec, h, yd)
+                                ydj = yd
+                                if nz > 0:  # z' is continuous: no breaking point but t = 0
+                                    _interp(ring_z, ring_dz, R, ka, tau, hermite, dz_zero, -(K + 5),
+                                            dz_zero, h, zd)
+                                zdj = zd
+                            if pred:  # t < d: the law sees the prediction from the history
+                                predict_state(ydj, ring_u, RU, int(round(2.0 * (step + cs[j]))), K,
+                                              h, plant_p, work_nm, work_n, yp)
+                                ydj = yp
+                            bad = feedback(ydj, zdj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                                           g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
+                            if bad < 0:
+                                bad = _g_sign_change(work_n2, gsign)
+                            if bad >= 0:
+                                _stop_singular(stats, ka + tau, bad, ydj, last_x, ptr)
+                                return
+                        if pred:  # record the input applied at this stage time
+                            su = _slot(int(round(2.0 * (step + cs[j]))), RU)
+                            for i in range(n):
+                                for k in range(m):
+                                    ring_u[su, i, k] = xis[j, i, k]
+                    xi = xis[src[j]]
+                else:  # d = 0, or the predictor once t >= d (its prediction is the stage state)
+                    bad = feedback(ysj, zsj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                                   g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
+                    if bad < 0:
+                        bad = _g_sign_change(work_n2, gsign)
+                    if bad >= 0:
+                        _stop_singular(stats, step + th0 + cs[j] * (th1 - th0), bad, ysj, last_x, ptr)
+                        return
+                    xi = xis[j]
+                # control effort: the integral of sum_i ||u_i||^2 with the method's weights
+                eff = 0.0
                 for i in range(n):
                     for k in range(m):
-                        xis[ns, i, k] = xis[c_src, i, k]
-            have_carry = not carry_invalid
-            carry_invalid = False
-            if use_tab:
-                carry_s = s_tab[step, carry_stage]
-        x = xnew
+                        eff += xi[i, k] * xi[i, k]
+                stats[S_EFFORT] += hq * bw[j] * eff
+                # stage derivative
+                kj = ks[j]
+                plant_f(ysj, plant_p, kj)
+                plant_g(ysj, plant_p, work_n2)
+                for i in nb.prange(n):
+                    gi = work_n2[i]
+                    for k in range(m):
+                        kj[i, k] += gi * xi[i, k]
+                if nz > 0:
+                    controller_state_rhs(ysj, zsj, indptr, indices, weights, ctrl_p, kz[j])
+                if j == 0 and q == 0 and hermite:
+                    s0 = _slot(step, R)
+                    for i in nb.prange(n):
+                        for k in range(m):
+                            ring_dx[s0, i, k] = ks[0, i, k]
+                        for k in range(nz):
+                            ring_dz[s0, i, k] = kz[0, i, k]
+            # combine (into the ring slot at the last substep: it held x(t - d - 2h), no longer read)
+            xnew = ring_x[s1] if last else xsub
+            nbad = 0
+            for i in nb.prange(n):
+                for k in range(m):
+                    acc = xb[i, k]
+                    for j in range(ns):
+                        acc += hq * bw[j] * ks[j, i, k]
+                    xnew[i, k] = acc
+                    if not (abs(acc) <= blowup):
+                        nbad += 1
+            znew = ring_z[s1] if last else zsub
+            for i in range(n):
+                for k in range(nz):
+                    acc = zb[i, k]
+                    for j in range(ns):
+                        acc += hq * bw[j] * kz[j, i, k]
+                    znew[i, k] = acc
+                    if not (abs(acc) <= blowup):
+                        nbad += 1
+            if nbad > 0:
+                stats[S_STATUS] = STATUS_DIVERGED
+                stats[S_FAIL_STEP] = step + 1
+                for i in range(n):
+                    for k in range(m):
+                        last_x[i, k] = x[i, k]
+                stats[S_LAST_STEP] = step
+                stats[S_SAVED] = ptr
+                return
+            if delayed and not hetero and not pred and carry_stage >= 0:
+                c_src = src[carry_stage]
+                if c_src != ns:
+                    for i in range(n):
+                        for k in range(m):
+                            xis[ns, i, k] = xis[c_src, i, k]
+                have_carry = not carry_invalid
+                carry_invalid = False
+                if use_tab:
+                    carry_s = s_tab[step, carry_stage]
+        x = ring_x[s1]
         if step + 1 == kspec and hermite:
             plant_f(x, plant_p, dx_spec)
         if ptr < nsave and save_steps[ptr] == step + 1:
@@ -424,8 +580,8 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
 @nb.njit(cache=True, error_model="numpy", parallel=True)
 def run_batch(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
               plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-              s_tab, use_tab, node_d, edge_d, hetero, zero_hist, save_steps, win_start, blowup, xstar,
-              out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
+              s_tab, use_tab, node_d, edge_d, hetero, zero_hist, locate, save_steps, win_start, blowup,
+              xstar, out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     """Advance every batch member ``b`` independently (see ``_run_member``).
 
     Arrays with a leading batch axis: ``x0, z0, hist_x, hist_dx, dx_hist_end, cost_p, ctrl_p,
@@ -439,7 +595,7 @@ def run_batch(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
         _run_member(x0[b], z0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
                     indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs,
                     hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], node_d[b], edge_d[b],
-                    hetero[b], zero_hist, save_steps, win_start,
+                    hetero[b], zero_hist, locate, save_steps, win_start,
                     blowup, xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
                     win_mean_sum[b], stats[b])
 
@@ -472,19 +628,20 @@ _run_member_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
 @nb.njit(cache=True, error_model="numpy")
 def run_batch_nodes(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-                    s_tab, use_tab, node_d, edge_d, hetero, zero_hist, save_steps, win_start, blowup, xstar,
-                    out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
+                    s_tab, use_tab, node_d, edge_d, hetero, zero_hist, locate, save_steps, win_start,
+                    blowup, xstar, out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
     """Like :func:`run_batch`, members one after the other, nodes in parallel."""
     for b in range(x0.shape[0]):
         _run_member_nodes(x0[b], z0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
                           indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw,
                           cs, hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], node_d[b], edge_d[b],
-                    hetero[b], zero_hist, save_steps,
+                    hetero[b], zero_hist, locate, save_steps,
                           win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
                           win_max[b], win_mean_sum[b], stats[b])
 
 
-_KERNEL_FUNCTIONS = ("_accumulate", "_run_member", "run_batch", "eval_feedback")
+_KERNEL_FUNCTIONS = ("_accumulate", "_kink_fn", "_find_kinks", "_run_member", "run_batch",
+                     "eval_feedback")
 
 
 def kernel_for(plant, costs, entry="run_batch"):

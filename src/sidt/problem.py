@@ -28,6 +28,9 @@ __all__ = ["Problem", "SolverOptions", "HISTORY_INPUTS"]
 HISTORY_INPUTS = ("feedback", "zero")
 
 
+KINK_MODES = ("step", "locate")
+
+
 @dataclass(frozen=True)
 class SolverOptions:
     """Fixed-step solver settings.
@@ -43,15 +46,24 @@ class SolverOptions:
     blowup : float
         A run stops as ``diverged`` when any ``|x_ik|`` exceeds this (default 1e6) or is
         not finite.
+    kinks : {"step", "locate"}
+        ``step`` (default): steps over the points where the SIDT law is not smooth.
+        ``locate``: finds them in the stored past before each step (the boundary layer
+        ``||x_j - x_i|| = sigma`` of sat, sign switches, gradient zeros for m = 1) and splits
+        the step there, which restores the method's order through them (SIDT law,
+        constant delays; see ``docs/accuracy.md``).
     """
 
     method: str = "rk4"
     dt: float = 1e-3
     save_dt: float = 0.01
     blowup: float = 1e6
+    kinks: str = "step"
 
     def __post_init__(self) -> None:
         get_method(self.method)
+        if self.kinks not in KINK_MODES:
+            raise ConfigError(f"solver.kinks must be one of {', '.join(KINK_MODES)}; got {self.kinks!r}")
         for key in ("dt", "save_dt", "blowup"):
             val = getattr(self, key)
             if not np.isfinite(val) or val <= 0:
@@ -208,11 +220,12 @@ class Problem:
 
     def with_(self, **changes: Any) -> "Problem":
         """A copy with some fields replaced (``controller`` fields may be given by name:
-        ``theta``, ``eps``, ``k0``, ``switch``, ``sigma``; solver fields likewise:
-        ``method``, ``dt``, ``save_dt``, ``blowup``)."""
-        ctrl = {k: changes.pop(k) for k in ("theta", "eps", "k0", "switch", "sigma", "gamma")
+        ``theta``, ``eps``, ``k0``, ``switch``, ``sigma``, ``gamma``, ``alpha``, ``beta``;
+        solver fields likewise: ``method``, ``dt``, ``save_dt``, ``blowup``, ``kinks``)."""
+        ctrl = {k: changes.pop(k) for k in ("theta", "eps", "k0", "switch", "sigma", "gamma",
+                                            "alpha", "beta") if k in changes}
+        solv = {k: changes.pop(k) for k in ("method", "dt", "save_dt", "blowup", "kinks")
                 if k in changes}
-        solv = {k: changes.pop(k) for k in ("method", "dt", "save_dt", "blowup") if k in changes}
         if ctrl:
             base = changes.get("controller", self.controller)
             valid = {f.name for f in dataclasses.fields(base)}

@@ -89,6 +89,7 @@ def simulate(
     blowup: float | None = None,
     throw: bool = True,
     parallel: str = "auto",
+    kinks: str | None = None,
 ) -> Result:
     """Integrate ``problem`` with a fixed-step explicit method and the delay ring buffer.
 
@@ -114,6 +115,10 @@ def simulate(
         result (status ``diverged``, the trajectory kept up to the last finite state).
     parallel : {"auto", "nodes", "members", "serial"}
         Use of the cores (see :func:`simulate_batch`); results do not depend on it.
+    kinks : {"step", "locate"}, optional
+        Default ``problem.solver.kinks`` (``step``).  ``locate`` splits each step at the
+        points where the SIDT law is not smooth (found in the stored past), which restores
+        the method's order through the sat boundary layer; see ``docs/accuracy.md``.
 
     Returns
     -------
@@ -122,7 +127,8 @@ def simulate(
     if not isinstance(problem, Problem):
         raise ConfigError(f"simulate expects a sidt.Problem, got {type(problem).__name__}")
     return simulate_batch([problem], method=method, dt=dt, save_every=save_every,
-                          save_times=save_times, blowup=blowup, throw=throw, parallel=parallel)[0]
+                          save_times=save_times, blowup=blowup, throw=throw, parallel=parallel,
+                          kinks=kinks)[0]
 
 
 def _check_batch(problems: Sequence[Problem]) -> None:
@@ -162,6 +168,7 @@ def simulate_batch(
     blowup: float | None = None,
     throw: bool = True,
     parallel: str = "auto",
+    kinks: str | None = None,
 ) -> list[Result]:
     """Simulate B problems in one compiled call; returns one Result per problem.
 
@@ -187,7 +194,8 @@ def simulate_batch(
     first = problems[0]
     opts = dataclasses.replace(
         first.solver,
-        **{k: v for k, v in {"method": method, "dt": dt, "blowup": blowup}.items() if v is not None},
+        **{k: v for k, v in {"method": method, "dt": dt, "blowup": blowup, "kinks": kinks}.items()
+           if v is not None},
     )
     rk = get_method(opts.method)
     h = float(opts.dt)
@@ -279,7 +287,8 @@ def simulate_batch(
         float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
         np.asarray(rk.c, float), rk.hermite(), h, nsteps,
         np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
-        s_tab, use_tab, node_d, edge_d, hetero, first.history_input == "zero", save, nsteps - nwin, float(opts.blowup), xstar,
+        s_tab, use_tab, node_d, edge_d, hetero, first.history_input == "zero", opts.kinks == "locate",
+        save, nsteps - nwin, float(opts.blowup), xstar,
         out_x, last_x, win_min, win_max, win_mean, stats,
     )
     run = K.kernel_for(first.plant, first.costs, "run_batch_nodes" if mode == "nodes" else "run_batch")
