@@ -144,7 +144,7 @@ def _kink_fn(kind, ring_x, ring_dx, R, i, j, k, sv, hermite, dx_hist_end, kspec,
 
 @nb.njit(cache=True, error_model="numpy")
 def _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h, s0, indptr,
-                indices, cost_p, ctrl_p, yv, gv, thetas):  # pragma: no cover
+                indices, cost_p, ctrl_p, yv, gv, fcache, use_cache, thetas):  # pragma: no cover
     """Locate the kinks (and, for the sign switch, the jumps) of the SIDT law inside the
     step whose delayed interval is ``[s0, s0 + 1]`` (steps, all in the stored past).
 
@@ -153,6 +153,8 @@ def _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h, s0,
     crosses zero (the corner of ``||ueta_i||``).  A sign change of such a function between
     the interval's ends is bisected on the same interpolant the stages read; the sorted
     fractions go to ``thetas[1:nsub]`` with ``thetas[0] = 0``, ``thetas[nsub] = 1``.
+    The functions' values at ``s0 + 1`` are kept in ``fcache``: they are the next step's
+    values at its ``s0`` (same stored data), used when ``use_cache``.
     Returns the number of substeps ``nsub``."""
     n = indptr.shape[0] - 1
     m = yv.shape[1]
@@ -160,6 +162,7 @@ def _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h, s0,
     sigma = ctrl_p[4]
     use_sat = ctrl_p[5] > 0.5
     cnt = 0
+    idx = 0
     thetas[0] = 0.0
     if eps != 0.0:
         for i in range(n):
@@ -178,10 +181,15 @@ def _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h, s0,
                     kinds0, kinds1 = 0, 1
                     kind = 2
                 for k in range(kinds0, kinds1):
-                    fa = _kink_fn(kind, ring_x, ring_dx, R, i, j, k, s0, hermite, dx_hist_end,
-                                  kspec, dx_spec, h, sigma, cost_p, yv, gv)
+                    if use_cache:
+                        fa = fcache[idx]
+                    else:
+                        fa = _kink_fn(kind, ring_x, ring_dx, R, i, j, k, s0, hermite,
+                                      dx_hist_end, kspec, dx_spec, h, sigma, cost_p, yv, gv)
                     fb = _kink_fn(kind, ring_x, ring_dx, R, i, j, k, s0 + 1.0, hermite,
                                   dx_hist_end, kspec, dx_spec, h, sigma, cost_p, yv, gv)
+                    fcache[idx] = fb
+                    idx += 1
                     if (fa < 0.0) == (fb < 0.0) or fa == 0.0 or fb == 0.0 or cnt >= MAX_KINKS:
                         continue
                     lo = 0.0
@@ -323,6 +331,8 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     zsub = np.empty((n, nz) if locate else (1, nz))
     kink_y = np.empty((1, m))
     kink_g = np.empty((1, m))
+    kink_cache = np.empty(indices.shape[0] * m + n if locate else 1)  # >= the functions' count
+    have_kinks = False
     ks = np.empty((ns, n, m))
     xis = np.zeros((ns + 1, n, m))  # index ns: carry from the previous step's c == 1 stage
     src = np.empty(ns, dtype=np.int64)
@@ -369,7 +379,8 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
         if locate and step - K - frac >= 0.0:
             nsub = _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h,
                                step - K - frac, indptr, indices, cost_p, ctrl_p, kink_y, kink_g,
-                               thetas)
+                               kink_cache, have_kinks, thetas)
+            have_kinks = True
         for q in range(nsub):
             th0 = thetas[q] if nsub > 1 else 0.0
             th1 = thetas[q + 1] if nsub > 1 else 1.0
