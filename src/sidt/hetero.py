@@ -29,7 +29,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ._model_hooks import cost_grad, plant_f, plant_g
+from ._model_hooks import cost_grad, cost_hess_row, plant_f, plant_g
 from .controllers.sidt import edge_term
 
 __all__ = ["hetero_feedback"]
@@ -51,8 +51,11 @@ def hermite_weights(tau, h):  # pragma: no cover
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _row_at(ring_x, ring_dx, R, j, s, hermite, dx_hist_end, h, ysj, lag, out):  # pragma: no cover
-    """x_j at time s (steps): the stage state if the lag is 0, else interpolation."""
+def _row_at(ring_x, ring_dx, R, j, s, hermite, dx_hist_end, kspec, dx_spec, h, ysj, lag,
+            out):  # pragma: no cover
+    """x_j at time s (steps): the stage state if the lag is 0, else interpolation.  Hermite
+    uses the left derivative ``dx_spec[j]`` at index ``kspec[j]``, where x_j' jumps (zero
+    history input: u_j switches on at t = d_j)."""
     m = out.shape[1]
     if lag == 0.0:
         for k in range(m):
@@ -74,7 +77,12 @@ def _row_at(ring_x, ring_dx, R, j, s, hermite, dx_hist_end, h, ysj, lag, out):  
     if hermite:
         h00, h10, h01, h11 = hermite_weights(tau, h)
         for k in range(m):
-            dxb = dx_hist_end[j, k] if ka + 1 == 0 else ring_dx[sb, j, k]
+            if ka + 1 == 0:
+                dxb = dx_hist_end[j, k]
+            elif ka + 1 == kspec[j]:
+                dxb = dx_spec[j, k]
+            else:
+                dxb = ring_dx[sb, j, k]
             out[0, k] = (h00 * ring_x[sa, j, k] + h10 * ring_dx[sa, j, k]
                          + h01 * ring_x[sb, j, k] + h11 * dxb)
     else:
@@ -83,12 +91,27 @@ def _row_at(ring_x, ring_dx, R, j, s, hermite, dx_hist_end, h, ysj, lag, out):  
 
 
 @nb.njit(cache=True, error_model="numpy")
-def hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, h, t_steps, ysj, node_d, edge_d,
+def hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h, t_steps,
+                    right_end, ysj, ring_z, ring_dz, zsj, dz_zero, kspec_none, node_d, edge_d,
                     zero_hist, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
                     out):  # pragma: no cover - compiled
-    """SIDT inputs with per-node actuator and per-edge communication delays (module
-    docstring); ``t_steps`` is the stage time in steps.  Returns -1 or a singular node."""
+    """Controller inputs with per-node actuator and per-edge communication delays (module
+    docstring); ``t_steps`` is the stage time in steps.  Returns -1 or a singular node.
+
+    Laws (``ctrl_p[0]``): SIDT / gradient-consensus (0), zero-gradient-sum (2),
+    pi-consensus (3), whose controller states ``z`` are read like the states: own
+    ``z_i(t - d_i)``, neighbour ``z_j(t - d_i - tau_ij)`` (ring ``ring_z``, stage ``zsj``).
+
+    With the zero history input, ``u_i = 0`` for ``t < d_i``; a stage at the right end of a
+    step (``right_end``) landing exactly on ``t = d_i`` takes the left limit 0 (the input
+    jumps at the step boundary), as the uniform-delay kernel does."""
     n, m = ysj.shape
+    code = ctrl_p[0]
+    nz = zsj.shape[1]
+    zi = np.empty((1, nz))
+    zj = np.empty((1, nz))
+    H = np.empty((m, m))
+    r = np.empty(m)
     theta = ctrl_p[1]
     eps = ctrl_p[2]
     k0 = ctrl_p[3]
@@ -102,32 +125,68 @@ def hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, h, t_steps, ysj, n
     gv = np.empty(1)
     for i in range(n):
         si = t_steps - node_d[i]
-        if zero_hist and si < 0.0:
+        if zero_hist and (si < 0.0 or (right_end and si == 0.0)):
             for k in range(m):
                 out[i, k] = 0.0
             continue
-        _row_at(ring_x, ring_dx, R, i, si, hermite, dx_hist_end, h, ysj, node_d[i], yi)
+        _row_at(ring_x, ring_dx, R, i, si, hermite, dx_hist_end, kspec, dx_spec, h, ysj,
+                node_d[i], yi)
         pi_ = plant_p[i:i + 1]
         ci = cost_p[i:i + 1]
-        cost_grad(yi, ci, gi_)
-        ni = 0.0
-        for k in range(m):
-            gi_[0, k] = -k0 * gi_[0, k]
-            ni += gi_[0, k] * gi_[0, k]
-        ni = np.sqrt(ni)
-        for k in range(m):
-            out[i, k] = gi_[0, k]
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
-            lag = node_d[i] + edge_d[e]
-            _row_at(ring_x, ring_dx, R, j, t_steps - lag, hermite, dx_hist_end, h, ysj, lag, yj)
-            cost_grad(yj, cost_p[j:j + 1], gj_)
-            nj = 0.0
+        if code == 2.0:  # zero-gradient-sum: gamma H_i(y_i)^-1 sum_j a_ij (y_ij - y_i)
             for k in range(m):
-                v = -k0 * gj_[0, k]
-                nj += v * v
-            edge_term(out, i, yi, 0, yj, 0, theta * weights[e], eps * (ni + np.sqrt(nj)),
-                      sigma, use_sat)
+                r[k] = 0.0
+            for e in range(indptr[i], indptr[i + 1]):
+                j = indices[e]
+                lag = node_d[i] + edge_d[e]
+                _row_at(ring_x, ring_dx, R, j, t_steps - lag, hermite, dx_hist_end, kspec,
+                        dx_spec, h, ysj, lag, yj)
+                for k in range(m):
+                    r[k] += weights[e] * (yj[0, k] - yi[0, k])
+            cost_hess_row(yi, 0, ci, H)
+            if m == 1:
+                out[i, 0] = theta * r[0] / H[0, 0]
+            else:
+                sol = np.linalg.solve(H, r)
+                for k in range(m):
+                    out[i, k] = theta * sol[k]
+        elif code == 3.0:  # pi-consensus: -k0 grad - alpha sum a (y_i - y_ij) - sum a (z_i - z_ij)
+            _row_at(ring_z, ring_dz, R, i, si, hermite, dz_zero, kspec_none, dz_zero, h, zsj,
+                    node_d[i], zi)
+            cost_grad(yi, ci, gi_)
+            for k in range(m):
+                out[i, k] = -k0 * gi_[0, k]
+            for e in range(indptr[i], indptr[i + 1]):
+                j = indices[e]
+                lag = node_d[i] + edge_d[e]
+                _row_at(ring_x, ring_dx, R, j, t_steps - lag, hermite, dx_hist_end, kspec,
+                        dx_spec, h, ysj, lag, yj)
+                _row_at(ring_z, ring_dz, R, j, t_steps - lag, hermite, dz_zero, kspec_none,
+                        dz_zero, h, zsj, lag, zj)
+                w = weights[e]
+                for k in range(m):
+                    out[i, k] += theta * w * (yj[0, k] - yi[0, k]) + w * (zj[0, k] - zi[0, k])
+        else:  # SIDT (gradient-consensus: eps = 0)
+            cost_grad(yi, ci, gi_)
+            ni = 0.0
+            for k in range(m):
+                gi_[0, k] = -k0 * gi_[0, k]
+                ni += gi_[0, k] * gi_[0, k]
+            ni = np.sqrt(ni)
+            for k in range(m):
+                out[i, k] = gi_[0, k]
+            for e in range(indptr[i], indptr[i + 1]):
+                j = indices[e]
+                lag = node_d[i] + edge_d[e]
+                _row_at(ring_x, ring_dx, R, j, t_steps - lag, hermite, dx_hist_end, kspec, dx_spec, h,
+                        ysj, lag, yj)
+                cost_grad(yj, cost_p[j:j + 1], gj_)
+                nj = 0.0
+                for k in range(m):
+                    v = -k0 * gj_[0, k]
+                    nj += v * v
+                edge_term(out, i, yi, 0, yj, 0, theta * weights[e], eps * (ni + np.sqrt(nj)),
+                          sigma, use_sat)
         plant_g(yi, pi_, gv)
         if not (abs(gv[0]) > g_min):
             return i

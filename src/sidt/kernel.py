@@ -347,6 +347,17 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     # zero history input with d on the grid: x' jumps at t = d (u switches on); keep the
     # left derivative there, f(x(d)) (u = 0 just before d), for Hermite interpolation.
     kspec = K if (zero_hist and delayed and frac == 0.0 and not use_tab) else -(K + 5)
+    # the same per node for per-node delays: x_i' jumps at t = d_i (when d_i is on the grid)
+    kspec_n = np.full(n, -(K + 5), dtype=np.int64)
+    spec_any = False
+    if hetero and zero_hist and hermite:
+        for i in range(n):
+            di = node_d[i]
+            if di > 0.0 and di == np.floor(di):
+                kspec_n[i] = int(di)
+                spec_any = True
+    dx_spec_n = np.zeros((n, m))
+    kspec_none = np.full(n, -(K + 5), dtype=np.int64)  # z' never jumps
     dx_spec = np.zeros((n, m))
     # sign of g_i at the last feedback evaluation: a sign change means g crossed zero
     gsign = np.zeros(n)
@@ -381,13 +392,13 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                                step - K - frac, indptr, indices, cost_p, ctrl_p, kink_y, kink_g,
                                kink_cache, have_kinks, thetas)
             have_kinks = True
-        for q in range(nsub):
-            th0 = thetas[q] if nsub > 1 else 0.0
-            th1 = thetas[q + 1] if nsub > 1 else 1.0
+        for sub in range(nsub):
+            th0 = thetas[sub] if nsub > 1 else 0.0
+            th1 = thetas[sub + 1] if nsub > 1 else 1.0
             hq = (th1 - th0) * h if nsub > 1 else h
-            last = q == nsub - 1
-            xb = x if q == 0 else xsub
-            zb = z if q == 0 else zsub
+            last = sub == nsub - 1
+            xb = x if sub == 0 else xsub
+            zb = z if sub == 0 else zsub
             for j in range(ns):
                 # stage state (the first stage is the state itself)
                 if j == 0:
@@ -413,9 +424,11 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                     zsj = zs
                 # feedback at the delayed time of this stage
                 if hetero:  # per-node actuator / per-edge communication delays
-                    bad = hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, h, step + cs[j],
-                                          ysj, node_d, edge_d, zero_hist, indptr, indices, weights,
-                                          plant_p, cost_p, ctrl_p, g_min, xis[j])
+                    bad = hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, kspec_n,
+                                          dx_spec_n, h, step + cs[j], cs[j] > 0.0, ysj, ring_z,
+                                          ring_dz, zsj, dz_zero, kspec_none, node_d, edge_d,
+                                          zero_hist, indptr, indices, weights, plant_p, cost_p,
+                                          ctrl_p, g_min, xis[j])
                     if bad >= 0:
                         _stop_singular(stats, step + cs[j] - node_d[bad], bad, ysj, last_x, ptr)
                         return
@@ -525,7 +538,7 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                         kj[i, k] += gi * xi[i, k]
                 if nz > 0:
                     controller_state_rhs(ysj, zsj, indptr, indices, weights, ctrl_p, kz[j])
-                if j == 0 and q == 0 and hermite:
+                if j == 0 and sub == 0 and hermite:
                     s0 = _slot(step, R)
                     for i in nb.prange(n):
                         for k in range(m):
@@ -574,6 +587,12 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
         x = ring_x[s1]
         if step + 1 == kspec and hermite:
             plant_f(x, plant_p, dx_spec)
+        if spec_any:
+            for i in range(n):
+                if kspec_n[i] == step + 1:  # left derivative: f_i(x_i(d_i)), u_i = 0 before
+                    plant_f(x, plant_p, work_nm)
+                    for k in range(m):
+                        dx_spec_n[i, k] = work_nm[i, k]
         if ptr < nsave and save_steps[ptr] == step + 1:
             for i in range(n):
                 for k in range(m):

@@ -211,9 +211,9 @@ def simulate_batch(
     hetero = np.zeros(B, dtype=np.bool_)
     for b, p in enumerate(problems):
         if p.hetero:
-            if p.controller.params()[0] != 0.0:
-                raise ConfigError("per-node / per-edge delays are implemented for the SIDT law "
-                                  "(and gradient-consensus), not for " + p.controller.name)
+            if p.controller.params()[0] == 4.0:
+                raise ConfigError("sidt-predictor predicts over one constant input delay; per-node / "
+                                  "per-edge delays are not implemented for it (use delay = d)")
             nd, ed = p.actuator_delays / h, p.edge_delays / h
             nd = np.where(np.abs(nd - np.rint(nd)) < 1e-9, np.rint(nd), nd)
             ed = np.where(np.abs(ed - np.rint(ed)) < 1e-9, np.rint(ed), ed)

@@ -100,8 +100,6 @@ def test_by_name_config_and_validation(base, tmp_path):
     assert c == PIConsensus(alpha=2.0) and c.to_dict()["kind"] == "pi-consensus"
     with pytest.raises(ConfigError, match="alpha"):
         PIConsensus(alpha=0.0)
-    with pytest.raises(ConfigError, match="pi-consensus"):
-        sidt.simulate(base.with_(controller=c, actuator_delays=np.full(5, 0.01)))
     src = tmp_path / "pi.toml"
     text = sidt.scenarios.path_of("paper-convex").read_text()
     src.write_text(re.sub(r"\[controller\][^\[]*", '[controller]\nkind = "pi-consensus"\nalpha = 1.5\n\n',

@@ -96,3 +96,36 @@ def test_regression_user_plant_with_per_node_delays_uses_the_user_functions(base
     r_other = sidt.simulate(base.with_(plant=other, actuator_delays=delays))
     # feedback linearisation cancels f at the delayed state only: a different f shows
     assert np.abs(r_other.states - builtin.states).max() > 1e-4
+
+
+@pytest.mark.parametrize("method", ["euler", "heun", "rk4"])
+def test_zero_history_input_with_equal_per_node_delays_is_the_input_delay(base, method):
+    """The zero history input switches u_i on at t = d_i: a right-end stage landing on
+    t = d_i takes the left limit, and Hermite reads use the left derivative there — exactly
+    what the uniform-delay kernel does, so equal per-node delays reproduce it bit for bit
+    (before this, RK4 fell to first order at t = d_i)."""
+    a = sidt.simulate(base.with_(delay=0.03, history_input="zero"), method=method)
+    b = sidt.simulate(base.with_(actuator_delays=np.full(5, 0.03), history_input="zero"),
+                      method=method)
+    np.testing.assert_array_equal(a.states, b.states)
+
+
+@pytest.mark.parametrize("controller", [sidt.controllers.PIConsensus(alpha=0.8),
+                                        sidt.controllers.ZeroGradientSum(gamma=2.0)])
+@pytest.mark.parametrize("method", ["euler", "rk4"])
+def test_baselines_with_equal_per_node_delays_are_the_input_delay(base, controller, method):
+    """pi-consensus (its z read with the same delays as x) and zero-gradient-sum under
+    per-node delays: equal d_i and no edge delay reproduce the input-delay run bit for bit,
+    and edge delays change the run."""
+    p = base.with_(controller=controller)
+    a = sidt.simulate(p.with_(delay=0.0305), method=method)
+    b = sidt.simulate(p.with_(actuator_delays=np.full(5, 0.0305)), method=method)
+    np.testing.assert_array_equal(a.states, b.states)
+    c = sidt.simulate(p.with_(actuator_delays=np.full(5, 0.0305), edge_delays=0.02), method=method)
+    assert np.abs(c.states - a.states).max() > 1e-6
+
+
+def test_predictor_rejects_per_node_delays(base):
+    with pytest.raises(sidt.ConfigError, match="sidt-predictor"):
+        sidt.simulate(base.with_(controller=sidt.controllers.SIDTPredictor(),
+                                 actuator_delays=np.full(5, 0.02)))
