@@ -20,6 +20,11 @@ every ``d_i = d``: that is the paper's input delay d (tested bit for bit... to r
 Edge delays all equal to ``tau`` with ``d_i = 0`` are *not* an input delay: the own state,
 the gradient and the feedback-linearising ``f_i`` are then undelayed.
 
+The baselines read the same signals: zero-gradient-sum ``x_i(t - d_i)`` and
+``x_j(t - d_i - tau_ij)`` (its Hessian at the own state), pi-consensus additionally its
+controller states ``z_i(t - d_i)`` and ``z_j(t - d_i - tau_ij)`` (``z`` itself integrates the
+current states, like the uniform-delay law).
+
 The law is evaluated node by node (O(n + |E|) interpolations of the past per stage), in the
 same compiled loop; a zero delay reads the current stage state.
 """
