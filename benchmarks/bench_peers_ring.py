@@ -1,0 +1,174 @@
+"""Large ring against a general-purpose Python DDE solver (solve-dde), at matched accuracy.
+
+Workload (issue 4's scale case, sat variant so that solutions converge pointwise): a ring of
+``--n`` nodes (default 10^4; i linked to i +- 1), plant x' = x^2 + u(t - d), costs
+x^2 + c_i x with c_i ~ U[1, 5] (seed 0), the SIDT law with the paper's gains and the
+boundary layer sigma = 0.05, d = 0.05, constant history repeating [-5, -2.5, 0, 2.5, 5],
+t in [0, ``--t-end``] (default 20).
+
+* **Error**: max over t = 0, 0.5, ..., t_end and the nodes of |x - x_ref|.
+* **Reference**: sidt RK4 at dt = ``--ref-dt`` (default 1e-4), checked against the same at
+  twice the step (that difference bounds the reference error and must be below 1/4 of
+  every error it judges).
+* **sidt**: RK4 at dt = 2e-3 ... 2.5e-4, best of 2 calls after warm-up (``perf_counter``
+  around ``simulate``), default kink mode.  ``kinks="locate"`` is not used here: its
+  substeps are global, so on a large network (many pairs crossing the boundary layer in
+  every step) it costs a substep of the whole network per crossing (measured at n = 1000:
+  2 µs per node-step, 40x the step mode) and runs out of its 16 splits per step.
+* **solve-dde** 1.0.1 (``pip install solve-dde --no-deps``; it needs numpy, scipy,
+  matplotlib): its RK23 method (cubic Hermite for the past) at rtol = atol = ``--tols``, the
+  right-hand side vectorised with numpy over the edge list, one run each (they take tens of
+  seconds at 10^4 nodes).
+* **Matching**: each solve-dde run is matched with the fastest sidt run whose error is equal
+  or smaller; the target (issue 4) is >= 10x at every matched tolerance.
+
+``--quick``: n = 1000 and two tolerances.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+DEFAULT_JSON = HERE / "out" / "bench_peers_ring.json"
+D, SIGMA, THETA, EPS, K0 = 0.05, 0.05, 0.1, 11.0, 0.1
+
+
+def make_problem(n: int, t_end: float):
+    import sidt
+
+    rng = np.random.default_rng(0)
+    c = rng.uniform(1.0, 5.0, n)
+    x0 = np.resize(np.array([-5.0, -2.5, 0.0, 2.5, 5.0]), n)
+    p = sidt.Problem(sidt.topologies.ring(n), sidt.plants.paper(n), sidt.costs.quadratic_scalar(n, 1.0, c),
+                     sidt.SIDT(theta=THETA, eps=EPS, k0=K0, switch="sat", sigma=SIGMA), delay=D,
+                     history=x0, t_end=t_end, final_window=min(1.0, t_end))
+    p.__dict__["optimum"] = _closed_form_optimum(p, c)
+    return p, c, x0
+
+
+def _closed_form_optimum(p, c):
+    """x* = -sum c / (2 n) for phi_i = x^2 + c_i x (sidt's scipy search is O(n) Python)."""
+    from sidt.analysis.optimum import Optimum
+
+    xs = -c.sum() / (2 * c.size)
+    return Optimum(x_star=np.array([xs]), phi_star=float(np.sum(xs * xs + c * xs)),
+                   minima=[np.array([xs])], stationary=[np.array([xs])], method="closed form")
+
+
+def solve_dde_run(n, c, x0, t_end, ts, tol):
+    from solve_dde import solve_dde
+
+    rows = np.concatenate([np.arange(n), np.arange(n)])
+    cols = np.concatenate([(np.arange(n) + 1) % n, (np.arange(n) - 1) % n])
+
+    def law(y):
+        ue = -K0 * (2.0 * y + c)
+        nu = np.abs(ue)
+        s = y[cols] - y[rows]
+        term = THETA * s + EPS * (nu[rows] + nu[cols]) * s / np.maximum(SIGMA, np.abs(s))
+        return np.bincount(rows, term, n) + ue
+
+    def rhs(t, y, Z):
+        yd = Z[:, 0]
+        return y * y + law(yd) - yd * yd  # f(x) + g u(t - d), u = (ubar - f(y_d)) / g, g = 1
+
+    t0 = time.perf_counter()
+    sol = solve_dde(rhs, (0.0, t_end), [D], x0, x0, method="RK23", rtol=tol, atol=tol,
+                    dense_output=True)
+    wall = time.perf_counter() - t0
+    states = np.array([sol.sol(t) for t in ts])
+    return states, wall, int(sol.t.size)
+
+
+def main(argv: list[str] | None = None) -> dict:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--json", type=Path, default=DEFAULT_JSON, help="where to write the results")
+    ap.add_argument("--quick", action="store_true", help="n = 1000, two tolerances")
+    ap.add_argument("--n", type=float, default=1e4, help="ring size (default 1e4)")
+    ap.add_argument("--t-end", type=float, default=20.0, help="horizon (default 20)")
+    ap.add_argument("--tols", default="1e-3,1e-4,1e-5", help="solve-dde rtol = atol values")
+    ap.add_argument("--ref-dt", type=float, default=1e-4, help="reference step (default 1e-4)")
+    args, _ = ap.parse_known_args(argv)
+    n = 1000 if args.quick else int(args.n)
+    tols = [1e-3, 1e-4] if args.quick else [float(v) for v in args.tols.split(",")]
+    t_end = args.t_end
+
+    import sidt
+
+    try:
+        import solve_dde  # noqa: F401
+        have_peer = True
+    except ImportError:
+        have_peer = False
+        print("solve-dde is not installed (pip install solve-dde --no-deps): sidt side only")
+
+    p, c, x0 = make_problem(n, t_end)
+    ts = np.round(np.arange(0.0, t_end + 1e-9, 0.5), 6)
+
+    def run(dt):
+        t0 = time.perf_counter()
+        r = sidt.simulate(p, method="rk4", dt=dt, save_times=ts)
+        return r, time.perf_counter() - t0
+
+    run(2e-3)  # warm-up (numba cache load / compile)
+    t0 = time.perf_counter()
+    ref, _ = run(args.ref_dt)
+    ref2, _ = run(2 * args.ref_dt)
+    ref_check = float(np.abs(ref2.states - ref.states).max())
+    print(f"n = {n}, t in [0, {t_end:g}]; reference rk4 dt {args.ref_dt:g} "
+          f"(vs dt {2 * args.ref_dt:g}: {ref_check:.2g}); {time.perf_counter() - t0:.1f} s")
+    rows = []
+    for dt in (2e-3, 1e-3, 5e-4, 2.5e-4):
+        best, r = np.inf, None
+        for _ in range(2):
+            r, w = run(dt)
+            best = min(best, w)
+        err = float(np.abs(r.states - ref.states).max())
+        rows.append({"solver": "sidt", "setting": f"rk4 dt {dt:g}", "error": err,
+                     "seconds": best, "ns_per_node_step": best / (n * round(t_end / dt)) * 1e9})
+    peers = []
+    if have_peer:
+        for tol in tols:
+            states, wall, nt = solve_dde_run(n, c, x0, t_end, ts, tol)
+            err = float(np.abs(states[:, :, None] - ref.states).max())
+            peers.append({"solver": "solve-dde", "setting": f"RK23 tol {tol:g}", "error": err,
+                          "seconds": wall, "steps": nt})
+    print(f"{'solver':10s} {'setting':22s} {'error':>9s} {'runtime':>9s}")
+    for row in rows + peers:
+        print(f"{row['solver']:10s} {row['setting']:22s} {row['error']:9.2e} {row['seconds']:8.2f}s")
+    matches = []
+    for pr in peers:
+        ok = [r for r in rows if r["error"] <= pr["error"]]
+        if not ok:
+            matches.append({"peer": pr["setting"], "sidt": None, "ratio": None})
+            print(f"  {pr['setting']}: no sidt run in the table is as accurate ({pr['error']:.2g})")
+            continue
+        best = min(ok, key=lambda r: r["seconds"])
+        ratio = pr["seconds"] / best["seconds"]
+        matches.append({"peer": pr["setting"], "sidt": best["setting"], "ratio": ratio})
+        print(f"  {pr['setting']} ({pr['error']:.2g}, {pr['seconds']:.1f} s) vs sidt "
+              f"{best['setting']} ({best['error']:.2g}, {best['seconds']:.3f} s): {ratio:.1f}x")
+    ratios = [m["ratio"] for m in matches if m["ratio"] is not None]
+    worst = min(ratios) if ratios else None
+    out = {
+        "headline": [["n", n, ""], ["smallest matched ratio vs solve-dde", worst, "x"]],
+        "targets": ([{"name": f"n = {n} ring: >= 10x faster than solve-dde at matched accuracy",
+                      "value": worst, "pass": worst >= 10.0}] if worst is not None else [])
+        + [{"name": "reference check below 1/4 of the smallest error", "value": ref_check,
+            "pass": ref_check < 0.25 * min(r["error"] for r in rows + peers)}],
+        "n": n, "t_end": t_end, "reference_check": ref_check, "sidt": rows, "peers": peers,
+        "matches": matches,
+    }
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    args.json.write_text(json.dumps(out, indent=2))
+    return out
+
+
+if __name__ == "__main__":
+    main()
