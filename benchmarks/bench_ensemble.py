@@ -78,6 +78,9 @@ def main(argv: list[str] | None = None) -> dict:
                          "fewer are extrapolated)")
     ap.add_argument("--serial-members", type=int, default=None,
                     help="members of the one-thread batch (default 200)")
+    ap.add_argument("--seq-general", type=int, default=None,
+                    help="sequential calls on the general kernel (kernel='general'), timed and "
+                         "extrapolated (default 100; 20 with --quick)")
     ap.add_argument("--quick", action="store_true",
                     help="100 sequential calls (extrapolated), 100-member serial batch")
     args, _unknown = ap.parse_known_args(argv)
@@ -133,6 +136,20 @@ def main(argv: list[str] | None = None) -> dict:
     seq_all = seq_s / n_seq * B
     extrapolated = n_seq < B
 
+    # sequential calls on the general kernel (subset, extrapolated): what a call cost before
+    # the fused kernel, for comparison (the target is judged on the default kernel above)
+    seq_gen = None
+    if "kernel" in inspect.signature(sidt.simulate).parameters:
+        n_gen = min(B, args.seq_general or (20 if args.quick else 100))
+        sidt.simulate(problems[0].with_(t_end=0.1, final_window=0.1), kernel="general", **kw)
+        t0 = time.perf_counter()
+        res_g = [sidt.simulate(p, kernel="general", **kw) for p in problems[:n_gen]]
+        g_s = time.perf_counter() - t0
+        seq_gen = {"timed_calls": n_gen, "seconds_timed": g_s, "per_call_s": g_s / n_gen,
+                   "seconds_for_all": g_s / n_gen * B,
+                   "equal_to_batch": bool(all(np.array_equal(a.states, b.states)
+                                              for a, b in zip(res_g, res_b)))}
+
     # agreement
     check = sorted({0, min(1, n_seq - 1), n_seq // 2, n_seq - 1})
     agree = []
@@ -168,6 +185,8 @@ def main(argv: list[str] | None = None) -> dict:
                        "per_call_s": seq_s / n_seq, "seconds_for_all": seq_all,
                        "extrapolated": extrapolated},
         "ratio_sequential_over_batch": ratio,
+        "sequential_general_kernel": seq_gen,
+        "ratio_sequential_general_over_batch": seq_gen["seconds_for_all"] / batch_s if seq_gen else None,
         "ratio_sequential_over_serial_batch": (seq_s / n_seq) / serial["per_member_s"] if serial else None,
         "agreement": {"members": agree, "bitwise": bitwise},
         "statuses": statuses,
@@ -176,6 +195,8 @@ def main(argv: list[str] | None = None) -> dict:
             [f"{B} sequential simulate" + (f" (extrapolated from {n_seq})" if extrapolated else ""),
              seq_all, "s"],
             ["ratio sequential / batch", ratio, "x"],
+            *([["ratio sequential (general kernel) / batch", seq_gen["seconds_for_all"] / batch_s, "x"]]
+              if seq_gen else []),
             *([[f"ratio sequential / one-thread batch ({n_ser} members)",
                 (seq_s / n_seq) / serial["per_member_s"], "x"]] if serial else []),
         ],
@@ -204,6 +225,11 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"  ratio sequential / batch: {ratio:.2f}x"
           + (f";  sequential / one-thread batch: {res['ratio_sequential_over_serial_batch']:.2f}x"
              if serial else ""))
+    if seq_gen:
+        print(f"  sequential simulate, general kernel, {seq_gen['timed_calls']} calls: "
+              f"{fmt_s(seq_gen['seconds_timed'])} ({seq_gen['per_call_s'] * 1e3:.2f} ms/call; all {B} "
+              f"extrapolated {fmt_s(seq_gen['seconds_for_all'])}); ratio to the batch "
+              f"{seq_gen['seconds_for_all'] / batch_s:.2f}x; results equal: {seq_gen['equal_to_batch']}")
     print(f"  statuses: {statuses}")
     for x in agree:
         print(f"  member {x['member']:>4}: states {'==' if x['states_equal'] else '!='}, last state "

@@ -42,6 +42,12 @@ all-thread bandwidth and flop rate, otherwise the single-thread ones.  At the la
 cases are run a second time with ``parallel="serial"`` for comparison.  The targets are
 judged on the default mode.
 
+Kernels: every case runs ``sidt.simulate(kernel=...)`` with ``--kernel`` (default ``auto``:
+the fused kernel of ``sidt.kernel_fast`` for this workload); at the largest n the default
+case is repeated with ``kernel="general"`` (default mode and serial), so both kernels are
+measured in the same run.  A target checks that the default multi-thread run at n = 10^6
+is >= 1.6x faster than the same kernel on one thread.
+
 Lower bound per node-step (``bytes / bandwidth`` vs ``flops / flop rate``, the larger of
 the two; a roofline).  It is for sidt's algorithm and data layout, assuming one fused pass
 over the nodes per step in which every array element the step needs is moved once between
@@ -101,6 +107,7 @@ THETA, EPS, K0 = 0.1, 11.0, 0.1
 SEED = 0
 TARGET_BOUND = 1.5
 TARGET_RSS = 1.5
+TARGET_PAR = 1.6   # the 2-core run at n = 1e6 against the 1-core run
 
 # ---------------------------------------------------------------- cost model (see docstring)
 DEG = 2
@@ -286,11 +293,18 @@ def parallel_mode(sidt, n: int, requested: str | None) -> tuple[dict, str, int]:
     return {"parallel": mode}, mode, threads
 
 
-def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | None = None) -> dict:
+def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | None = None,
+             kernel: str = "auto") -> dict:
     t0 = time.perf_counter()
+    import inspect
+
     import sidt
 
     kw, mode, threads = parallel_mode(sidt, n, parallel)
+    if "kernel" in inspect.signature(sidt.simulate).parameters:
+        kw["kernel"] = kernel   # "auto": the fused kernel where it applies (this workload)
+    else:
+        kernel = "general (no kernel option)"
     warm, _ = build_problem(sidt, 5, method, 100)
     sidt.simulate(warm, save_every=100, **kw)   # same compiled entry as the measured call
     warm_s = time.perf_counter() - t0
@@ -323,7 +337,7 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
     except Exception:  # noqa: BLE001 - absent or another signature
         sidt_est = None
     return {
-        "n": n, "method": method, "steps": steps, "success": bool(r.success),
+        "n": n, "method": method, "steps": steps, "success": bool(r.success), "kernel": kernel,
         "parallel_mode": mode, "threads": threads,
         "status": str(r.status), "wall_time_s": min(walls), "simulate_s": min(totals),
         "wall_times_s": walls,
@@ -341,9 +355,9 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
 
 
 def spawn_case(n: int, method: str, steps: int, repeats: int, parallel: str | None,
-               timeout: float) -> dict:
+               timeout: float, kernel: str = "auto") -> dict:
     cmd = [sys.executable, str(Path(__file__).resolve()), "--case", str(n), method, str(steps),
-           "--repeats", str(repeats)] + (["--parallel", parallel] if parallel else [])
+           "--repeats", str(repeats), "--kernel", kernel] + (["--parallel", parallel] if parallel else [])
     try:
         out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:
@@ -380,6 +394,9 @@ def main(argv: list[str] | None = None) -> dict:
                     "no serial comparison")
     ap.add_argument("--parallel", default=None, help="sidt.simulate(parallel=...) for every case "
                     "(default: sidt's own default, auto)")
+    ap.add_argument("--kernel", default="auto", help="sidt.simulate(kernel=...) for every case "
+                    "(default auto: the fused kernel; at the largest n the general kernel is run "
+                    "too, for comparison)")
     ap.add_argument("--case", nargs=3, metavar=("N", "METHOD", "STEPS"), help=argparse.SUPPRESS)
     ap.add_argument("--machine", action="store_true", help=argparse.SUPPRESS)
     args, _unknown = ap.parse_known_args(argv)
@@ -389,7 +406,7 @@ def main(argv: list[str] | None = None) -> dict:
         return res
     if args.case:
         res = run_case(int(args.case[0]), args.case[1], int(args.case[2]), args.repeats or 1,
-                       args.parallel)
+                       args.parallel, args.kernel)
         print(json.dumps(res))
         return res
 
@@ -405,21 +422,26 @@ def main(argv: list[str] | None = None) -> dict:
         steps = args.steps or max(100, min(full, int(budget // n)))
         for method in METHODS:
             reps = args.repeats or (1 if args.quick else 2)
-            todo = [args.parallel]
+            todo = [(args.parallel, args.kernel)]
             while todo:
-                par = todo.pop(0)
-                c = spawn_case(n, method, steps, reps, par, timeout=900)
-                c["default_mode"] = par is None
+                par, kern = todo.pop(0)
+                c = spawn_case(n, method, steps, reps, par, timeout=900, kernel=kern)
+                c["default_mode"] = par is None and kern == args.kernel
                 if "error" not in c:
                     est = buffer_estimate(n, method)
                     c["buffer_estimate_bytes"] = est
                     c["rss_ratio"] = c["rss_peak_bytes"] / est
                     base = c["vm_hwm_baseline_bytes"] or c["rss_baseline_peak_bytes"]
                     c["rss_above_baseline_ratio"] = (c["rss_peak_bytes"] - base) / est
-                    if par is None and c.get("threads", 1) > 1 and n == ns[-1] and not args.quick:
-                        todo.append("serial")      # the same case on one thread, for comparison
+                    if c["default_mode"] and n == ns[-1] and not args.quick:
+                        if c.get("threads", 1) > 1:
+                            todo.append(("serial", kern))  # the same case on one thread
+                        if kern != "general":
+                            todo.append((None, "general"))  # the general kernel, same mode
+                            if c.get("threads", 1) > 1:
+                                todo.append(("serial", "general"))
                 cases.append(c)
-                print(f"  ran n={n:<8} {method:<5} steps={steps:<6} "
+                print(f"  ran n={n:<8} {method:<5} steps={steps:<6} {kern:<7} "
                       + (f"{c.get('parallel_mode')}, {c['ns_per_node_step']:.1f} ns/node-step"
                          if "error" not in c else c["error"]), flush=True)
     mach_after = spawn_machine(args.stream_mb)
@@ -444,7 +466,8 @@ def main(argv: list[str] | None = None) -> dict:
     for c in cases:
         if "error" in c:
             continue
-        tag = f"n={c['n']:g} {c['method']} {c.get('parallel_mode', '')} ({c.get('threads', 1)} thr)"
+        tag = (f"n={c['n']:g} {c['method']} {c.get('kernel', '')} {c.get('parallel_mode', '')} "
+               f"({c.get('threads', 1)} thr)")
         headline.append([f"{tag} per node-step", c["ns_per_node_step"], "ns"])
         if c["n"] == big:
             headline.append([f"{tag} measured/bound", c["bound_ratio"], "x"])
@@ -459,6 +482,18 @@ def main(argv: list[str] | None = None) -> dict:
         targets.append({"name": f"n=1e6 {c['method']}: peak RSS within {TARGET_RSS:g}x of the delay-buffer estimate",
                         "value": c["rss_ratio"], "threshold": TARGET_RSS,
                         "pass": bool(c["rss_ratio"] <= TARGET_RSS)})
+    # parallel: the default (node-parallel) run against the same kernel on one thread
+    for c in cases:
+        if c["n"] != 10**6 or "error" in c or not c.get("default_mode", True) or c.get("threads", 1) < 2:
+            continue
+        one = [d for d in cases if "error" not in d and d["n"] == c["n"] and d["method"] == c["method"]
+               and d.get("kernel") == c.get("kernel") and d.get("threads", 1) == 1]
+        if one:
+            sp = one[0]["ns_per_node_step"] / c["ns_per_node_step"]
+            c["speedup_vs_1_thread"] = sp
+            targets.append({"name": f"n=1e6 {c['method']}: {c['threads']}-thread run >= {TARGET_PAR:g}x "
+                            "faster than 1 thread", "value": sp, "threshold": TARGET_PAR,
+                            "pass": bool(sp >= TARGET_PAR)})
     res = {
         "benchmark": "scale",
         "workload": {"topology": "ring k=1", "ns": ns, "delay": DELAY, "dt": DT, "t_end_full": T_END,
@@ -485,14 +520,15 @@ def main(argv: list[str] | None = None) -> dict:
               f"{mod['flops']} flop / {fr:.1f} GFlop/s = {mod['flops_bound_ns']:.2f} ns "
               f"-> {mod['bound_ns']:.1f} ns per node-step (1 thread); all threads "
               f"{mod['bound_ns_all_threads']:.1f} ns")
-    hdr = (f"  {'n':>8} {'method':<6} {'steps':>6} {'mode':<8} {'thr':>3} {'ns/node-step':>12} {'x bound':>8} {'kernel':>9} "
+    hdr = (f"  {'n':>8} {'method':<6} {'steps':>6} {'kernel':<7} {'mode':<8} {'thr':>3} {'ns/node-step':>12} {'x bound':>8} {'kernel':>9} "
            f"{'build':>7} {'peak RSS':>9} {'estimate':>9} {'ratio':>6} {'>base':>6} {'sidt est':>9}")
     print(hdr)
     for c in cases:
         if "error" in c:
             print(f"  {c['n']:>8} {c['method']:<6} {c['steps']:>6} error: {c['error']}")
             continue
-        print(f"  {c['n']:>8} {c['method']:<6} {c['steps']:>6} {c.get('parallel_mode', '')[:8]:<8} "
+        print(f"  {c['n']:>8} {c['method']:<6} {c['steps']:>6} {str(c.get('kernel', ''))[:7]:<7} "
+              f"{c.get('parallel_mode', '')[:8]:<8} "
               f"{c.get('threads', 1):>3} {c['ns_per_node_step']:>12.1f} "
               f"{c['bound_ratio']:>8.1f} {c['wall_time_s']:>8.2f}s {c['build_s']:>6.2f}s "
               f"{c['rss_peak_bytes'] / 2**20:>7.0f}Mi {c['buffer_estimate_bytes'] / 2**20:>7.0f}Mi "

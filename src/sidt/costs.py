@@ -164,6 +164,19 @@ def _per_node(values: Any, n: int, dim: int, field_name: str, per_dim: bool) -> 
         ) from None
 
 
+def _spec_values(arr: np.ndarray) -> Any:
+    """Per-node parameters for ``Costs.spec``: the list, or for more than
+    ``sidt.problem._MAX_LISTED`` nodes directly the ``{"length", "sha256"}`` that
+    ``Problem.to_dict`` would replace the list by (a Python list of 10^6 floats costs
+    ~32 MB, of 10^6 one-element lists ~90 MB, for nothing at that size)."""
+    from .problem import _MAX_LISTED, _digest
+
+    arr = np.asarray(arr, dtype=float)
+    if arr.shape[0] > _MAX_LISTED:
+        return {"length": int(arr.shape[0]), "sha256": _digest(arr)}
+    return arr.tolist()
+
+
 def quadratic_scalar(n: int, a: Any, b: Any, c: Any = 0.0, dim: int = 1) -> Costs:
     """The paper's Table I family ``phi_i(x) = a_i ||x||^2 + b_i . x + c_i``.
 
@@ -173,7 +186,8 @@ def quadratic_scalar(n: int, a: Any, b: Any, c: Any = 0.0, dim: int = 1) -> Cost
     b_ = _per_node(b, n, dim, "b", True)
     c_ = _per_node(c, n, dim, "c", False)
     params = np.column_stack([np.full(n, KIND_QUADRATIC_SCALAR), a_, c_, b_])
-    spec = {"kind": "quadratic-scalar", "a": a_.tolist(), "b": b_.tolist(), "c": c_.tolist()}
+    spec = {"kind": "quadratic-scalar", "a": _spec_values(a_), "b": _spec_values(b_),
+            "c": _spec_values(c_)}
     return Costs("quadratic-scalar", cost_values, cost_grad, params, dim, bool(np.all(a_ > 0)), spec)
 
 
@@ -187,7 +201,7 @@ def table2(n: int, a: Any, c: Any, dim: int = 1) -> Costs:
     a_ = _per_node(a, n, dim, "a", False)
     c_ = _per_node(c, n, dim, "c", True)
     params = np.column_stack([np.full(n, KIND_TABLE2), a_, c_])
-    spec = {"kind": "table2", "a": a_.tolist(), "c": c_.tolist()}
+    spec = {"kind": "table2", "a": _spec_values(a_), "c": _spec_values(c_)}
     return Costs("table2", cost_values, cost_grad, params, dim, bool(np.all(a_ < 1)), spec)
 
 
@@ -215,7 +229,7 @@ def quadratic(n: int, Q: Any, b: Any = 0.0, c: Any = 0.0, dim: int | None = None
     c_ = _per_node(c, n, m, "c", False)
     params = np.column_stack([np.full(n, KIND_QUADRATIC), c_, b_, Q_.reshape(n, m * m)])
     eig = np.linalg.eigvalsh(Q_)
-    spec = {"kind": "quadratic", "Q": Q_.tolist(), "b": np.asarray(b_).tolist(), "c": c_.tolist()}
+    spec = {"kind": "quadratic", "Q": _spec_values(Q_), "b": _spec_values(b_), "c": _spec_values(c_)}
     return Costs("quadratic", cost_values, cost_grad, params, m, bool(np.all(eig > 0)), spec)
 
 

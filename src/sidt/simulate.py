@@ -89,6 +89,7 @@ def simulate(
     blowup: float | None = None,
     throw: bool = True,
     parallel: str = "auto",
+    kernel: str = "auto",
     kinks: str | None = None,
 ) -> Result:
     """Integrate ``problem`` with a fixed-step explicit method and the delay ring buffer.
@@ -115,6 +116,8 @@ def simulate(
         result (status ``diverged``, the trajectory kept up to the last finite state).
     parallel : {"auto", "nodes", "members", "serial"}
         Use of the cores (see :func:`simulate_batch`); results do not depend on it.
+    kernel : {"auto", "fast", "general"}
+        Which compiled kernel runs (see :func:`simulate_batch`); results do not depend on it.
     kinks : {"step", "locate"}, optional
         Default ``problem.solver.kinks`` (``step``).  ``locate`` splits each step at the
         points where the SIDT law is not smooth (found in the stored past), which restores
@@ -128,7 +131,7 @@ def simulate(
         raise ConfigError(f"simulate expects a sidt.Problem, got {type(problem).__name__}")
     return simulate_batch([problem], method=method, dt=dt, save_every=save_every,
                           save_times=save_times, blowup=blowup, throw=throw, parallel=parallel,
-                          kinks=kinks)[0]
+                          kernel=kernel, kinks=kinks)[0]
 
 
 def _check_batch(problems: Sequence[Problem]) -> None:
@@ -168,6 +171,7 @@ def simulate_batch(
     blowup: float | None = None,
     throw: bool = True,
     parallel: str = "auto",
+    kernel: str = "auto",
     kinks: str | None = None,
 ) -> list[Result]:
     """Simulate B problems in one compiled call; returns one Result per problem.
@@ -184,6 +188,17 @@ def simulate_batch(
     one large network on otherwise idle cores — about 2x on 2 idle cores at n = 10^6, much
     slower when the cores are shared), or ``serial`` (one thread).  The threads are numba's
     (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``).  All modes give identical results.
+
+    ``kernel`` picks the compiled loop: ``fast`` is the fused one-pass-per-step kernel of
+    :mod:`sidt.kernel_fast` (built-in plant and cost families, the SIDT law or
+    gradient-consensus, a constant delay ``d >= dt`` (``>= 2 dt`` for rk4), no per-node /
+    per-edge delays, state dimension 1, ``kinks="step"``); it raises
+    :class:`sidt.ConfigError` saying why when the batch is outside that scope.  ``general``
+    is the kernel for everything.  ``auto`` (default) takes ``fast`` where it applies, else
+    ``general``.  Both give the same
+    results, bit for bit, except the control effort of networks larger than
+    ``sidt.kernel_fast.BLOCK`` nodes, which the fast kernel sums block by block (rounding
+    differences only).
     """
     problems = list(problems)
     if not problems:
@@ -291,10 +306,34 @@ def simulate_batch(
         save, nsteps - nwin, float(opts.blowup), xstar,
         out_x, last_x, win_min, win_max, win_mean, stats,
     )
-    run = K.kernel_for(first.plant, first.costs, "run_batch_nodes" if mode == "nodes" else "run_batch")
+    if kernel not in ("auto", "fast", "general"):
+        raise ConfigError(f"kernel must be auto, fast or general; got {kernel!r}")
+    why_not = None
+    if kernel != "general":
+        from . import kernel_fast as KF
+
+        why_not = KF.supports(problems, rk, splits, use_tab, hetero, ctrl_p)
+        if why_not is None and opts.kinks == "locate":
+            why_not = "kinks = 'locate' runs in the general kernel only"
+        if why_not is not None and kernel == "fast":
+            raise ConfigError(f"kernel='fast' cannot run this problem: {why_not}; use "
+                              "kernel='general' (or 'auto')")
+    use_fast = kernel != "general" and why_not is None
+    if not use_fast:
+        run = K.kernel_for(first.plant, first.costs,
+                           "run_batch_nodes" if mode == "nodes" else "run_batch")
     t0 = time.perf_counter()
-    with _threads(1 if mode == "serial" else None):
-        run(*args)
+    if use_fast:
+        with _threads(1 if mode == "serial" else None):
+            KF.run("nodes" if mode == "nodes" else "members", hist_x, hist_dx, dx_end,
+                   first.network, first.plant.params, cost_p, ctrl_p, first.plant.g_min, rk,
+                   h, nsteps, np.array([k for k, _ in splits], np.int64),
+                   np.array([f for _, f in splits]), first.history_input == "zero", save,
+                   nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min, win_max,
+                   win_mean, stats)
+    else:
+        with _threads(1 if mode == "serial" else None):
+            run(*args)
     wall = time.perf_counter() - t0
     results = []
     for b, problem in enumerate(problems):

@@ -1,0 +1,638 @@
+"""A fused, scalar compiled step for the common case: built-in models, SIDT law, constant delay.
+
+The general kernel (:mod:`sidt.kernel`) runs every step as a sequence of array-level
+passes over the nodes (stage states, interpolation of the past, the controller with its
+plant and cost hooks, the stage derivative, the combination), each through a hook that
+works on whole arrays.  For one large network that is about ten sweeps of the node arrays
+per step, and for a small network the fixed cost of the passes and of the hook calls
+dominates.  This module runs **one pass over the nodes per step**: for each node it reads
+the delayed states of the node and its neighbours straight from the ring buffer, evaluates
+the SIDT law, all Runge-Kutta stages and the combination in scalar code (no hook calls, no
+work arrays), and writes the new state (and, for RK4, its derivative) back into the ring.
+
+Why one pass is possible
+------------------------
+With a delay ``d = (K + frac) h`` and ``K >= 1`` every delayed time a step reads,
+``t + c h - d``, lies at or before the start of the step, so the feedback of every stage of
+a step depends only on the past already in the ring, not on the stage states of other
+nodes.  The stages of a node then only need that node's own values.  The neighbours'
+delayed states and gradient norms (the sign term needs ``||ueta_j||``) are recomputed from
+the ring where node i needs them instead of being stored in work arrays: it costs flops,
+saves memory traffic and work arrays, and gives bit-identical values (the same operations
+on the same inputs).  The feedback at the first stage (``c = 0``) equals that of the last
+stage (``c = 1``) of the previous step, so it is carried in one array of n floats, as the
+general kernel does.  The ring slot the step writes (``k + 1``) and the derivative slot of
+step ``k`` are never read in the same step (for RK4 this needs ``K >= 2``), so nodes can be
+processed in any order, in parallel.
+
+Layout
+------
+State dimension ``m = 1`` only: the ring is ``(K + 3, n)`` (states) plus, for RK4, the same
+for derivatives, and the carry is ``(n,)``.  Those are the only arrays of size n the kernel
+allocates.  Nodes are processed in blocks of :data:`BLOCK` nodes; a parallel run
+(``run_batch_fast_nodes``) hands blocks to numba's threads, one parallel region per step.
+
+One kernel serves batches and large networks: ``run_batch_fast`` runs members in parallel
+(each member's loop serial over its nodes), ``run_batch_fast_nodes`` one member at a time
+with its node blocks on the threads.  A lock-step layout with the member axis innermost
+(SIMD across members) was considered for ensembles but is not implemented: members are
+independent loops here, so a batch gains from the threads and the cheaper step only.
+
+Why the node loop is written out in one function
+------------------------------------------------
+Helpers inlined into the hot loop take scalars only.  Inlined helpers with array
+arguments left NRT reference-count updates (atomic operations) inside the loop, and
+run-time branches on the kind of interpolation inside such helpers made the loop 3-4x
+slower than the same arithmetic written out; the sign switch is written with selects
+because its branches mispredict while the law chatters.  The block partial sums are
+stored into ``part`` in the parallel loop's own body: stored by the callee, numba's parfor
+lowering read them one step stale.
+
+Bitwise agreement with the general kernel
+-----------------------------------------
+The per-node arithmetic is the general kernel's, in the same order (no ``fastmath``, no
+reassociation; division by a gain of exactly 1 is skipped, which is exact), so states,
+saved trajectories, status, failure times and every final-window metric are bitwise equal.
+One exception: the control-effort integral sums ``||u_i||^2`` over the nodes block by
+block (a partial sum per block, the blocks added in order), so that any number of threads
+gives the same bits.  For ``n <= BLOCK`` that is the general kernel's sum exactly; for
+larger n it differs from it by rounding only (relative ~1e-15).
+
+Scope
+-----
+See :func:`supports`: built-in plant and cost families, the SIDT law (controller code 0,
+which includes gradient-consensus), constant delay ``d >= dt`` (``K >= 2`` for RK4), no
+delay model and no per-node / per-edge delays, ``m = 1``, Euler, Heun or RK4.  Anything
+else runs on the general kernel.
+"""
+
+from __future__ import annotations
+
+import types
+from typing import Any, Sequence
+
+import numba as nb
+import numpy as np
+
+from .hetero import _slot, hermite_weights
+from .kernel import (N_STATS, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
+                     STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, _accumulate)
+
+__all__ = ["BLOCK", "FAST_METHODS", "supports", "method_points", "run", "run_batch_fast",
+           "run_batch_fast_nodes"]
+
+#: nodes per block: the unit of work of a thread and of the control-effort partial sums
+BLOCK = 4096
+
+#: the Runge-Kutta methods the fused step implements (at most 4 stages, c in {0, 1/2, 1})
+FAST_METHODS = ("euler", "heun", "rk4")
+
+#: built-in family codes the scalar hooks below implement (see sidt._model_hooks)
+_PLANT_CODES = (0.0, 1.0, 2.0)
+_COST_CODES = (0.0, 1.0, 2.0)
+
+# kinds of a point (one "point" per distinct delayed time of a step): how u_i is obtained
+_ZERO = 0    # zero history input before t = d: u = 0
+_CARRY = 1   # the c = 1 feedback of the previous step, carried
+_GRID = 2    # the law at a grid time: the ring slot read in place
+_LIN = 3     # the law at an off-grid time, the past by linear interpolation
+_HRING = 4   # ... by cubic Hermite, right derivative from the ring
+_HEND = 5    # ... by cubic Hermite on [-1, 0]: right derivative = the history's
+_HSPEC = 6   # ... by cubic Hermite on [kspec - 1, kspec]: left derivative at the switch
+
+# Helpers inlined into the node loop take scalars only: an inlined helper with array
+# arguments leaves NRT reference-count updates (atomic operations) in the loop, which made
+# it 3-4x slower.
+_J = dict(cache=True, error_model="numpy", inline="always")
+
+
+@nb.njit(**_J)
+def _f_val(pcode, c, y):  # pragma: no cover - compiled
+    """Drift of a built-in plant (m = 1) with coefficient ``c``, as ``plant_f``."""
+    if pcode == 0.0:
+        return c * y * y
+    elif pcode == 1.0:
+        return 0.0
+    return c * y
+
+
+@nb.njit(**_J)
+def _grad_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
+    """grad phi_i(y) of a built-in cost (m = 1) from its row ``(code, p1, p2, p3)``, as
+    ``cost_grad``."""
+    if ccode == 0.0:
+        return 2.0 * p1 * y + p3
+    elif ccode == 1.0:
+        e = y - p2
+        return 2.0 * e + p1 * np.sin(2.0 * e)
+    acc = p2
+    acc += p3 * y
+    return acc
+
+
+@nb.njit(**_J)
+def _interp_val(kind, xa, dxa, xb, dxb, tau, w0, w1, w2, w3):  # pragma: no cover - compiled
+    """x at a point's delayed time from the stored values, as ``sidt.kernel._interp``."""
+    if kind == _GRID:
+        return xa
+    if kind == _LIN:
+        return (1.0 - tau) * xa + tau * xb
+    return w0 * xa + w1 * dxa + w2 * xb + w3 * dxb
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, pkind, psa,
+           psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
+           indptr, indices, weights, pp, pcode, cp, ccode, theta, eps,
+           k0, sigma, use_sat):  # pragma: no cover - compiled
+    """Advance the nodes of block ``blk`` by one step; return the block's partial sums
+    ``(sum of u_i^2 at point 0, 1, 2, number of blown-up nodes)``.
+
+    For every node: u_i at each point (the law evaluated from the ring for the node and its
+    neighbours, or carried, or zero), then the stages and the combination, in the general
+    kernel's operations and order."""
+    lo = blk * BLOCK
+    hi = min(n, lo + BLOCK)
+    a10 = A[1, 0] if ns > 1 else 0.0
+    a20 = A[2, 0] if ns > 2 else 0.0
+    a21 = A[2, 1] if ns > 2 else 0.0
+    a30 = A[3, 0] if ns > 3 else 0.0
+    a31 = A[3, 1] if ns > 3 else 0.0
+    a32 = A[3, 2] if ns > 3 else 0.0
+    hb0 = h * bw[0]
+    hb1 = h * bw[1] if ns > 1 else 0.0
+    hb2 = h * bw[2] if ns > 2 else 0.0
+    hb3 = h * bw[3] if ns > 3 else 0.0
+    sp0 = stage_pt[0]
+    sp1 = stage_pt[1] if ns > 1 else 0
+    sp2 = stage_pt[2] if ns > 2 else 0
+    sp3 = stage_pt[3] if ns > 3 else 0
+    plin = pcode == 2.0
+    e0 = 0.0
+    e1 = 0.0
+    e2 = 0.0
+    nbad = 0.0
+    for i in range(lo, hi):
+        gi = pp[i, 2] if plin else 1.0
+        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        xi0 = 0.0
+        xi1 = 0.0
+        xi2 = 0.0
+        for p in range(npts):
+            kd = pkind[p]
+            if kd == _ZERO:
+                v = 0.0
+            elif kd == _CARRY:
+                v = carry[i]
+            else:
+                sa = psa[p]
+                sb = psb[p]
+                tau = ptau[p]
+                w0 = pw[p, 0]
+                w1 = pw[p, 1]
+                w2 = pw[p, 2]
+                w3 = pw[p, 3]
+                herm = kd >= _HRING
+                # own delayed state
+                xa = ring_x[sa, i]
+                xb = ring_x[sb, i] if kd != _GRID else 0.0
+                dxa = ring_dx[sa, i] if herm else 0.0
+                if kd == _HEND:
+                    dxb = dx_end[i]
+                elif kd == _HSPEC:
+                    dxb = dx_spec[i]
+                elif herm:
+                    dxb = ring_dx[sb, i]
+                else:
+                    dxb = 0.0
+                yi = _interp_val(kd, xa, dxa, xb, dxb, tau, w0, w1, w2, w3)
+                vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+                ni = abs(vi)
+                out = vi
+                for e in range(indptr[i], indptr[i + 1]):
+                    j = indices[e]
+                    xa = ring_x[sa, j]
+                    xb = ring_x[sb, j] if kd != _GRID else 0.0
+                    dxa = ring_dx[sa, j] if herm else 0.0
+                    if kd == _HEND:
+                        dxb = dx_end[j]
+                    elif kd == _HSPEC:
+                        dxb = dx_spec[j]
+                    elif herm:
+                        dxb = ring_dx[sb, j]
+                    else:
+                        dxb = 0.0
+                    yj = _interp_val(kd, xa, dxa, xb, dxb, tau, w0, w1, w2, w3)
+                    nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+                    ta = theta * weights[e]
+                    wp = eps * (ni + nj)
+                    dk = yj - yi
+                    if use_sat:
+                        nrm = np.sqrt(dk * dk)
+                        c = wp / (sigma if nrm < sigma else nrm)
+                        out += ta * dk + c * dk
+                    else:  # sign: the general kernel's branches, as selects (the sign of
+                        # dk flips at random while the law chatters: branches mispredict)
+                        t = ta * dk
+                        vp = out + (t + wp)
+                        vm = out + (t - wp)
+                        out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
+                v = out - _f_val(pcode, ci, yi)
+                if gi != 1.0:  # x / 1.0 == x exactly: skipping the division changes no bit
+                    v = v / gi
+            if p == 0:
+                xi0 = v
+                e0 += v * v
+            elif p == 1:
+                xi1 = v
+                e1 += v * v
+            else:
+                xi2 = v
+                e2 += v * v
+        x = ring_x[s0, i]
+        # stage derivatives k_j = f(ys_j) + g u, combined as acc = x + sum (h b_j) k_j in
+        # stage order; ys_j = x + sum_l (h a_jl) k_l over the nonzero a_jl (the general
+        # kernel's operations, in its order)
+        xv = xi0 if sp0 == 0 else (xi1 if sp0 == 1 else xi2)
+        k_0 = _f_val(pcode, ci, x)
+        k_0 += gi * xv
+        if hermite:
+            ring_dx[s0, i] = k_0
+        acc = x
+        acc += hb0 * k_0
+        if ns > 1:
+            ys = x
+            if a10 != 0.0:
+                ys += h * a10 * k_0
+            xv = xi0 if sp1 == 0 else (xi1 if sp1 == 1 else xi2)
+            k_1 = _f_val(pcode, ci, ys)
+            k_1 += gi * xv
+            acc += hb1 * k_1
+            if ns > 2:
+                ys = x
+                if a20 != 0.0:
+                    ys += h * a20 * k_0
+                if a21 != 0.0:
+                    ys += h * a21 * k_1
+                xv = xi0 if sp2 == 0 else (xi1 if sp2 == 1 else xi2)
+                k_2 = _f_val(pcode, ci, ys)
+                k_2 += gi * xv
+                acc += hb2 * k_2
+                if ns > 3:
+                    ys = x
+                    if a30 != 0.0:
+                        ys += h * a30 * k_0
+                    if a31 != 0.0:
+                        ys += h * a31 * k_1
+                    if a32 != 0.0:
+                        ys += h * a32 * k_2
+                    xv = xi0 if sp3 == 0 else (xi1 if sp3 == 1 else xi2)
+                    k_3 = _f_val(pcode, ci, ys)
+                    k_3 += gi * xv
+                    acc += hb3 * k_3
+        ring_x[s1, i] = acc
+        if not (abs(acc) <= blowup):
+            nbad += 1.0
+        if carry_pt >= 0:
+            carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
+        if spec_now:
+            dx_spec[i] = _f_val(pcode, ci, acc)
+    return e0, e1, e2, nbad
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pragma: no cover
+    """All nodes' states at a point's delayed time into ``out`` (the singular-gain record)."""
+    for i in range(out.shape[0]):
+        herm = kind >= _HRING
+        dxa = ring_dx[sa, i] if herm else 0.0
+        if kind == _HEND:
+            dxb = dx_end[i]
+        elif kind == _HSPEC:
+            dxb = dx_spec[i]
+        elif herm:
+            dxb = ring_dx[sb, i]
+        else:
+            dxb = 0.0
+        out[i] = _interp_val(kind, ring_x[sa, i], dxa, ring_x[sb, i], dxb, tau, w[0], w[1],
+                             w[2], w[3])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl, g_min, A, bw,
+                 cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
+                 zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
+                 win_max, win_mean_sum, stats):  # pragma: no cover - compiled
+    """One member (m = 1); the arrays are the member's, with the unit dimension dropped
+    where noted: ``hist_x, hist_dx`` (H, n), ``dx_end`` (n,), ``out_x`` (S, n), ``last_x``
+    (n,); ``win_min, win_max`` (n, 1) and ``xstar, win_mean_sum`` (1,) as in the general
+    kernel (its ``_accumulate`` is reused)."""
+    n = hist_x.shape[1]
+    ns = cs.shape[0]
+    npts = pt_c.shape[0]
+    R = K + 3
+    H = hist_x.shape[0]
+    pcode = pp[0, 0]
+    ccode = cp[0, 0]
+    theta = ctrl[1]
+    eps = ctrl[2]
+    k0 = ctrl[3]
+    sigma = ctrl[4]
+    use_sat = ctrl[5] > 0.5
+    ring_x = np.empty((R, n))
+    ring_dx = np.empty((R if hermite else 1, n))
+    for idx in range(-(K + 1), 1):
+        s = _slot(idx, R)
+        hi = H - 1 + idx if H > 1 else 0
+        for i in range(n):
+            ring_x[s, i] = hist_x[hi, i]
+            if hermite:
+                ring_dx[s, i] = hist_dx[hi, i]
+    carry = np.zeros(n if carry_stage >= 0 else 1)
+    kspec = K if (zero_hist and frac == 0.0) else -(K + 5)
+    dx_spec = np.zeros(n if (hermite and kspec == K) else 1)
+    nblk = (n + BLOCK - 1) // BLOCK
+    part = np.zeros((nblk, 4))
+    pkind = np.zeros(npts, dtype=np.int64)
+    psa = np.zeros(npts, dtype=np.int64)
+    psb = np.zeros(npts, dtype=np.int64)
+    pka = np.zeros(npts, dtype=np.int64)
+    ptau = np.zeros(npts)
+    pw = np.zeros((npts, 4))
+    carry_pt = stage_pt[carry_stage] if carry_stage >= 0 else -1
+    # Assumption 1: the built-in gains do not depend on x, so the first node with
+    # |g_i| <= g_min fails at the first evaluation of the law, as in the general kernel
+    bad = -1
+    for i in range(n):
+        gi = pp[i, 2] if pcode == 2.0 else 1.0
+        if not (abs(gi) > g_min):
+            bad = i
+            break
+    have_carry = False
+
+    ptr = 0
+    nsave = save_steps.shape[0]
+    s0 = _slot(0, R)
+    if ptr < nsave and save_steps[ptr] == 0:
+        for i in range(n):
+            out_x[ptr, i] = ring_x[s0, i]
+        ptr += 1
+    if win_start == 0:
+        _accumulate(ring_x[s0].reshape((n, 1)), cp, xstar, win_min, win_max, win_mean_sum,
+                    stats, np.empty(1), np.empty(n))
+    stats[S_STATUS] = STATUS_OK
+    stats[S_LAST_STEP] = 0
+    mean_buf = np.empty(1)
+    cost_buf = np.empty(n)
+
+    for step in range(nsteps):
+        s0 = _slot(step, R)
+        s1 = _slot(step + 1, R)
+        carry_invalid = False
+        first_eval = -1
+        for p in range(npts):
+            c = pt_c[p]
+            if c == 0.0 and have_carry:
+                pkind[p] = _CARRY
+                continue
+            q = c - frac
+            if q >= 0.0:
+                ka = step - K
+                tau = q
+                if tau >= 1.0:
+                    ka += 1
+                    tau = 0.0
+            else:
+                ka = step - K - 1
+                tau = 1.0 + q
+            left = c > 0.0 and ka == 0 and tau == 0.0
+            if zero_hist and (ka < 0 or left):
+                if left and pt_first[p] == carry_stage:
+                    carry_invalid = True
+                pkind[p] = _ZERO
+                continue
+            if first_eval < 0:
+                first_eval = p
+            pka[p] = ka
+            ptau[p] = tau
+            psa[p] = _slot(ka, R)
+            psb[p] = _slot(ka + 1, R)
+            if tau == 0.0:
+                pkind[p] = _GRID
+            elif not hermite:
+                pkind[p] = _LIN
+            elif ka + 1 == 0:
+                pkind[p] = _HEND
+            elif ka + 1 == kspec:
+                pkind[p] = _HSPEC
+            else:
+                pkind[p] = _HRING
+            if tau != 0.0 and hermite:
+                w00, w10, w01, w11 = hermite_weights(tau, h)
+                pw[p, 0] = w00
+                pw[p, 1] = w10
+                pw[p, 2] = w01
+                pw[p, 3] = w11
+        if bad >= 0 and first_eval >= 0:
+            p = first_eval
+            _yd_all(pkind[p], ring_x, ring_dx, psa[p], psb[p], ptau[p], pw[p], dx_end, dx_spec,
+                    last_x)
+            stats[S_STATUS] = STATUS_SINGULAR
+            stats[S_FAIL_STEP] = pka[p] + ptau[p]
+            stats[S_FAIL_NODE] = bad
+            stats[S_SAVED] = ptr
+            return
+        spec_now = hermite and step + 1 == kspec
+        for blk in nb.prange(nblk):
+            # the results are stored in the loop body itself: numba's parfor analysis then
+            # sees the writes to ``part`` (stored by the callee, they were read stale)
+            r0, r1, r2, r3 = _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1,
+                                    hermite, npts, pkind, psa, psb, ptau, pw, stage_pt,
+                                    carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
+                                    weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+                                    use_sat)
+            part[blk, 0] = r0
+            part[blk, 1] = r1
+            part[blk, 2] = r2
+            part[blk, 3] = r3
+        # control effort, stage by stage as the general kernel adds it (points shared)
+        e0 = part[0, 0]
+        e1 = part[0, 1]
+        e2 = part[0, 2]
+        nbad = part[0, 3]
+        for blk in range(1, nblk):
+            e0 += part[blk, 0]
+            e1 += part[blk, 1]
+            e2 += part[blk, 2]
+            nbad += part[blk, 3]
+        for j in range(ns):
+            pt = stage_pt[j]
+            eff = e0 if pt == 0 else (e1 if pt == 1 else e2)
+            stats[S_EFFORT] += h * bw[j] * eff
+        if nbad > 0.0:
+            stats[S_STATUS] = STATUS_DIVERGED
+            stats[S_FAIL_STEP] = step + 1
+            for i in range(n):
+                last_x[i] = ring_x[s0, i]
+            stats[S_LAST_STEP] = step
+            stats[S_SAVED] = ptr
+            return
+        if carry_stage >= 0:
+            have_carry = not carry_invalid
+        if ptr < nsave and save_steps[ptr] == step + 1:
+            for i in range(n):
+                out_x[ptr, i] = ring_x[s1, i]
+            ptr += 1
+        if step + 1 >= win_start:
+            _accumulate(ring_x[s1].reshape((n, 1)), cp, xstar, win_min, win_max,
+                        win_mean_sum, stats, mean_buf, cost_buf)
+    s1 = _slot(nsteps, R)
+    for i in range(n):
+        last_x[i] = ring_x[s1, i]
+    stats[S_LAST_STEP] = nsteps
+    stats[S_SAVED] = ptr
+
+
+def _renamed(dispatcher: Any, name: str) -> types.FunctionType:
+    """The Python function behind ``dispatcher`` under another name (its own cache entry)."""
+    py = dispatcher.py_func
+    fn = types.FunctionType(py.__code__.replace(co_name=name), py.__globals__, name,
+                            py.__defaults__, py.__closure__)
+    fn.__qualname__ = name
+    return fn
+
+
+# the same member loop with the block loop on numba's threads (one parallel region a step)
+_member_fast_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
+    _renamed(_member_fast, "_member_fast_nodes"))
+
+
+@nb.njit(cache=True, error_model="numpy", parallel=True)
+def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, g_min,
+                   A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
+                   zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
+                   win_max, win_mean_sum, stats):  # pragma: no cover - compiled
+    """All members, in parallel over numba's threads (each member serial over its nodes).
+
+    Batch-leading arrays: ``hist_x, hist_dx`` (B, H, n), ``dx_end`` (B, n), ``cost_p``
+    (B, n, P), ``ctrl_p`` (B, C), ``K, frac`` (B,), ``xstar`` (B, 1), ``out_x`` (S, B, n),
+    ``last_x`` (B, n), ``win_min, win_max`` (B, n, 1), ``win_mean_sum`` (B, 1), ``stats``
+    (B, N_STATS).  Each member writes only its own slices: results do not depend on the
+    number of threads."""
+    for b in nb.prange(hist_x.shape[0]):
+        _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp, cost_p[b],
+                     ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite,
+                     h, nsteps, K[b], frac[b], zero_hist, save_steps, win_start, blowup,
+                     xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
+                     win_mean_sum[b], stats[b])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def run_batch_fast_nodes(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p,
+                         g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
+                         nsteps, K, frac, zero_hist, save_steps, win_start, blowup, xstar, out_x,
+                         last_x, win_min, win_max, win_mean_sum,
+                         stats):  # pragma: no cover - compiled
+    """Like :func:`run_batch_fast`, members one after the other, node blocks in parallel."""
+    for b in range(hist_x.shape[0]):
+        _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
+                           cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
+                           carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist,
+                           save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
+                           win_min[b], win_max[b], win_mean_sum[b], stats[b])
+
+
+# ------------------------------------------------------------- Python side
+def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, float]],
+             use_tab: np.ndarray, hetero: np.ndarray, ctrl_p: np.ndarray) -> str | None:
+    """Why the fused kernel cannot run this batch, or None when it can.
+
+    Parameters
+    ----------
+    problems : sequence of Problem
+        The batch (sharing network, plant and cost family).
+    method : type
+        The Runge-Kutta class (:mod:`sidt.integrators`).
+    splits : sequence of (int, float)
+        ``(K, frac)`` per member, ``d = (K + frac) dt``.
+    use_tab, hetero : numpy.ndarray of bool
+        Per member: a delay model's table is used; per-node / per-edge delays are used.
+    ctrl_p : numpy.ndarray, shape (B, C)
+        Controller parameter vectors (``ctrl_p[:, 0]`` is the controller code).
+
+    Returns
+    -------
+    str or None
+    """
+    first = problems[0]
+    if not (first.plant.builtin and first.costs.builtin):
+        return "the plant or the costs are user callables (the fused step has built-in families only)"
+    if first.dim != 1:
+        return f"the state dimension is m = {first.dim} (the fused step has m = 1 only)"
+    if method.name not in FAST_METHODS:
+        return f"method {method.name!r} is not one of {', '.join(FAST_METHODS)}"
+    pcode = float(first.plant.params[0, 0])
+    if pcode not in _PLANT_CODES or np.any(first.plant.params[:, 0] != pcode):
+        return f"plant family code {pcode:g} is not implemented by the fused step"
+    for p in problems:
+        cc = p.costs.params[:, 0]
+        if float(cc[0]) not in _COST_CODES or np.any(cc != cc[0]):
+            return f"cost family code {float(cc[0]):g} is not implemented by the fused step"
+    if np.any(ctrl_p[:, 0] != 0.0):
+        return "the controller is not the SIDT law (controller code 0)"
+    if np.any(use_tab):
+        return "a delay model (time-varying delay) is used"
+    if np.any(hetero):
+        return "per-node / per-edge delays are used"
+    kmin = 2 if method.hermite() else 1
+    for k, _ in splits:
+        if k < kmin:
+            return (f"the delay is {k} step(s) of dt; the fused step needs d >= {kmin} dt"
+                    + (" for rk4" if kmin == 2 else " (d = 0 runs on the general kernel)"))
+    return None
+
+
+def method_points(method: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """The distinct delayed times of a step (``c`` values, first stage of each), the point
+    of each stage, and the stage whose feedback is carried to the next step (-1: none)."""
+    cs = np.asarray(method.c, float)
+    pts: list[float] = []
+    first: list[int] = []
+    stage_pt = np.empty(cs.size, np.int64)
+    for j, c in enumerate(cs):
+        if c not in pts:
+            pts.append(float(c))
+            first.append(j)
+        stage_pt[j] = pts.index(c)
+    carry = -1
+    for j, c in enumerate(cs):
+        if c == 1.0:
+            carry = j
+    return np.array(pts), np.array(first, np.int64), stage_pt, carry
+
+
+def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray, network: Any,
+        plant_p: np.ndarray, cost_p: np.ndarray, ctrl_p: np.ndarray, g_min: float, method: Any,
+        h: float, nsteps: int, K: np.ndarray, frac: np.ndarray, zero_hist: bool,
+        save_steps: np.ndarray, win_start: int, blowup: float, xstar: np.ndarray,
+        out_x: np.ndarray, last_x: np.ndarray, win_min: np.ndarray, win_max: np.ndarray,
+        win_mean_sum: np.ndarray, stats: np.ndarray) -> None:
+    """Run the fused kernel on arrays shaped as :func:`sidt.simulate.simulate_batch` builds
+    them for the general kernel (with ``m = 1``); outputs are written in place.
+
+    ``entry`` is ``"members"`` (members in parallel) or ``"nodes"`` (node blocks in parallel).
+    """
+    pt_c, pt_first, stage_pt, carry_stage = method_points(method)
+    if len(pt_c) > 3 or np.asarray(method.c).size > 4:
+        raise ValueError("the fused step has at most 4 stages and 3 distinct delayed times")
+    fn = run_batch_fast_nodes if entry == "nodes" else run_batch_fast
+    fn(hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0], network.indptr, network.indices,
+       network.weights, plant_p, cost_p, ctrl_p, float(g_min),
+       np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
+       np.asarray(method.c, float), pt_c, pt_first, stage_pt, int(carry_stage),
+       bool(method.hermite()), float(h), int(nsteps), np.asarray(K, np.int64),
+       np.asarray(frac, float), bool(zero_hist), save_steps, int(win_start), float(blowup),
+       xstar, out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum, stats)
+
+
+assert N_STATS == 10  # the stats layout this module writes (sidt.kernel)
