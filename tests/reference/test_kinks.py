@@ -48,8 +48,8 @@ def test_locate_restores_rk4_accuracy_through_the_boundary_layer(sat_problem, re
 def test_without_kinks_locate_changes_nothing(sat_problem):
     """gradient-consensus (eps = 0) has no corner: no step is split."""
     p = sat_problem.with_(controller=sidt.controllers.GradientConsensus())
-    a = sidt.simulate(p, dt=1e-3, kinks="step")
-    b = sidt.simulate(p, dt=1e-3, kinks="locate")
+    a = sidt.simulate(p, dt=1e-3, kinks="step", kernel="general")
+    b = sidt.simulate(p, dt=1e-3, kinks="locate", kernel="general")
     np.testing.assert_array_equal(a.states, b.states)
 
 
@@ -85,3 +85,5 @@ def test_kinks_option_validation_and_config(tmp_path):
     assert sidt.config.load_toml(src).solver.kinks == "locate"
     p = sidt.scenarios.load("paper-convex")
     assert p.with_(kinks="locate").solver.kinks == "locate"
+    with pytest.raises(ConfigError, match="general kernel"):
+        sidt.simulate(p.with_(t_end=1.0, final_window=0.5, delay=0.03), kinks="locate", kernel="fast")

@@ -19,11 +19,13 @@ def base():
 def test_equal_actuator_delays_and_no_edge_delay_are_the_input_delay(base, method, d):
     """The models coincide exactly when every d_i = d and every tau_ij = 0 (own and
     neighbour states, gradients and f all read at t - d)."""
-    a = sidt.simulate(base.with_(delay=d), method=method)
+    # kernel="general": the uniform-delay side must not run on the fast kernel here, or a
+    # regression of the general kernel's input-delay path would go unseen
+    a = sidt.simulate(base.with_(delay=d), method=method, kernel="general")
     b = sidt.simulate(base.with_(actuator_delays=np.full(5, d)), method=method)
     np.testing.assert_array_equal(a.states, b.states)
     for sw in ("sat",):
-        a = sidt.simulate(base.with_(delay=d, switch=sw), method=method)
+        a = sidt.simulate(base.with_(delay=d, switch=sw), method=method, kernel="general")
         b = sidt.simulate(base.with_(actuator_delays=np.full(5, d), switch=sw), method=method)
         np.testing.assert_array_equal(a.states, b.states)
 
@@ -104,7 +106,8 @@ def test_zero_history_input_with_equal_per_node_delays_is_the_input_delay(base, 
     t = d_i takes the left limit, and Hermite reads use the left derivative there — exactly
     what the uniform-delay kernel does, so equal per-node delays reproduce it bit for bit
     (before this, RK4 fell to first order at t = d_i)."""
-    a = sidt.simulate(base.with_(delay=0.03, history_input="zero"), method=method)
+    a = sidt.simulate(base.with_(delay=0.03, history_input="zero"), method=method,
+                      kernel="general")
     b = sidt.simulate(base.with_(actuator_delays=np.full(5, 0.03), history_input="zero"),
                       method=method)
     np.testing.assert_array_equal(a.states, b.states)
