@@ -5,13 +5,15 @@ the boundary-layer switch ``sat_sigma`` (sigma = 0.05), input delay d = 0.05, co
 history [-5, -2.5, 0, 2.5, 5], t in [0, 60].  The sat variant is used because its
 right-hand side is Lipschitz (the sign variant chatters, so no solver converges pointwise).
 
-* ``reference``: sidt RK4 at dt = ``--ref-dt`` (1e-5), saved at t = 0, 0.1, ..., 60
-  (``save_times``).  Its convergence is checked against RK4 at 2 x ref-dt: the max abs
+* ``reference``: sidt RK4 with ``kinks="locate"`` at dt = ``--ref-dt`` (2e-5), saved at
+  t = 0, 0.1, ..., 60 (``save_times``).  Its convergence is checked against the same at 2 x ref-dt: the max abs
   difference over the saved times is (for a method of order >= 1) an upper estimate of the
   reference's own error; a target checks it is < 1/4 of the smallest error in the table, so
   every error below is measured to better than ~25%.
 * ``error``: max over the saved times and nodes of ``|x - x_ref|``.
-* ``sidt``: RK4 at dt = 1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5 and Heun at 1e-3 ... 1e-4 (all
+* ``sidt``: RK4 at dt = 5e-3 ... 5e-5 and Heun at 2e-3 ... 1e-4 (default
+  kink mode: the fused kernel), and RK4 with ``kinks="locate"`` at 2e-3 ... 2.5e-4 (the
+  general kernel; steps split at the law's corners, docs/accuracy.md) (all
   multiples dividing d, 0.1 and 60); runtime is the best of
   ``--repeats`` warm calls of ``sidt.simulate`` (``perf_counter`` around the call; the
   kernel-only ``Result.wall_time`` is reported too).  The first call (numba cache load or
@@ -64,7 +66,11 @@ SIGMA = 0.05
 T_END = 60.0
 FINAL_WINDOW = 10.0
 SAVE_DT = 0.1
-SIDT_DTS = {"rk4": (1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5), "heun": (1e-3, 5e-4, 2.5e-4, 1e-4)}
+SIDT_DTS = {"rk4": (5e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5),
+            "heun": (2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4),
+            # RK4 with the law's corners located and the steps split there (kinks="locate",
+            # the general kernel; see docs/accuracy.md)
+            "rk4+locate": (2e-3, 1e-3, 5e-4, 2.5e-4)}
 JIT_TOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
 TARGET_RATIO = 10.0
 
@@ -104,7 +110,8 @@ def sidt_run(sidt, p, method, dt, ts, repeats):
     best, best_wall, r = np.inf, np.inf, None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        r = sidt.simulate(p, method=method, dt=dt, save_times=ts)
+        base, _, mode = method.partition("+")
+        r = sidt.simulate(p, method=base, dt=dt, save_times=ts, kinks=mode or "step")
         el = time.perf_counter() - t0
         if not r.success:
             raise SystemExit(f"sidt {method} dt={dt:g} failed: {r.message}")
@@ -219,14 +226,14 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--quick", action="store_true",
                     help="repeats 1, jitcdde tolerances 1e-5, 1e-7, 1e-8 only, ddeint grid 0.01")
     ap.add_argument("--repeats", type=int, default=None, help="timed calls per configuration (best kept; default 3)")
-    ap.add_argument("--ref-dt", type=float, default=None, help="reference RK4 step (default 1e-5)")
+    ap.add_argument("--ref-dt", type=float, default=None, help="reference RK4 step (default 2e-5)")
     ap.add_argument("--jit-tols", type=float, nargs="*", default=None, help="jitcdde atol = rtol values")
     ap.add_argument("--ddeint-h", type=float, default=None, help="ddeint grid spacing (default 0.005)")
     ap.add_argument("--no-peers", action="store_true", help="skip jitcdde and ddeint")
     args, _unknown = ap.parse_known_args(argv)
     quick = args.quick
     repeats = args.repeats or (1 if quick else 3)
-    ref_dt = args.ref_dt or 1e-5
+    ref_dt = args.ref_dt or 2e-5
     jit_tols = tuple(args.jit_tols) if args.jit_tols is not None else (
         (1e-5, 1e-7, 1e-8) if quick else JIT_TOLS)
     ddeint_h = args.ddeint_h or (0.01 if quick else 0.005)
@@ -244,8 +251,9 @@ def main(argv: list[str] | None = None) -> dict:
 
     # reference and its convergence check
     t0 = time.perf_counter()
-    ref = sidt.simulate(p, method="rk4", dt=ref_dt, save_times=ts).states[:, :, 0]
-    ref2 = sidt.simulate(p, method="rk4", dt=2 * ref_dt, save_times=ts).states[:, :, 0]
+    ref = sidt.simulate(p, method="rk4", dt=ref_dt, save_times=ts, kinks="locate").states[:, :, 0]
+    ref2 = sidt.simulate(p, method="rk4", dt=2 * ref_dt, save_times=ts,
+                         kinks="locate").states[:, :, 0]
     ref_s = time.perf_counter() - t0
     ref_conv = float(np.max(np.abs(ref - ref2)))
 
@@ -344,7 +352,7 @@ def main(argv: list[str] | None = None) -> dict:
                     "cpus": os.cpu_count()},
         "quick": quick, "repeats": repeats,
         "sidt_first_call_s": first_call,
-        "reference": {"method": "rk4", "dt": ref_dt, "check_dt": 2 * ref_dt,
+        "reference": {"method": "rk4+locate", "dt": ref_dt, "check_dt": 2 * ref_dt,
                       "max_abs_diff": ref_conv, "seconds_both": ref_s},
         "sidt": sidt_rows, "peers": peers, "matches": matches,
         "headline": headline, "targets": targets,
@@ -354,7 +362,7 @@ def main(argv: list[str] | None = None) -> dict:
     # ---------------------------------------------------------------- report
     print(f"bench_paper: paper example (sat, sigma={SIGMA}), d={DELAY}, t in [0, {T_END:g}], "
           f"error = max |x - x_ref| over {ts.size} saved times")
-    print(f"  reference: sidt rk4 dt={ref_dt:g}; |ref - rk4(dt={2 * ref_dt:g})| = {ref_conv:.2e} "
+    print(f"  reference: sidt rk4+locate dt={ref_dt:g}; |ref - rk4(dt={2 * ref_dt:g})| = {ref_conv:.2e} "
           f"({fmt_s(ref_s)} for both)")
     print(f"  sidt first call (numba cache load or compile): {fmt_s(first_call)}")
     print(f"  {'solver':<10} {'setting':<14} {'error':>9} {'runtime':>10} {'kernel':>10}")
