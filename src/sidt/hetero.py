@@ -56,43 +56,56 @@ def hermite_weights(tau, h):  # pragma: no cover
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _row_at(ring_x, ring_dx, R, j, s, hermite, dx_hist_end, kspec, dx_spec, h, ysj, lag,
-            out):  # pragma: no cover
-    """x_j at time s (steps): the stage state if the lag is 0, else interpolation.  Hermite
-    uses the left derivative ``dx_spec[j]`` at index ``kspec[j]``, where x_j' jumps (zero
-    history input: u_j switches on at t = d_j)."""
-    m = out.shape[1]
-    if lag == 0.0:
-        for k in range(m):
-            out[0, k] = ysj[j, k]
-        return
-    ka = int(np.floor(s))
-    tau = s - ka
+def split_time(sv):  # pragma: no cover
+    """``sv`` (a time in steps) as grid index ``ka`` and fraction ``tau`` in [0, 1), with
+    fractions within 1e-12 of a grid point snapped onto it."""
+    ka = int(np.floor(sv))
+    tau = sv - ka
     if tau >= 1.0 - 1e-12:
         ka += 1
         tau = 0.0
     elif tau <= 1e-12:
         tau = 0.0
+    return ka, tau
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def value_at(ring_x, ring_dx, R, i, k, sv, hermite, dx_hist_end, kspec, dx_spec, h):  # pragma: no cover
+    """Component k of node i at time ``sv`` (steps, in the stored past): the ring slot on the
+    grid, else linear or cubic Hermite interpolation.  Hermite uses the history's
+    derivative at index 0 and the left derivative ``dx_spec[i, k]`` at index ``kspec``
+    (where x_i' jumps), as :func:`sidt.kernel._interp` does for a whole state."""
+    ka, tau = split_time(sv)
     sa = _slot(ka, R)
     if tau == 0.0:
-        for k in range(m):
-            out[0, k] = ring_x[sa, j, k]
-        return
+        return ring_x[sa, i, k]
     sb = _slot(ka + 1, R)
     if hermite:
         h00, h10, h01, h11 = hermite_weights(tau, h)
+        if ka + 1 == 0:
+            dxb = dx_hist_end[i, k]
+        elif ka + 1 == kspec:
+            dxb = dx_spec[i, k]
+        else:
+            dxb = ring_dx[sb, i, k]
+        return h00 * ring_x[sa, i, k] + h10 * ring_dx[sa, i, k] + h01 * ring_x[sb, i, k] + h11 * dxb
+    return (1.0 - tau) * ring_x[sa, i, k] + tau * ring_x[sb, i, k]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _row_at(ring_x, ring_dx, R, j, s, hermite, dx_hist_end, kspec, dx_spec, h, ysj, lag,
+            out):  # pragma: no cover
+    """x_j at time s (steps): the stage state if the lag is 0, else :func:`value_at` with the
+    left derivative ``dx_spec[j]`` at index ``kspec[j]``, where x_j' jumps (zero history
+    input: u_j switches on at t = d_j)."""
+    m = out.shape[1]
+    if lag == 0.0:
         for k in range(m):
-            if ka + 1 == 0:
-                dxb = dx_hist_end[j, k]
-            elif ka + 1 == kspec[j]:
-                dxb = dx_spec[j, k]
-            else:
-                dxb = ring_dx[sb, j, k]
-            out[0, k] = (h00 * ring_x[sa, j, k] + h10 * ring_dx[sa, j, k]
-                         + h01 * ring_x[sb, j, k] + h11 * dxb)
-    else:
-        for k in range(m):
-            out[0, k] = (1.0 - tau) * ring_x[sa, j, k] + tau * ring_x[sb, j, k]
+            out[0, k] = ysj[j, k]
+        return
+    for k in range(m):
+        out[0, k] = value_at(ring_x, ring_dx, R, j, k, s, hermite, dx_hist_end, kspec[j],
+                             dx_spec, h)
 
 
 @nb.njit(cache=True, error_model="numpy")

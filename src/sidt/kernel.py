@@ -37,7 +37,7 @@ import numpy as np
 from ._model_hooks import cost_grad, cost_values, plant_f, plant_g
 from .controllers._dispatch import controller_state_rhs, feedback
 from .controllers.sidt_predictor import CONTROLLER_CODE as PREDICTOR_CODE, predict_state
-from .hetero import _slot, hermite_weights, hetero_feedback
+from .hetero import _slot, hermite_weights, hetero_feedback, split_time, value_at
 
 __all__ = ["run_batch", "run_batch_nodes", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
 
@@ -94,33 +94,6 @@ MAX_KINKS = 16  # kinks located per step at most (the rest are stepped over)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _value_at(ring_x, ring_dx, R, i, k, sv, hermite, dx_hist_end, kspec, dx_spec, h):  # pragma: no cover
-    """Component k of node i at time ``sv`` (in steps, in the stored past), read exactly
-    as :func:`_interp` reads it."""
-    ka = int(np.floor(sv))
-    tau = sv - ka
-    if tau >= 1.0 - 1e-12:
-        ka += 1
-        tau = 0.0
-    elif tau <= 1e-12:
-        tau = 0.0
-    sa = _slot(ka, R)
-    if tau == 0.0:
-        return ring_x[sa, i, k]
-    sb = _slot(ka + 1, R)
-    if hermite:
-        h00, h10, h01, h11 = hermite_weights(tau, h)
-        if ka + 1 == 0:
-            dxb = dx_hist_end[i, k]
-        elif ka + 1 == kspec:
-            dxb = dx_spec[i, k]
-        else:
-            dxb = ring_dx[sb, i, k]
-        return h00 * ring_x[sa, i, k] + h10 * ring_dx[sa, i, k] + h01 * ring_x[sb, i, k] + h11 * dxb
-    return (1.0 - tau) * ring_x[sa, i, k] + tau * ring_x[sb, i, k]
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
 def _kink_fn(kind, ring_x, ring_dx, R, i, j, k, sv, hermite, dx_hist_end, kspec, dx_spec, h,
              sigma, cost_p, yv, gv):  # pragma: no cover
     """The function whose zero is a kink of the SIDT law at the delayed time ``sv``:
@@ -130,14 +103,14 @@ def _kink_fn(kind, ring_x, ring_dx, R, i, j, k, sv, hermite, dx_hist_end, kspec,
     if kind == 0:
         s2 = 0.0
         for c in range(m):
-            dk = (_value_at(ring_x, ring_dx, R, j, c, sv, hermite, dx_hist_end, kspec, dx_spec, h)
-                  - _value_at(ring_x, ring_dx, R, i, c, sv, hermite, dx_hist_end, kspec, dx_spec, h))
+            dk = (value_at(ring_x, ring_dx, R, j, c, sv, hermite, dx_hist_end, kspec, dx_spec, h)
+                  - value_at(ring_x, ring_dx, R, i, c, sv, hermite, dx_hist_end, kspec, dx_spec, h))
             s2 += dk * dk
         return np.sqrt(s2) - sigma
     if kind == 1:
-        return (_value_at(ring_x, ring_dx, R, j, k, sv, hermite, dx_hist_end, kspec, dx_spec, h)
-                - _value_at(ring_x, ring_dx, R, i, k, sv, hermite, dx_hist_end, kspec, dx_spec, h))
-    yv[0, 0] = _value_at(ring_x, ring_dx, R, i, 0, sv, hermite, dx_hist_end, kspec, dx_spec, h)
+        return (value_at(ring_x, ring_dx, R, j, k, sv, hermite, dx_hist_end, kspec, dx_spec, h)
+                - value_at(ring_x, ring_dx, R, i, k, sv, hermite, dx_hist_end, kspec, dx_spec, h))
+    yv[0, 0] = value_at(ring_x, ring_dx, R, i, 0, sv, hermite, dx_hist_end, kspec, dx_spec, h)
     cost_grad(yv, cost_p[i:i + 1], gv)
     return gv[0, 0]
 
@@ -446,23 +419,9 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                                 break
                     if src[j] == j:
                         if use_tab:  # delay model: the delayed time (in steps) is tabulated
-                            sv = s_tab[step, j]
-                            ka = int(np.floor(sv))
-                            tau = sv - ka
-                            if tau >= 1.0 - 1e-12:
-                                ka += 1
-                                tau = 0.0
-                            elif tau <= 1e-12:
-                                tau = 0.0
+                            ka, tau = split_time(s_tab[step, j])
                         elif locate:  # a substep: the delayed time of the stage, in steps
-                            sv = step + th0 + cs[j] * (th1 - th0) - K - frac
-                            ka = int(np.floor(sv))
-                            tau = sv - ka
-                            if tau >= 1.0 - 1e-12:
-                                ka += 1
-                                tau = 0.0
-                            elif tau <= 1e-12:
-                                tau = 0.0
+                            ka, tau = split_time(step + th0 + cs[j] * (th1 - th0) - K - frac)
                         else:
                             q = cs[j] - frac
                             if q >= 0.0:
