@@ -4,9 +4,10 @@ and kink mode, on the paper's convex example with the boundary-layer switch.
 Workload (the one of ``bench_paper.py``): ``paper-convex``, d = 0.05, sat with sigma = 0.05,
 t in [0, 60], constant history [-5, -2.5, 0, 2.5, 5]; error = max over t = 0, 0.1, ..., 60
 and the nodes of |x - x_ref|.  Reference: RK4 with ``kinks="locate"`` at dt = 2e-5, checked
-against the same at dt = 4e-5.  Runtime: best of ``--repeats`` warm calls of the general
-kernel (``kinks="locate"`` runs there; the ``step`` rows are timed on it too so the two modes
-are compared on the same loop).
+against the same at dt = 4e-5 on the general kernel (global splits: an independent
+implementation of the same scheme).  Runtime: best of ``--repeats`` warm calls.  Each
+(method, kink mode) runs on both kernels: ``fast`` (the fused kernel; with locate each
+node splits its own step) and ``general`` (with locate the whole network's step is split).
 
 Run ``python benchmarks/bench_accuracy.py [--json PATH] [--quick]`` (``--quick``: t in
 [0, 20] and fewer step sizes).
@@ -39,12 +40,12 @@ def main(argv: list[str] | None = None) -> dict:
                             final_window=1.0)
     ts = np.round(np.arange(0.0, t_end + 1e-9, 0.1), 6)
 
-    def run(method: str, dt: float, kinks: str):
-        return sidt.simulate(p, method=method, dt=dt, save_times=ts, kinks=kinks, kernel="general")
+    def run(method: str, dt: float, kinks: str, kernel: str = "fast"):
+        return sidt.simulate(p, method=method, dt=dt, save_times=ts, kinks=kinks, kernel=kernel)
 
     t0 = time.perf_counter()
     ref = run("rk4", 2e-5, "locate").states
-    ref_check = float(np.abs(run("rk4", 4e-5, "locate").states - ref).max())
+    ref_check = float(np.abs(run("rk4", 4e-5, "locate", "general").states - ref).max())
     ref_s = time.perf_counter() - t0
     grids = {
         "euler": [1e-3, 5e-4, 2.5e-4, 1.25e-4] if not args.quick else [1e-3, 5e-4],
@@ -54,30 +55,33 @@ def main(argv: list[str] | None = None) -> dict:
     rows = []
     for method, dts in grids.items():
         for kinks in ("step", "locate"):
-            for dt in dts:
-                if 0.05 / dt < (2 if method == "rk4" else 1) - 1e-9:
-                    continue
-                best = np.inf
-                r = None
-                for _ in range(args.repeats):
-                    s0 = time.perf_counter()
-                    r = run(method, dt, kinks)
-                    best = min(best, time.perf_counter() - s0)
-                err = float(np.abs(r.states - ref).max())
-                rows.append({"method": method, "kinks": kinks, "dt": dt, "error": err,
-                             "seconds": best})
-    print(f"reference: rk4 locate dt 2e-5 (self-check vs dt 4e-5: {ref_check:.2g}; {ref_s:.1f} s)")
-    print(f"{'method':6s} {'kinks':7s} {'dt':>9s} {'error':>9s} {'order':>6s} {'runtime':>9s}")
+            for kernel in ("fast", "general"):
+                for dt in dts:
+                    if 0.05 / dt < (2 if method == "rk4" else 1) - 1e-9:
+                        continue
+                    best = np.inf
+                    r = None
+                    for _ in range(args.repeats):
+                        s0 = time.perf_counter()
+                        r = run(method, dt, kinks, kernel)
+                        best = min(best, time.perf_counter() - s0)
+                    err = float(np.abs(r.states - ref).max())
+                    rows.append({"method": method, "kinks": kinks, "kernel": kernel, "dt": dt,
+                                 "error": err, "seconds": best})
+    print(f"reference: rk4 locate dt 2e-5, fast kernel (self-check vs general kernel dt 4e-5: "
+          f"{ref_check:.2g}; {ref_s:.1f} s)")
+    print(f"{'method':6s} {'kinks':7s} {'kernel':8s} {'dt':>9s} {'error':>9s} {'order':>6s} "
+          f"{'runtime':>9s}")
     prev = {}
     for row in rows:
-        key = (row["method"], row["kinks"])
+        key = (row["method"], row["kinks"], row["kernel"])
         order = ""
         if key in prev:
             e0, h0 = prev[key]
             order = f"{np.log(e0 / row['error']) / np.log(h0 / row['dt']):.2f}"
         prev[key] = (row["error"], row["dt"])
         row["observed_order"] = float(order) if order else None
-        print(f"{row['method']:6s} {row['kinks']:7s} {row['dt']:9.2e} {row['error']:9.2e} "
+        print(f"{row['method']:6s} {row['kinks']:7s} {row['kernel']:8s} {row['dt']:9.2e} {row['error']:9.2e} "
               f"{order:>6s} {row['seconds'] * 1e3:7.1f} ms")
 
     def cheapest(tol: float):
@@ -90,9 +94,9 @@ def main(argv: list[str] | None = None) -> dict:
         c = cheapest(tol)
         picks[f"{tol:g}"] = c
         print(f"  {tol:7.0e}: " + ("none in the table" if c is None else
-                                  f"{c['method']} {c['kinks']} dt {c['dt']:g} "
+                                  f"{c['method']} {c['kinks']} ({c['kernel']}) dt {c['dt']:g} "
                                   f"({c['error']:.2g}, {c['seconds'] * 1e3:.1f} ms)"))
-    r4 = {(r["kinks"], r["dt"]): r for r in rows if r["method"] == "rk4"}
+    r4 = {(r["kinks"], r["dt"]): r for r in rows if r["method"] == "rk4" and r["kernel"] == "fast"}
     gain = (r4[("step", 1e-3)]["error"] / r4[("locate", 1e-3)]["error"]
             if ("step", 1e-3) in r4 and ("locate", 1e-3) in r4 else None)
     out = {

@@ -6,14 +6,14 @@ history [-5, -2.5, 0, 2.5, 5], t in [0, 60].  The sat variant is used because it
 right-hand side is Lipschitz (the sign variant chatters, so no solver converges pointwise).
 
 * ``reference``: sidt RK4 with ``kinks="locate"`` at dt = ``--ref-dt`` (2e-5), saved at
-  t = 0, 0.1, ..., 60 (``save_times``).  Its convergence is checked against the same at 2 x ref-dt: the max abs
+  t = 0, 0.1, ..., 60 (``save_times``).  Its convergence is checked against the general kernel (global splits) at 2 x ref-dt: the max abs
   difference over the saved times is (for a method of order >= 1) an upper estimate of the
   reference's own error; a target checks it is < 1/4 of the smallest error in the table, so
   every error below is measured to better than ~25%.
 * ``error``: max over the saved times and nodes of ``|x - x_ref|``.
 * ``sidt``: RK4 at dt = 5e-3 ... 5e-5 and Heun at 2e-3 ... 1e-4 (default
-  kink mode: the fused kernel), and RK4 with ``kinks="locate"`` at 2e-3 ... 2.5e-4 (the
-  general kernel; steps split at the law's corners, docs/accuracy.md) (all
+  kink mode), and RK4 with ``kinks="locate"`` at 2e-3 ... 2.5e-4 (each node's step split
+  at the corners of its input, docs/accuracy.md), all on the fused kernel (all
   multiples dividing d, 0.1 and 60); runtime is the best of
   ``--repeats`` warm calls of ``sidt.simulate`` (``perf_counter`` around the call; the
   kernel-only ``Result.wall_time`` is reported too).  The first call (numba cache load or
@@ -69,7 +69,7 @@ SAVE_DT = 0.1
 SIDT_DTS = {"rk4": (5e-3, 2.5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5),
             "heun": (2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4),
             # RK4 with the law's corners located and the steps split there (kinks="locate",
-            # the general kernel; see docs/accuracy.md)
+            # per node in the fused kernel; see docs/accuracy.md)
             "rk4+locate": (2e-3, 1e-3, 5e-4, 2.5e-4)}
 JIT_TOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9)
 TARGET_RATIO = 10.0
@@ -252,8 +252,8 @@ def main(argv: list[str] | None = None) -> dict:
     # reference and its convergence check
     t0 = time.perf_counter()
     ref = sidt.simulate(p, method="rk4", dt=ref_dt, save_times=ts, kinks="locate").states[:, :, 0]
-    ref2 = sidt.simulate(p, method="rk4", dt=2 * ref_dt, save_times=ts,
-                         kinks="locate").states[:, :, 0]
+    ref2 = sidt.simulate(p, method="rk4", dt=2 * ref_dt, save_times=ts, kinks="locate",
+                         kernel="general").states[:, :, 0]  # (global splits: independent)
     ref_s = time.perf_counter() - t0
     ref_conv = float(np.max(np.abs(ref - ref2)))
 

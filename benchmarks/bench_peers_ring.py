@@ -7,14 +7,13 @@ boundary layer sigma = 0.05, d = 0.05, constant history repeating [-5, -2.5, 0, 
 t in [0, ``--t-end``] (default 20).
 
 * **Error**: max over t = 0, 0.5, ..., t_end and the nodes of |x - x_ref|.
-* **Reference**: sidt RK4 at dt = ``--ref-dt`` (default 1e-4), checked against the same at
-  twice the step (that difference bounds the reference error and must be below 1/4 of
-  every error it judges).
-* **sidt**: RK4 at dt = 2e-3 ... 2.5e-4, best of 2 calls after warm-up (``perf_counter``
-  around ``simulate``), default kink mode.  ``kinks="locate"`` is not used here: its
-  substeps are global, so on a large network (many pairs crossing the boundary layer in
-  every step) it costs a substep of the whole network per crossing (measured at n = 1000:
-  2 µs per node-step, 40x the step mode) and runs out of its 16 splits per step.
+* **Reference**: sidt RK4 with ``kinks="locate"`` at dt = ``--ref-dt`` (default 1e-4),
+  checked against the same at twice the step (that difference bounds the reference error
+  and must be below 1/4 of every error it judges).
+* **sidt**: RK4 at dt = 2e-3 ... 2.5e-4 with the default ``kinks="step"`` and with
+  ``kinks="locate"`` (each node's step split at the corners of its own input, found in the
+  stored past: the fused kernel's per-node splits), best of 2 calls after warm-up
+  (``perf_counter`` around ``simulate``).
 * **solve-dde** 1.0.1 (``pip install solve-dde --no-deps``; it needs numpy, scipy,
   matplotlib): its RK23 method (cubic Hermite for the past) at rtol = atol = ``--tols``, the
   right-hand side vectorised with numpy over the edge list, one run each (they take tens of
@@ -111,27 +110,30 @@ def main(argv: list[str] | None = None) -> dict:
     p, c, x0 = make_problem(n, t_end)
     ts = np.round(np.arange(0.0, t_end + 1e-9, 0.5), 6)
 
-    def run(dt):
+    def run(dt, kinks="step"):
         t0 = time.perf_counter()
-        r = sidt.simulate(p, method="rk4", dt=dt, save_times=ts)
+        r = sidt.simulate(p, method="rk4", dt=dt, save_times=ts, kinks=kinks)
         return r, time.perf_counter() - t0
 
     run(2e-3)  # warm-up (numba cache load / compile)
+    run(2e-3, "locate")
     t0 = time.perf_counter()
-    ref, _ = run(args.ref_dt)
-    ref2, _ = run(2 * args.ref_dt)
+    ref, _ = run(args.ref_dt, "locate")
+    ref2, _ = run(2 * args.ref_dt, "locate")
     ref_check = float(np.abs(ref2.states - ref.states).max())
-    print(f"n = {n}, t in [0, {t_end:g}]; reference rk4 dt {args.ref_dt:g} "
+    print(f"n = {n}, t in [0, {t_end:g}]; reference rk4+locate dt {args.ref_dt:g} "
           f"(vs dt {2 * args.ref_dt:g}: {ref_check:.2g}); {time.perf_counter() - t0:.1f} s")
     rows = []
-    for dt in (2e-3, 1e-3, 5e-4, 2.5e-4):
-        best, r = np.inf, None
-        for _ in range(2):
-            r, w = run(dt)
-            best = min(best, w)
-        err = float(np.abs(r.states - ref.states).max())
-        rows.append({"solver": "sidt", "setting": f"rk4 dt {dt:g}", "error": err,
-                     "seconds": best, "ns_per_node_step": best / (n * round(t_end / dt)) * 1e9})
+    for kinks in ("step", "locate"):
+        for dt in (2e-3, 1e-3, 5e-4, 2.5e-4):
+            best, r = np.inf, None
+            for _ in range(2):
+                r, w = run(dt, kinks)
+                best = min(best, w)
+            err = float(np.abs(r.states - ref.states).max())
+            name = f"rk4 dt {dt:g}" if kinks == "step" else f"rk4+locate dt {dt:g}"
+            rows.append({"solver": "sidt", "setting": name, "error": err, "seconds": best,
+                         "ns_per_node_step": best / (n * round(t_end / dt)) * 1e9})
     peers = []
     if have_peer:
         for tol in tols:

@@ -298,7 +298,8 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     ring_u = np.zeros((RU, n, m))
     yp = np.empty((n, m) if pred else (1, m))
     # located kinks: substep fractions of the step, and the substep states
-    locate = locate and delayed and not hetero and not use_tab and ctrl_p[0] == 0.0
+    # (d >= dt, i.e. not d = 0: the delayed interval of a step is stored when it starts)
+    locate = locate and K >= 1 and not hetero and not use_tab and ctrl_p[0] == 0.0
     thetas = np.empty(MAX_KINKS + 2)
     xsub = np.empty((n, m) if locate else (1, m))
     zsub = np.empty((n, nz) if locate else (1, nz))

@@ -58,12 +58,28 @@ block (a partial sum per block, the blocks added in order), so that any number o
 gives the same bits.  For ``n <= BLOCK`` that is the general kernel's sum exactly; for
 larger n it differs from it by rounding only (relative ~1e-15).
 
+Located corners (``kinks="locate"``)
+-----------------------------------
+:func:`_block_locate` is :func:`_block` with the corners of each node's input located.
+The same one-pass argument makes them local: during a step node i's stages read only the
+stored past and its own values, so node i can split *its own* step where its input u_i
+has a corner (a pair at the sat boundary layer, or a sign switch; its own or a
+neighbour's gradient crossing zero) and every other node takes the plain step.  The signs
+of node i's kink functions at the end of the delayed interval are compared, inside the
+pass, with those at its start (one byte per edge slot and per node, ``ecode``/``ocode``);
+only a node with a change leaves the pass for :func:`_split_node` (roots by safeguarded
+Newton on the interpolant, then RK substeps between them).  Split nodes' results are not
+the general kernel's (which splits the whole network's step at every corner): the two
+agree to truncation error.  :func:`_block_locate` repeats :func:`_block`'s law and
+combination instead of sharing them through a flag: a detection branch inside
+:func:`_block` made the plain step ~20% slower (Euler, 10^5 nodes).
+
 Scope
 -----
 See :func:`supports`: built-in plant and cost families, the SIDT law (controller code 0,
 which includes gradient-consensus), constant delay ``d >= dt`` (``K >= 2`` for RK4), no
-delay model and no per-node / per-edge delays, ``m = 1``, Euler, Heun or RK4.  Anything
-else runs on the general kernel.
+delay model and no per-node / per-edge delays, ``m = 1``, Euler, Heun or RK4, either kink
+mode.  Anything else runs on the general kernel.
 """
 
 from __future__ import annotations
@@ -74,7 +90,7 @@ from typing import Any, Sequence
 import numba as nb
 import numpy as np
 
-from .hetero import _slot, hermite_weights
+from .hetero import _slot, hermite_weights, split_time
 from .kernel import (N_STATS, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
                      STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, _accumulate)
 
@@ -128,6 +144,16 @@ def _grad_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
     acc = p2
     acc += p3 * y
     return acc
+
+
+@nb.njit(**_J)
+def _hess_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
+    """d/dy of :func:`_grad_val` (Newton steps of the corner search)."""
+    if ccode == 0.0:
+        return 2.0 * p1
+    elif ccode == 1.0:
+        return 2.0 + 2.0 * p1 * np.cos(2.0 * (y - p2))
+    return p3
 
 
 @nb.njit(**_J)
@@ -300,6 +326,514 @@ def _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npt
     return e0, e1, e2, nbad
 
 
+# ------------------------------------------------------------- located corners, per node
+#: corners located per node and step at most (the rest are stepped over, as without locate)
+MAX_NODE_KINKS = 16
+
+
+# scratch row of a block (floats): the substep fractions, the stage derivatives and inputs
+# of a split step, and the pending roots as (kind, node) pairs
+_TH = 0
+_KS = MAX_NODE_KINKS + 2
+_US = _KS + 4
+_PEND = _US + 4
+SCRATCH = _PEND + 2 * MAX_NODE_KINKS
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _reader(sv, R, kspec, h, hermite):  # pragma: no cover - compiled
+    """How to read the stored past at time ``sv`` (steps), as :func:`sidt.hetero.value_at`
+    does: ``(sa, sb, src, w0, w1, w2, w3, grid)`` with the slots of the interval, the source
+    of the right derivative (0 ring, 1 the history's at index 0, 2 ``dx_spec``), the
+    weights (Hermite, or linear in ``w0, w2``) and whether ``sv`` is a grid time.  Scalars
+    only: the reads themselves are written out where they are needed (an inlined helper
+    taking the ring arrays costs reference counting on every call)."""
+    ka, tau = split_time(sv)
+    sa = _slot(ka, R)
+    sb = _slot(ka + 1, R)
+    src = 1 if ka + 1 == 0 else (2 if ka + 1 == kspec else 0)
+    if tau == 0.0:
+        return sa, sb, src, 1.0, 0.0, 0.0, 0.0, True
+    if hermite:
+        w0, w1, w2, w3 = hermite_weights(tau, h)
+        return sa, sb, src, w0, w1, w2, w3, False
+    return sa, sb, src, 1.0 - tau, 0.0, tau, 0.0, False
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _dweights(sv, h, hermite):  # pragma: no cover - compiled
+    """Weights of d/dsv of the interpolant :func:`_reader` describes (at a grid time, the
+    right derivative): ``(d0, d1, d2, d3)`` on ``(x_a, x'_a, x_b, x'_b)``."""
+    ka, tau = split_time(sv)
+    if hermite:
+        t2 = tau * tau
+        return 6.0 * t2 - 6.0 * tau, (3.0 * t2 - 4.0 * tau + 1.0) * h, 6.0 * tau - 6.0 * t2, \
+            (3.0 * t2 - 2.0 * tau) * h
+    return -1.0, 0.0, 1.0, 0.0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _init_codes(s0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indptr, indices, cp,
+                ccode, sigma, use_sat, ecode, ocode):  # pragma: no cover - compiled
+    """Every node's kink-function signs at the start ``s0`` of the first located step: per
+    edge slot e (i -> j) bit 0 = pair function < 0 (sat: ``|x_j - x_i| < sigma``; sign:
+    ``x_j < x_i``), bit 1 = ``grad phi_j(x_j) < 0``; per node bit 1 = ``grad phi_i < 0``."""
+    n = indptr.shape[0] - 1
+    sa, sb, src, w0, w1, w2, w3, grid = _reader(s0, R, kspec, h, hermite)
+    yv = np.empty(2)
+    for i in range(n):
+        for e in range(indptr[i] - 1, indptr[i + 1]):
+            j = i if e < indptr[i] else indices[e]
+            for q in range(2):
+                nd = j if q == 0 else i
+                xa = ring_x[sa, nd]
+                if grid:
+                    yv[q] = xa
+                elif hermite:
+                    dxb = dx_end[nd] if src == 1 else (dx_spec[nd] if src == 2 else ring_dx[sb, nd])
+                    yv[q] = w0 * xa + w1 * ring_dx[sa, nd] + w2 * ring_x[sb, nd] + w3 * dxb
+                else:
+                    yv[q] = w0 * xa + w2 * ring_x[sb, nd]
+            g = _grad_val(ccode, yv[0], cp[j, 1], cp[j, 2], cp[j, 3])
+            code = 2 if g < 0.0 else 0
+            if e < indptr[i]:
+                ocode[i] = code
+            else:
+                dk = yv[0] - yv[1]
+                f = np.sqrt(dk * dk) - sigma if use_sat else dk
+                ecode[e] = code | (1 if f < 0.0 else 0)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _pend(th, npend, diff, j):  # pragma: no cover - compiled
+    """Record the kink functions of edge (i, j) whose sign bits ``diff`` changed as pending
+    ``(kind, node)`` pairs in the scratch row (at most MAX_NODE_KINKS); the new count."""
+    if diff & 1 and npend < MAX_NODE_KINKS:
+        th[_PEND + 2 * npend] = 0.0
+        th[_PEND + 2 * npend + 1] = j
+        npend += 1
+    if diff & 2 and npend < MAX_NODE_KINKS:
+        th[_PEND + 2 * npend] = 1.0
+        th[_PEND + 2 * npend + 1] = j
+        npend += 1
+    return npend
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end, kspec,
+                dx_spec, h, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+                use_sat, A, bw, cs):  # pragma: no cover - compiled
+    """Node i's step split at the corners of its input.
+
+    The ``npend`` kink functions whose sign changed over the delayed interval
+    ``[s0, s0 + 1]`` (listed by the caller as ``(kind, node)`` pairs in ``th[_PEND:]``) are
+    solved for their roots (safeguarded Newton on the interpolant the stages read, to
+    ~1e-10 of the interval); the step is then taken as RK substeps between the sorted
+    roots, every stage reading u_i at its own delayed time (``u0``, ``u1``: u_i at the
+    interval's ends).  ``th`` is the block's scratch row (``SCRATCH`` floats).  Returns ``(x(t + h), k_0,
+    effort)``: ``k_0`` the derivative at the step's start, ``effort`` the step's share of
+    the control-effort integral; ``k_0`` is NaN when no root lies inside the interval (the
+    caller then takes the plain step).
+
+    Every read of the past is written out in this body: helpers taking the ring arrays
+    were 2-3x slower (reference counting per call)."""
+    lo = indptr[i]
+    hi = indptr[i + 1]
+    # the roots of the pending functions: safeguarded Newton on the interpolant (its
+    # derivative from the Hermite / linear weights), inside the sign-change bracket
+    cnt = 0
+    for q in range(npend):
+        kind = int(th[_PEND + 2 * q])
+        j = int(th[_PEND + 2 * q + 1])
+        a = 0.0
+        b = 1.0
+        fa = 0.0
+        c = 0.0
+        root = -1.0
+        for it in range(40):
+            sv = s0 + c
+            sa, sb, src, w0, w1, w2, w3, grid = _reader(sv, R, kspec, h, hermite)
+            d0, d1, d2, d3 = _dweights(sv, h, hermite)
+            xa = ring_x[sa, j]
+            xb = xa if grid else ring_x[sb, j]  # (at a grid end sb may be the slot being written)
+            if hermite:
+                dxa = ring_dx[sa, j]
+                dxb = 0.0 if grid else (dx_end[j] if src == 1 else
+                                   (dx_spec[j] if src == 2 else ring_dx[sb, j]))
+                yj = xa if grid else w0 * xa + w1 * dxa + w2 * xb + w3 * dxb
+                dyj = d0 * xa + d1 * dxa + d2 * xb + d3 * dxb
+            else:
+                yj = xa if grid else w0 * xa + w2 * xb
+                dyj = xb - xa
+            if kind == 1:
+                fc = _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3])
+                dfc = _hess_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]) * dyj
+            else:
+                xa = ring_x[sa, i]
+                xb = xa if grid else ring_x[sb, i]  # (at a grid end sb may be the slot being written)
+                if hermite:
+                    dxa = ring_dx[sa, i]
+                    dxb = 0.0 if grid else (dx_end[i] if src == 1 else
+                                       (dx_spec[i] if src == 2 else ring_dx[sb, i]))
+                    yi = xa if grid else w0 * xa + w1 * dxa + w2 * xb + w3 * dxb
+                    dyi = d0 * xa + d1 * dxa + d2 * xb + d3 * dxb
+                else:
+                    yi = xa if grid else w0 * xa + w2 * xb
+                    dyi = xb - xa
+                dk = yj - yi
+                ddk = dyj - dyi
+                if use_sat:
+                    fc = np.sqrt(dk * dk) - sigma
+                    dfc = ddk if dk >= 0.0 else -ddk
+                else:
+                    fc = dk
+                    dfc = ddk
+            if it == 0:
+                fa = fc
+                c = 1.0
+                continue
+            if it == 1:
+                if (fa < 0.0) == (fc < 0.0):
+                    break  # no sign change over the interval (a double crossing, or rounding)
+                c = fa / (fa - fc)  # the secant as the first iterate
+                root = c  # (a bracket exists: the root is in it whatever happens below)
+                continue
+            if fc == 0.0:
+                root = c
+                break
+            if (fc < 0.0) == (fa < 0.0):
+                a = c
+            else:
+                b = c
+            cn = c - fc / dfc if dfc != 0.0 else -1.0
+            if not (a < cn < b):
+                cn = 0.5 * (a + b)
+            root = cn
+            # 1e-10 of the step: far below what moves the solution, and above the noise
+            # of the function's rounding (~1e-16 / |f'|, |f'| ~ dt |x'|)
+            if abs(cn - c) < 1e-10 or b - a < 1e-10:
+                break
+            c = cn
+        if 1e-6 < root < 1.0 - 1e-6:
+            cnt += 1
+            th[_TH + cnt] = root
+    # sort, drop near-duplicates (as the general kernel's search does)
+    th[_TH] = 0.0
+    for a in range(2, cnt + 1):
+        v = th[_TH + a]
+        b = a - 1
+        while b >= 1 and th[_TH + b] > v:
+            th[_TH + b + 1] = th[_TH + b]
+            b -= 1
+        th[_TH + b + 1] = v
+    kept = 0
+    for a in range(1, cnt + 1):
+        if th[_TH + a] - th[_TH + kept] > 1e-6:
+            kept += 1
+            th[_TH + kept] = th[_TH + a]
+    if kept > 0 and 1.0 - th[_TH + kept] <= 1e-6:
+        kept -= 1
+    if kept == 0:
+        return 0.0, np.nan, 0.0
+    th[_TH + kept + 1] = 1.0
+    nsub = kept + 1
+    # 3. the substeps
+    gi = pp[i, 2] if pcode == 2.0 else 1.0
+    ci = pp[i, 1] if pcode != 1.0 else 0.0
+    ns = cs.shape[0]
+    xs = x
+    ua = u0
+    effort = 0.0
+    k_first = 0.0
+    for sub in range(nsub):
+        t0 = th[_TH + sub]
+        t1 = th[_TH + sub + 1]
+        span = t1 - t0
+        hq = span * h
+        last = sub == nsub - 1
+        ub = np.nan
+        for jst in range(ns + 1):
+            # jst == ns: u at the substep's end, when no stage reads it (Euler)
+            if jst == ns:
+                if last or ub == ub:
+                    break
+                c = 1.0
+            else:
+                c = cs[jst]
+            if c == 0.0:
+                uj = ua
+            elif c == 1.0 and last:
+                uj = u1
+            else:
+                uj = np.nan
+                for l in range(min(jst, ns)):
+                    if cs[l] == c:
+                        uj = th[_US + l]
+                        break
+                if uj != uj:  # the law at this stage's delayed time
+                    sv = s0 + t1 if c == 1.0 else s0 + t0 + c * span
+                    sa, sb, src, w0, w1, w2, w3, grid = _reader(sv, R, kspec, h, hermite)
+                    xa = ring_x[sa, i]
+                    if grid:
+                        yi = xa
+                    elif hermite:
+                        dxb = dx_end[i] if src == 1 else (dx_spec[i] if src == 2 else ring_dx[sb, i])
+                        yi = w0 * xa + w1 * ring_dx[sa, i] + w2 * ring_x[sb, i] + w3 * dxb
+                    else:
+                        yi = w0 * xa + w2 * ring_x[sb, i]
+                    vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+                    ni = abs(vi)
+                    out = vi
+                    for e in range(lo, hi):
+                        j = indices[e]
+                        xa = ring_x[sa, j]
+                        if grid:
+                            yj = xa
+                        elif hermite:
+                            dxb = dx_end[j] if src == 1 else (dx_spec[j] if src == 2 else ring_dx[sb, j])
+                            yj = w0 * xa + w1 * ring_dx[sa, j] + w2 * ring_x[sb, j] + w3 * dxb
+                        else:
+                            yj = w0 * xa + w2 * ring_x[sb, j]
+                        nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+                        ta = theta * weights[e]
+                        wp = eps * (ni + nj)
+                        dk = yj - yi
+                        if use_sat:
+                            nrm = np.sqrt(dk * dk)
+                            cc = wp / (sigma if nrm < sigma else nrm)
+                            out += ta * dk + cc * dk
+                        else:
+                            t = ta * dk
+                            out = out + (t + wp) if dk > 0.0 else (out + (t - wp) if dk < 0.0 else out)
+                    uj = out - _f_val(pcode, ci, yi)
+                    if gi != 1.0:
+                        uj = uj / gi
+            if c == 1.0:
+                ub = uj
+            if jst == ns:
+                break
+            th[_US + jst] = uj
+            ys = xs
+            for l in range(jst):
+                al = A[jst, l]
+                if al != 0.0:
+                    ys += hq * al * th[_KS + l]
+            kj = _f_val(pcode, ci, ys)
+            kj += gi * uj
+            th[_KS + jst] = kj
+            if sub == 0 and jst == 0:
+                k_first = kj
+            effort += hq * bw[jst] * uj * uj
+        acc = xs
+        for jst in range(ns):
+            acc += hq * bw[jst] * th[_KS + jst]
+        xs = acc
+        ua = ub
+    return xs, k_first, effort
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _block_locate(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, pkind,
+                  psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
+                  indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+                  use_sat, pdet, sv0, R, kspec, cs, ecode, ocode, scratch):  # pragma: no cover
+    """:func:`_block` with the corners of each node's input located (``kinks="locate"``).
+
+    The law is evaluated at the step's points as in :func:`_block`; at point ``pdet`` (the
+    end of the delayed interval ``[sv0, sv0 + 1]``) the signs of node i's kink functions
+    (its pairs at the boundary layer or sign switch, its own and its neighbours'
+    gradients) are compared with those at the start.  A node whose signs all agree takes
+    the plain step (the same operations as :func:`_block`); a node with a change takes its
+    step in substeps between the located corners (:func:`_split_node`).  With d >= dt the
+    substeps are local: a node's stages read only the stored past and its own values.
+    Returns ``(e0, e1, e2, nbad, effort of the split nodes)``."""
+    lo = blk * BLOCK
+    hi = min(n, lo + BLOCK)
+    th = scratch[blk]
+    a10 = A[1, 0] if ns > 1 else 0.0
+    a20 = A[2, 0] if ns > 2 else 0.0
+    a21 = A[2, 1] if ns > 2 else 0.0
+    a30 = A[3, 0] if ns > 3 else 0.0
+    a31 = A[3, 1] if ns > 3 else 0.0
+    a32 = A[3, 2] if ns > 3 else 0.0
+    hb0 = h * bw[0]
+    hb1 = h * bw[1] if ns > 1 else 0.0
+    hb2 = h * bw[2] if ns > 2 else 0.0
+    hb3 = h * bw[3] if ns > 3 else 0.0
+    sp0 = stage_pt[0]
+    sp1 = stage_pt[1] if ns > 1 else 0
+    sp2 = stage_pt[2] if ns > 2 else 0
+    sp3 = stage_pt[3] if ns > 3 else 0
+    plin = pcode == 2.0
+    e0 = 0.0
+    e1 = 0.0
+    e2 = 0.0
+    ext = 0.0
+    nbad = 0.0
+    for i in range(lo, hi):
+        gi = pp[i, 2] if plin else 1.0
+        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        xi0 = 0.0
+        xi1 = 0.0
+        xi2 = 0.0
+        npend = 0
+        acc = 0.0
+        kf = 0.0
+        eff = 0.0
+        for p in range(npts):
+            kd = pkind[p]
+            if kd == _ZERO:
+                v = 0.0
+            elif kd == _CARRY:
+                v = carry[i]
+            else:
+                det = p == pdet
+                sa = psa[p]
+                sb = psb[p]
+                tau = ptau[p]
+                w0 = pw[p, 0]
+                w1 = pw[p, 1]
+                w2 = pw[p, 2]
+                w3 = pw[p, 3]
+                herm = kd >= _HRING
+                xa = ring_x[sa, i]
+                xb = ring_x[sb, i] if kd != _GRID else 0.0
+                dxa = ring_dx[sa, i] if herm else 0.0
+                if kd == _HEND:
+                    dxb = dx_end[i]
+                elif kd == _HSPEC:
+                    dxb = dx_spec[i]
+                elif herm:
+                    dxb = ring_dx[sb, i]
+                else:
+                    dxb = 0.0
+                yi = _interp_val(kd, xa, dxa, xb, dxb, tau, w0, w1, w2, w3)
+                gv = _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+                vi = -k0 * gv
+                if det:
+                    code = 2 if gv < 0.0 else 0
+                    if ocode[i] != code:
+                        ocode[i] = code
+                        th[_PEND] = 1.0
+                        th[_PEND + 1] = i
+                        npend = 1
+                ni = abs(vi)
+                out = vi
+                for e in range(indptr[i], indptr[i + 1]):
+                    j = indices[e]
+                    xa = ring_x[sa, j]
+                    xb = ring_x[sb, j] if kd != _GRID else 0.0
+                    dxa = ring_dx[sa, j] if herm else 0.0
+                    if kd == _HEND:
+                        dxb = dx_end[j]
+                    elif kd == _HSPEC:
+                        dxb = dx_spec[j]
+                    elif herm:
+                        dxb = ring_dx[sb, j]
+                    else:
+                        dxb = 0.0
+                    yj = _interp_val(kd, xa, dxa, xb, dxb, tau, w0, w1, w2, w3)
+                    gj = _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3])
+                    nj = abs(-k0 * gj)
+                    ta = theta * weights[e]
+                    wp = eps * (ni + nj)
+                    dk = yj - yi
+                    if use_sat:
+                        nrm = np.sqrt(dk * dk)
+                        c = wp / (sigma if nrm < sigma else nrm)
+                        out += ta * dk + c * dk
+                        if det:
+                            code = (1 if nrm < sigma else 0) | (2 if gj < 0.0 else 0)
+                            old = ecode[e]
+                            if old != code:
+                                ecode[e] = code
+                                npend = _pend(th, npend, old ^ code, j)
+                    else:
+                        t = ta * dk
+                        vp = out + (t + wp)
+                        vm = out + (t - wp)
+                        out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
+                        if det:
+                            code = (1 if dk < 0.0 else 0) | (2 if gj < 0.0 else 0)
+                            old = ecode[e]
+                            if old != code:
+                                ecode[e] = code
+                                npend = _pend(th, npend, old ^ code, j)
+                v = out - _f_val(pcode, ci, yi)
+                if gi != 1.0:
+                    v = v / gi
+            if p == 0:
+                xi0 = v
+            elif p == 1:
+                xi1 = v
+            else:
+                xi2 = v
+        x = ring_x[s0, i]
+        changed = npend > 0
+        if changed:
+            u1 = xi0 if pdet == 0 else (xi1 if pdet == 1 else xi2)
+            acc, kf, eff = _split_node(i, sv0, x, xi0, u1, th, npend, ring_x, ring_dx, R,
+                                       hermite, dx_end, kspec, dx_spec, h, indptr, indices,
+                                       weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+                                       use_sat, A, bw, cs)
+            changed = kf == kf
+        if changed:
+            if hermite:
+                ring_dx[s0, i] = kf
+            ext += eff
+        else:
+            e0 += xi0 * xi0
+            if npts > 1:
+                e1 += xi1 * xi1
+            if npts > 2:
+                e2 += xi2 * xi2
+            xv = xi0 if sp0 == 0 else (xi1 if sp0 == 1 else xi2)
+            k_0 = _f_val(pcode, ci, x)
+            k_0 += gi * xv
+            if hermite:
+                ring_dx[s0, i] = k_0
+            acc = x
+            acc += hb0 * k_0
+            if ns > 1:
+                ys = x
+                if a10 != 0.0:
+                    ys += h * a10 * k_0
+                xv = xi0 if sp1 == 0 else (xi1 if sp1 == 1 else xi2)
+                k_1 = _f_val(pcode, ci, ys)
+                k_1 += gi * xv
+                acc += hb1 * k_1
+                if ns > 2:
+                    ys = x
+                    if a20 != 0.0:
+                        ys += h * a20 * k_0
+                    if a21 != 0.0:
+                        ys += h * a21 * k_1
+                    xv = xi0 if sp2 == 0 else (xi1 if sp2 == 1 else xi2)
+                    k_2 = _f_val(pcode, ci, ys)
+                    k_2 += gi * xv
+                    acc += hb2 * k_2
+                    if ns > 3:
+                        ys = x
+                        if a30 != 0.0:
+                            ys += h * a30 * k_0
+                        if a31 != 0.0:
+                            ys += h * a31 * k_1
+                        if a32 != 0.0:
+                            ys += h * a32 * k_2
+                        xv = xi0 if sp3 == 0 else (xi1 if sp3 == 1 else xi2)
+                        k_3 = _f_val(pcode, ci, ys)
+                        k_3 += gi * xv
+                        acc += hb3 * k_3
+        ring_x[s1, i] = acc
+        if not (abs(acc) <= blowup):
+            nbad += 1.0
+        if carry_pt >= 0:
+            carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
+        if spec_now:
+            dx_spec[i] = _f_val(pcode, ci, acc)
+    return e0, e1, e2, nbad, ext
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pragma: no cover
     """All nodes' states at a point's delayed time into ``out`` (the singular-gain record)."""
@@ -321,8 +855,8 @@ def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pra
 @nb.njit(cache=True, error_model="numpy")
 def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl, g_min, A, bw,
                  cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
-                 zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
-                 win_max, win_mean_sum, stats):  # pragma: no cover - compiled
+                 zero_hist, locate, pdet, save_steps, win_start, blowup, xstar, out_x, last_x,
+                 win_min, win_max, win_mean_sum, stats):  # pragma: no cover - compiled
     """One member (m = 1); the arrays are the member's, with the unit dimension dropped
     where noted: ``hist_x, hist_dx`` (H, n), ``dx_end`` (n,), ``out_x`` (S, n), ``last_x``
     (n,); ``win_min, win_max`` (n, 1) and ``xstar, win_mean_sum`` (1,) as in the general
@@ -352,7 +886,14 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
     kspec = K if (zero_hist and frac == 0.0) else -(K + 5)
     dx_spec = np.zeros(n if (hermite and kspec == K) else 1)
     nblk = (n + BLOCK - 1) // BLOCK
-    part = np.zeros((nblk, 4))
+    part = np.zeros((nblk, 5))
+    # kinks = "locate" (not for eps = 0: the law is smooth): kink-function signs at the
+    # start of the delayed interval, per edge slot and per node, and per-block scratch
+    locate = locate and eps != 0.0
+    ecode = np.zeros(indices.shape[0] if locate else 1, dtype=np.int8)
+    ocode = np.zeros(n if locate else 1, dtype=np.int8)
+    scratch = np.empty((nblk if locate else 1, SCRATCH))
+    codes_ready = False
     pkind = np.zeros(npts, dtype=np.int64)
     psa = np.zeros(npts, dtype=np.int64)
     psb = np.zeros(npts, dtype=np.int64)
@@ -443,32 +984,55 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
             stats[S_SAVED] = ptr
             return
         spec_now = hermite and step + 1 == kspec
-        for blk in nb.prange(nblk):
-            # the results are stored in the loop body itself: numba's parfor analysis then
-            # sees the writes to ``part`` (stored by the callee, they were read stale)
-            r0, r1, r2, r3 = _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1,
-                                    hermite, npts, pkind, psa, psb, ptau, pw, stage_pt,
-                                    carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
-                                    weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
-                                    use_sat)
-            part[blk, 0] = r0
-            part[blk, 1] = r1
-            part[blk, 2] = r2
-            part[blk, 3] = r3
+        sv0 = float(step - K) - frac
+        if locate and sv0 >= 0.0:
+            if not codes_ready:
+                _init_codes(sv0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indptr,
+                            indices, cp, ccode, sigma, use_sat, ecode, ocode)
+                codes_ready = True
+            for blk in nb.prange(nblk):
+                r0, r1, r2, r3, r4 = _block_locate(
+                    blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
+                    pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup,
+                    spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
+                    sigma, use_sat, pdet, sv0, R, kspec, cs, ecode, ocode, scratch)
+                part[blk, 0] = r0
+                part[blk, 1] = r1
+                part[blk, 2] = r2
+                part[blk, 3] = r3
+                part[blk, 4] = r4
+        else:
+            for blk in nb.prange(nblk):
+                # the results are stored in the loop body itself: numba's parfor analysis then
+                # sees the writes to ``part`` (stored by the callee, they were read stale)
+                r0, r1, r2, r3 = _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1,
+                                        hermite, npts, pkind, psa, psb, ptau, pw, stage_pt,
+                                        carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
+                                        weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+                                        use_sat)
+                part[blk, 0] = r0
+                part[blk, 1] = r1
+                part[blk, 2] = r2
+                part[blk, 3] = r3
+                part[blk, 4] = 0.0
         # control effort, stage by stage as the general kernel adds it (points shared)
         e0 = part[0, 0]
         e1 = part[0, 1]
         e2 = part[0, 2]
         nbad = part[0, 3]
+        ext = part[0, 4]
         for blk in range(1, nblk):
             e0 += part[blk, 0]
             e1 += part[blk, 1]
             e2 += part[blk, 2]
             nbad += part[blk, 3]
+            ext += part[blk, 4]
         for j in range(ns):
             pt = stage_pt[j]
             eff = e0 if pt == 0 else (e1 if pt == 1 else e2)
             stats[S_EFFORT] += h * bw[j] * eff
+        if ext != 0.0:
+            stats[S_EFFORT] += ext
         if nbad > 0.0:
             stats[S_STATUS] = STATUS_DIVERGED
             stats[S_FAIL_STEP] = step + 1
@@ -510,8 +1074,8 @@ _member_fast_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
 @nb.njit(cache=True, error_model="numpy", parallel=True)
 def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, g_min,
                    A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
-                   zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
-                   win_max, win_mean_sum, stats):  # pragma: no cover - compiled
+                   zero_hist, locate, pdet, save_steps, win_start, blowup, xstar, out_x, last_x,
+                   win_min, win_max, win_mean_sum, stats):  # pragma: no cover - compiled
     """All members, in parallel over numba's threads (each member serial over its nodes).
 
     Batch-leading arrays: ``hist_x, hist_dx`` (B, H, n), ``dx_end`` (B, n), ``cost_p``
@@ -522,7 +1086,8 @@ def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p
     for b in nb.prange(hist_x.shape[0]):
         _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp, cost_p[b],
                      ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite,
-                     h, nsteps, K[b], frac[b], zero_hist, save_steps, win_start, blowup,
+                     h, nsteps, K[b], frac[b], zero_hist, locate, pdet, save_steps, win_start,
+                     blowup,
                      xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
                      win_mean_sum[b], stats[b])
 
@@ -530,15 +1095,15 @@ def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p
 @nb.njit(cache=True, error_model="numpy")
 def run_batch_fast_nodes(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p,
                          g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
-                         nsteps, K, frac, zero_hist, save_steps, win_start, blowup, xstar, out_x,
-                         last_x, win_min, win_max, win_mean_sum,
+                         nsteps, K, frac, zero_hist, locate, pdet, save_steps, win_start, blowup,
+                         xstar, out_x, last_x, win_min, win_max, win_mean_sum,
                          stats):  # pragma: no cover - compiled
     """Like :func:`run_batch_fast`, members one after the other, node blocks in parallel."""
     for b in range(hist_x.shape[0]):
         _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
                            cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
-                           carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist,
-                           save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
+                           carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, locate,
+                           pdet, save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
                            win_min[b], win_max[b], win_mean_sum[b], stats[b])
 
 
@@ -616,13 +1181,27 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
         h: float, nsteps: int, K: np.ndarray, frac: np.ndarray, zero_hist: bool,
         save_steps: np.ndarray, win_start: int, blowup: float, xstar: np.ndarray,
         out_x: np.ndarray, last_x: np.ndarray, win_min: np.ndarray, win_max: np.ndarray,
-        win_mean_sum: np.ndarray, stats: np.ndarray) -> None:
+        win_mean_sum: np.ndarray, stats: np.ndarray, locate: bool = False) -> None:
     """Run the fused kernel on arrays shaped as :func:`sidt.simulate.simulate_batch` builds
     them for the general kernel (with ``m = 1``); outputs are written in place.
 
     ``entry`` is ``"members"`` (members in parallel) or ``"nodes"`` (node blocks in parallel).
+    ``locate``: split each node's step at the corners of its input (``kinks="locate"``).
     """
     pt_c, pt_first, stage_pt, carry_stage = method_points(method)
+    pdet = -1
+    if locate:
+        # the corners are detected at the end of the delayed interval (c = 1): a method
+        # without a stage there (Euler) gets that point, as a pseudo-stage ns whose value is
+        # carried to the next step's c = 0 (the same delayed time): still one evaluation
+        # of the law per step
+        if 1.0 not in pt_c:
+            ns = len(stage_pt)
+            pt_c = np.append(pt_c, 1.0)
+            pt_first = np.append(pt_first, ns)
+            stage_pt = np.append(stage_pt, len(pt_c) - 1)
+            carry_stage = ns
+        pdet = int(np.flatnonzero(pt_c == 1.0)[0])
     if len(pt_c) > 3 or np.asarray(method.c).size > 4:
         raise ValueError("the fused step has at most 4 stages and 3 distinct delayed times")
     fn = run_batch_fast_nodes if entry == "nodes" else run_batch_fast
@@ -631,7 +1210,8 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
        np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
        np.asarray(method.c, float), pt_c, pt_first, stage_pt, int(carry_stage),
        bool(method.hermite()), float(h), int(nsteps), np.asarray(K, np.int64),
-       np.asarray(frac, float), bool(zero_hist), save_steps, int(win_start), float(blowup),
+       np.asarray(frac, float), bool(zero_hist), bool(locate), pdet, save_steps,
+       int(win_start), float(blowup),
        xstar, out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum, stats)
 
 

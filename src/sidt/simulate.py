@@ -117,11 +117,18 @@ def simulate(
     parallel : {"auto", "nodes", "members", "serial"}
         Use of the cores (see :func:`simulate_batch`); results do not depend on it.
     kernel : {"auto", "fast", "general"}
-        Which compiled kernel runs (see :func:`simulate_batch`); results do not depend on it.
+        Which compiled kernel runs (see :func:`simulate_batch`); results do not depend on it
+        (bitwise), except with ``kinks="locate"``: the fast kernel splits each node's step
+        at that node's corners, the general kernel splits the whole network's step at every
+        corner (the same located points, both to the method's order; they differ by
+        truncation error).
     kinks : {"step", "locate"}, optional
-        Default ``problem.solver.kinks`` (``step``).  ``locate`` splits each step at the
-        points where the SIDT law is not smooth (found in the stored past), which restores
-        the method's order through the sat boundary layer; see ``docs/accuracy.md``.
+        Default ``problem.solver.kinks`` (``step``).  ``locate`` splits steps at the points
+        where the SIDT law is not smooth (found in the stored past), which restores the
+        method's order through the sat boundary layer; see ``docs/accuracy.md``.  It applies
+        to the SIDT law (and gradient-consensus, which has no corner) with a constant delay
+        ``d >= dt``; for ``d = 0`` and the smooth baseline laws steps are not split.  Delay
+        models and per-node / per-edge delays raise :class:`ConfigError`.
 
     Returns
     -------
@@ -192,13 +199,14 @@ def simulate_batch(
     ``kernel`` picks the compiled loop: ``fast`` is the fused one-pass-per-step kernel of
     :mod:`sidt.kernel_fast` (built-in plant and cost families, the SIDT law or
     gradient-consensus, a constant delay ``d >= dt`` (``>= 2 dt`` for rk4), no per-node /
-    per-edge delays, state dimension 1, ``kinks="step"``); it raises
-    :class:`sidt.ConfigError` saying why when the batch is outside that scope.  ``general``
-    is the kernel for everything.  ``auto`` (default) takes ``fast`` where it applies, else
-    ``general``.  Both give the same
-    results, bit for bit, except the control effort of networks larger than
-    ``sidt.kernel_fast.BLOCK`` nodes, which the fast kernel sums block by block (rounding
-    differences only).
+    per-edge delays, state dimension 1); it raises :class:`sidt.ConfigError` saying why
+    when the batch is outside that scope.  ``general`` is the kernel for everything.
+    ``auto`` (default) takes ``fast`` where it applies, else ``general``.  With
+    ``kinks="step"`` both give the same results, bit for bit, except the control effort of
+    networks larger than ``sidt.kernel_fast.BLOCK`` nodes, which the fast kernel sums block
+    by block (rounding differences only).  With ``kinks="locate"`` the fast kernel splits
+    each node's step at its own corners and the general kernel the whole network's step
+    (equal to truncation error; see ``docs/accuracy.md``).
     """
     problems = list(problems)
     if not problems:
@@ -257,6 +265,10 @@ def simulate_batch(
                               f"dt; got {'a delay model' if tables[b] is not None else f'd = {p.delay:g}'}"
                               f" with dt = {h:g}: pick dt = d / k (integer k) or another controller")
     use_tab = np.array([t is not None for t in tables])
+    if opts.kinks == "locate" and (use_tab.any() or hetero.any()):
+        raise ConfigError("kinks = 'locate' finds the corners of the law on one constant delay's "
+                          "stored interval; it is not implemented for delay models or per-node / "
+                          "per-edge delays: use kinks = 'step'")
     if use_tab.any():
         s_tab = np.zeros((B, nsteps, rk.c.size))
         for b, t in enumerate(tables):
@@ -313,8 +325,6 @@ def simulate_batch(
         from . import kernel_fast as KF
 
         why_not = KF.supports(problems, rk, splits, use_tab, hetero, ctrl_p)
-        if why_not is None and opts.kinks == "locate":
-            why_not = "kinks = 'locate' runs in the general kernel only"
         if why_not is not None and kernel == "fast":
             raise ConfigError(f"kernel='fast' cannot run this problem: {why_not}; use "
                               "kernel='general' (or 'auto')")
@@ -330,7 +340,7 @@ def simulate_batch(
                    h, nsteps, np.array([k for k, _ in splits], np.int64),
                    np.array([f for _, f in splits]), first.history_input == "zero", save,
                    nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min, win_max,
-                   win_mean, stats)
+                   win_mean, stats, locate=opts.kinks == "locate")
     else:
         with _threads(1 if mode == "serial" else None):
             run(*args)

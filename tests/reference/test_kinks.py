@@ -25,40 +25,71 @@ def sat_problem():
 
 @pytest.fixture(scope="module")
 def reference(sat_problem):
-    a = sidt.simulate(sat_problem, dt=1e-4, save_times=TS, kinks="locate")
-    b = sidt.simulate(sat_problem, dt=2e-4, save_times=TS, kinks="locate")
+    """The general kernel's global splits at a fine step (the fast kernel's per-node splits
+    are judged against it, an independent implementation of the same scheme)."""
+    a = sidt.simulate(sat_problem, dt=1e-4, save_times=TS, kinks="locate", kernel="general")
+    b = sidt.simulate(sat_problem, dt=2e-4, save_times=TS, kinks="locate", kernel="general")
     return a.states, np.abs(a.states - b.states).max()
 
 
-def _err(p, dt, kinks, ref):
-    r = sidt.simulate(p, dt=dt, save_times=TS, kinks=kinks)
+def _err(p, dt, kinks, ref, kernel="auto"):
+    r = sidt.simulate(p, dt=dt, save_times=TS, kinks=kinks, kernel=kernel)
     return np.abs(r.states - ref).max()
 
 
-def test_locate_restores_rk4_accuracy_through_the_boundary_layer(sat_problem, reference):
+@pytest.mark.parametrize("kernel", ["fast", "general"])
+def test_locate_restores_rk4_accuracy_through_the_boundary_layer(sat_problem, reference, kernel):
+    """Both kernels: the fast one splits each node's step at its own corners, the general
+    one the whole network's step at every corner."""
     ref, ref_err = reference
-    step = [_err(sat_problem, dt, "step", ref) for dt in (2e-3, 1e-3)]
-    loc = [_err(sat_problem, dt, "locate", ref) for dt in (2e-3, 1e-3)]
+    step = [_err(sat_problem, dt, "step", ref, kernel) for dt in (2e-3, 1e-3)]
+    loc = [_err(sat_problem, dt, "locate", ref, kernel) for dt in (2e-3, 1e-3)]
     assert ref_err < loc[1] / 4                       # the reference is good enough to judge
     assert loc[0] < step[0] / 30 and loc[1] < step[1] / 30
     assert loc[0] / loc[1] > 4.0                      # better than second order (step: ~2-6)
     assert step[1] > 1e-4                             # the order reduction is real
 
 
-def test_without_kinks_locate_changes_nothing(sat_problem):
-    """gradient-consensus (eps = 0) has no corner: no step is split."""
+@pytest.mark.parametrize("kernel", ["fast", "general"])
+def test_without_kinks_locate_changes_nothing(sat_problem, kernel):
+    """gradient-consensus (eps = 0) has no corner, and d = 0 has no stored interval to
+    search: no step is split."""
     p = sat_problem.with_(controller=sidt.controllers.GradientConsensus())
-    a = sidt.simulate(p, dt=1e-3, kinks="step", kernel="general")
-    b = sidt.simulate(p, dt=1e-3, kinks="locate", kernel="general")
+    a = sidt.simulate(p, dt=1e-3, kinks="step", kernel=kernel)
+    b = sidt.simulate(p, dt=1e-3, kinks="locate", kernel=kernel)
     np.testing.assert_array_equal(a.states, b.states)
+    assert a.metrics == b.metrics
+    if kernel == "general":
+        q = sat_problem.with_(delay=0.0)
+        a = sidt.simulate(q, dt=1e-3, kinks="step", kernel=kernel)
+        b = sidt.simulate(q, dt=1e-3, kinks="locate", kernel=kernel)
+        np.testing.assert_array_equal(a.states, b.states)
 
 
+@pytest.mark.parametrize("switch,costs", [("sat", "convex"), ("sat", "nonconvex"),
+                                          ("sign", "convex")])
+def test_per_node_splits_agree_with_global_splits(sat_problem, switch, costs):
+    """Fast (per node) and general (global) located splits integrate the same pieces of
+    the law: at a fine step they agree to truncation error; the frac != 0 delay puts the
+    delayed interval across two stored intervals."""
+    p = sat_problem.with_(switch=switch, delay=0.0503)
+    if costs == "nonconvex":
+        p = p.with_(costs=sidt.scenarios.load("paper-nonconvex").costs)
+    a = sidt.simulate(p, dt=5e-4, save_times=TS, kinks="locate", kernel="fast")
+    b = sidt.simulate(p, dt=5e-4, save_times=TS, kinks="locate", kernel="general")
+    tol = 1e-6 if switch == "sat" else 5e-2  # sign: the law chatters (switches every few steps)
+    assert np.abs(a.states - b.states).max() < tol
+    rel = 1e-5 if switch == "sat" else 1e-3
+    assert a.metrics["control_effort"] == pytest.approx(b.metrics["control_effort"], rel=rel)
+
+
+@pytest.mark.parametrize("kernel", ["fast", "general"])
 @pytest.mark.parametrize("method", ["euler", "heun"])
 def test_locate_with_low_order_methods_converges_to_the_same_solution(sat_problem, reference,
-                                                                      method):
+                                                                      method, kernel):
     ref, _ = reference
-    e1 = _err(sat_problem.with_(method=method), 1e-3, "locate", ref)
-    e2 = _err(sat_problem.with_(method=method), 5e-4, "locate", ref)
+    e1 = _err(sat_problem.with_(method=method), 1e-3, "locate", ref, kernel)
+    e2 = _err(sat_problem.with_(method=method), 5e-4, "locate", ref, kernel)
     order = {"euler": 1, "heun": 2}[method]
     assert e1 / e2 > 2 ** order * 0.8
 
@@ -71,7 +102,7 @@ def test_sign_switch_and_user_costs_run(sat_problem):
                               lambda x, p: np.array([2 * x[0] + p[0]]),
                               params=np.arange(1.0, 6.0)[:, None])
     a = sidt.simulate(sat_problem.with_(costs=costs), dt=1e-3, kinks="locate")
-    b = sidt.simulate(sat_problem, dt=1e-3, kinks="locate")
+    b = sidt.simulate(sat_problem, dt=1e-3, kinks="locate", kernel="general")
     np.testing.assert_allclose(a.states, b.states, rtol=0, atol=1e-12)
 
 
@@ -85,5 +116,10 @@ def test_kinks_option_validation_and_config(tmp_path):
     assert sidt.config.load_toml(src).solver.kinks == "locate"
     p = sidt.scenarios.load("paper-convex")
     assert p.with_(kinks="locate").solver.kinks == "locate"
-    with pytest.raises(ConfigError, match="general kernel"):
-        sidt.simulate(p.with_(t_end=1.0, final_window=0.5, delay=0.03), kinks="locate", kernel="fast")
+    q = p.with_(t_end=1.0, final_window=0.5, delay=0.03)
+    assert sidt.simulate(q, kinks="locate", kernel="fast").success
+    with pytest.raises(ConfigError, match="delay models"):
+        sidt.simulate(q.with_(delay_model=sidt.delays.TimeVaryingDelay.periodic(0.03, 0.01, 1.0)),
+                      kinks="locate")
+    with pytest.raises(ConfigError, match="per-edge"):
+        sidt.simulate(q.with_(delay=0.0, actuator_delays=np.full(5, 0.03)), kinks="locate")

@@ -168,7 +168,6 @@ def test_scope_and_dispatch():
                            (paper(delay=0.001), "rk4", "d >= 2 dt"),
                            (p.with_(controller=sidt.controllers.ZeroGradientSum()), "euler",
                             "not the SIDT law"),
-                           (p.with_(kinks="locate"), "rk4", "kinks"),
                            (p.with_(costs=sidt.costs.quadratic_scalar(5, 1.0, [[1.0, -1.0]] * 5,
                                                                       dim=2),
                                     history=np.ones((5, 2))), "heun", "m = 2")]:
@@ -177,3 +176,23 @@ def test_scope_and_dispatch():
         a = sidt.simulate(q, method=method, kernel="auto", throw=False)
         b = sidt.simulate(q, method=method, kernel="general", throw=False)
         assert_same(a, b)
+
+
+@pytest.mark.parametrize("method", ["euler", "rk4"])
+def test_located_kinks_threads_blocks_and_batches_equal_serial(method):
+    """kinks = "locate": each node splits its own step, so the node blocks on threads, the
+    members in parallel and one member at a time give the same bits."""
+    n = 2 * KF.BLOCK + 37
+    p = ring_problem(n, controller=sidt.SIDT(eps=4.0, switch="sat", sigma=0.3), delay=0.0104,
+                     t_end=0.3).with_(kinks="locate")
+    serial = sidt.simulate(p, method=method, kernel="fast", parallel="serial", save_every=10)
+    for mode in ("nodes", "members"):
+        assert_same(serial, sidt.simulate(p, method=method, kernel="fast", parallel=mode,
+                                          save_every=10))
+    step = sidt.simulate(p, method=method, kernel="fast", kinks="step", save_every=10)
+    assert np.abs(step.states - serial.states).max() > 0.0  # corners were located and split
+    probs = [paper(delay=0.02, switch="sat", sigma=0.05, kinks="locate",
+                   history=np.random.default_rng(i).uniform(-5, 5, 5)) for i in range(5)]
+    batch = sidt.simulate_batch(probs, method=method, kernel="fast", parallel="members")
+    for a, q in zip(batch, probs):
+        assert_same(a, sidt.simulate(q, method=method, kernel="fast", parallel="serial"))
