@@ -8,8 +8,9 @@ Every member saves every 100th step (t = 0, 0.1, ..., 60), in both modes.
 
 Measured in the same process, after a warm-up of each compiled entry:
 
-* ``batch``: one ``sidt.simulate_batch(problems)`` with sidt's default ``parallel`` mode
-  (members in parallel on numba's threads, where this sidt has that);
+* ``batch``: one ``sidt.simulate_batch(problems)`` with sidt's defaults (``kernel="auto"``
+  runs such a batch on the lock-step kernel, ``sidt.kernel_lockstep``: members innermost,
+  vectorised, chunks of 64 members on numba's threads);
 * ``batch, serial``: the same on one thread (``parallel="serial"``, if available), over the
   first ``--serial-members`` members: the gain of batching without threads;
 * ``sequential``: ``sidt.simulate(p)`` for each member in a Python loop, over the first
@@ -104,10 +105,11 @@ def main(argv: list[str] | None = None) -> dict:
 
     # warm-up: every compiled entry used below
     t0 = time.perf_counter()
-    sidt.simulate_batch([p.with_(t_end=0.1, final_window=0.1) for p in problems[:2]], **kw)
+    # (16 members: a batch of 8 or more runs on the lock-step kernel, sidt.kernel_lockstep)
+    sidt.simulate_batch([p.with_(t_end=0.1, final_window=0.1) for p in problems[:16]], **kw)
     sidt.simulate(problems[0].with_(t_end=0.1, final_window=0.1), **kw)
     if has_parallel:
-        sidt.simulate_batch([p.with_(t_end=0.1, final_window=0.1) for p in problems[:2]],
+        sidt.simulate_batch([p.with_(t_end=0.1, final_window=0.1) for p in problems[:16]],
                             parallel="serial", **kw)
     warm_s = time.perf_counter() - t0
 

@@ -116,7 +116,7 @@ def simulate(
         result (status ``diverged``, the trajectory kept up to the last finite state).
     parallel : {"auto", "nodes", "members", "serial"}
         Use of the cores (see :func:`simulate_batch`); results do not depend on it.
-    kernel : {"auto", "fast", "general"}
+    kernel : {"auto", "fast", "lockstep", "general"}
         Which compiled kernel runs (see :func:`simulate_batch`); results do not depend on it
         (bitwise), except with ``kinks="locate"``: the fast kernel splits each node's step
         at that node's corners, the general kernel splits the whole network's step at every
@@ -200,8 +200,12 @@ def simulate_batch(
     :mod:`sidt.kernel_fast` (built-in plant and cost families, the SIDT law or
     gradient-consensus, a constant delay ``d >= dt`` (``>= 2 dt`` for rk4), no per-node /
     per-edge delays, state dimension 1); it raises :class:`sidt.ConfigError` saying why
-    when the batch is outside that scope.  ``general`` is the kernel for everything.
-    ``auto`` (default) takes ``fast`` where it applies, else ``general``.  With
+    when the batch is outside that scope.  ``lockstep`` (:mod:`sidt.kernel_lockstep`)
+    runs the members of such a batch together, the member axis innermost (vectorised),
+    when there are at least ``kernel_lockstep.MIN_BATCH`` members of at most
+    ``kernel_fast.BLOCK`` nodes sharing the delay and the switch, with ``kinks="step"``;
+    bitwise the fused kernel's results.  ``general`` is the kernel for everything.
+    ``auto`` (default) takes ``lockstep``, else ``fast``, else ``general``, as they apply.  With
     ``kinks="step"`` both give the same results, bit for bit, except the control effort of
     networks larger than ``sidt.kernel_fast.BLOCK`` nodes, which the fast kernel sums block
     by block (rounding differences only).  With ``kinks="locate"`` the fast kernel splits
@@ -318,22 +322,37 @@ def simulate_batch(
         save, nsteps - nwin, float(opts.blowup), xstar,
         out_x, last_x, win_min, win_max, win_mean, stats,
     )
-    if kernel not in ("auto", "fast", "general"):
-        raise ConfigError(f"kernel must be auto, fast or general; got {kernel!r}")
+    if kernel not in ("auto", "fast", "general", "lockstep"):
+        raise ConfigError(f"kernel must be auto, fast, lockstep or general; got {kernel!r}")
     why_not = None
     if kernel != "general":
         from . import kernel_fast as KF
 
         why_not = KF.supports(problems, rk, splits, use_tab, hetero, ctrl_p)
-        if why_not is not None and kernel == "fast":
-            raise ConfigError(f"kernel='fast' cannot run this problem: {why_not}; use "
+        if why_not is not None and kernel in ("fast", "lockstep"):
+            raise ConfigError(f"kernel={kernel!r} cannot run this problem: {why_not}; use "
                               "kernel='general' (or 'auto')")
     use_fast = kernel != "general" and why_not is None
+    use_lock = False
+    if use_fast and kernel in ("auto", "lockstep"):
+        from . import kernel_lockstep as KL
+
+        why_lock = KL.supports(problems, splits, ctrl_p, opts.kinks == "locate")
+        if why_lock is not None and kernel == "lockstep":
+            raise ConfigError(f"kernel='lockstep' cannot run this batch: {why_lock}; use "
+                              "kernel='auto'")
+        use_lock = why_lock is None
     if not use_fast:
         run = K.kernel_for(first.plant, first.costs,
                            "run_batch_nodes" if mode == "nodes" else "run_batch")
     t0 = time.perf_counter()
-    if use_fast:
+    if use_lock:
+        with _threads(1 if mode == "serial" else None):
+            KL.run(hist_x, hist_dx, dx_end, first.network, first.plant.params, cost_p, ctrl_p,
+                   rk, h, nsteps, splits[0][0], splits[0][1], first.history_input == "zero",
+                   save, nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min, win_max,
+                   win_mean, stats)
+    elif use_fast:
         with _threads(1 if mode == "serial" else None):
             KF.run("nodes" if mode == "nodes" else "members", hist_x, hist_dx, dx_end,
                    first.network, first.plant.params, cost_p, ctrl_p, first.plant.g_min, rk,

@@ -1,0 +1,524 @@
+"""Lock-step batches: many members of one network advanced together, the member axis innermost.
+
+The fused kernel (:mod:`sidt.kernel_fast`) runs each batch member as its own loop: for a
+small network such as the paper's five nodes most of a step is fixed cost (the step's
+schedule, a call of the node pass) and the node pass is scalar code.  When the members of
+a batch share the delay (so every step reads the same ring slots with the same
+interpolation weights) and the switch, they can run in **lock step**: one schedule per
+step for all of them, and for every node and every stage the same arithmetic applied to a
+vector of members.  The ring buffer is laid out ``(slot, node, member)``, so each of those
+operations is a loop over contiguous members that the compiler vectorises (SIMD), and the
+fixed cost per step is shared by the members of a chunk.
+
+Members are processed in chunks of :data:`CHUNK` (the chunks on numba's threads).  Each
+member's arithmetic is exactly the fused kernel's (the same operations in the same order,
+no reassociation, no ``fastmath``), so results are bitwise equal to single runs; only the
+order in which independent members are computed changes.  A member that diverges is
+recorded (status, time, last finite state, saved count) and then carried along on zeros
+with its outputs frozen: the other members run on.
+
+Scope (:func:`supports`): the fused kernel's scope with ``kinks="step"``, at least
+:data:`MIN_BATCH` members of at most ``kernel_fast.BLOCK`` nodes, one ``(K, frac)`` split of the delay for all members, one switch
+(sign or sat) for all, and input gains away from zero (a singular gain runs on the fused
+kernel, which reports it).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numba as nb
+import numpy as np
+
+from .hetero import _slot, hermite_weights
+from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
+                     S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
+from .kernel_fast import (BLOCK, _CARRY, _GRID, _HEND, _HRING, _HSPEC, _LIN, _ZERO, _f_val, _grad_val,
+                          method_points)
+
+__all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
+
+#: members advanced together by one thread (the SIMD and cache unit)
+CHUNK = 64
+#: smallest batch the lock-step kernel takes (below it the per-member fused kernel runs)
+MIN_BATCH = 8
+
+_J = dict(cache=True, error_model="numpy")
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _read_lanes(kd, ring_x, ring_dx, dxs, sa, sb, i, tau, w0, w1, w2, w3, W,
+                out):  # pragma: no cover - compiled
+    """Node i's delayed state for every lane into ``out`` (the fused kernel's
+    ``_interp_val``; ``dxs``: the right-derivative rows of a Hermite read)."""
+    if kd == _GRID:
+        for w in range(W):
+            out[w] = ring_x[sa, i, w]
+    elif kd == _LIN:
+        for w in range(W):
+            out[w] = (1.0 - tau) * ring_x[sa, i, w] + tau * ring_x[sb, i, w]
+    else:
+        for w in range(W):
+            out[w] = (w0 * ring_x[sa, i, w] + w1 * ring_dx[sa, i, w] + w2 * ring_x[sb, i, w]
+                      + w3 * dxs[i, w])
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _grad_lanes(ccode, y, p1, p2, p3, W, out):  # pragma: no cover - compiled
+    """``grad phi_i`` for every lane (the fused kernel's ``_grad_val``, family hoisted)."""
+    if ccode == 0.0:
+        for w in range(W):
+            out[w] = 2.0 * p1[w] * y[w] + p3[w]
+    elif ccode == 1.0:
+        for w in range(W):
+            e = y[w] - p2[w]
+            out[w] = 2.0 * e + p1[w] * np.sin(2.0 * e)
+    else:
+        for w in range(W):
+            acc = p2[w]
+            acc += p3[w] * y[w]
+            out[w] = acc
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _fval_lanes(pcode, c, y, W, out):  # pragma: no cover - compiled
+    """The plant drift for every lane (the fused kernel's ``_f_val``, family hoisted)."""
+    if pcode == 0.0:
+        for w in range(W):
+            out[w] = c * y[w] * y[w]
+    elif pcode == 1.0:
+        for w in range(W):
+            out[w] = 0.0
+    else:
+        for w in range(W):
+            out[w] = c * y[w]
+
+
+@nb.njit(**_J)
+def _accumulate_lanes(ring_x, s, n, W, alive, b0, cp, ccode, xstar, win_min, win_max,
+                      win_mean_sum, stats, mean, cost):  # pragma: no cover - compiled
+    """The final-window statistics of every live member of the chunk at ring slot ``s``:
+    :func:`sidt.kernel._accumulate` for m = 1 (the same operations in the same order)."""
+    for w in range(W):
+        mean[w] = 0.0
+        cost[w] = 0.0
+    for i in range(n):
+        for w in range(W):
+            mean[w] += ring_x[s, i, w]
+    for w in range(W):
+        mean[w] = mean[w] / n
+    for w in range(W):
+        if alive[w]:
+            win_mean_sum[b0 + w, 0] += mean[w]
+    for i in range(n):
+        for w in range(W):
+            if not alive[w]:
+                continue
+            b = b0 + w
+            v = ring_x[s, i, w]
+            # phi_i(v), as sidt._model_hooks.cost_values for m = 1
+            if ccode == 0.0:
+                ci = cp[b, i, 2]
+                ci += cp[b, i, 1] * v * v + cp[b, i, 3] * v
+            elif ccode == 1.0:
+                e = v - cp[b, i, 2]
+                sn = np.sin(e)
+                ci = 0.0
+                ci += e * e + cp[b, i, 1] * sn * sn
+            else:
+                ci = cp[b, i, 1]
+                ci += cp[b, i, 2] * v
+                acc = 0.0
+                acc += cp[b, i, 3] * v
+                ci += 0.5 * v * acc
+            if v < win_min[b, i, 0]:
+                win_min[b, i, 0] = v
+            if v > win_max[b, i, 0]:
+                win_max[b, i, 0] = v
+            e = v - mean[w]
+            ce = 0.0
+            ce += e * e
+            u = v - xstar[b, 0]
+            ub = 0.0
+            ub += u * u
+            ce = np.sqrt(ce)
+            ub = np.sqrt(ub)
+            if ce > stats[b, S_MAX_CONS]:
+                stats[b, S_MAX_CONS] = ce
+            if ub > stats[b, S_MAX_UB]:
+                stats[b, S_MAX_UB] = ub
+            cost[w] += ci
+    for w in range(W):
+        if alive[w]:
+            stats[b0 + w, S_SUM_COST] += cost[w]
+            stats[b0 + w, S_WIN_COUNT] += 1.0
+
+
+@nb.njit(**_J)
+def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cost_p, ctrl_p, A,
+           bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
+           zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min, win_max,
+           win_mean_sum, stats):  # pragma: no cover - compiled
+    """Members ``b0 .. b0 + W - 1`` in lock step, every step; outputs written in place."""
+    n = hist_x.shape[2]
+    H = hist_x.shape[1]
+    ns = cs.shape[0]
+    npts = pt_c.shape[0]
+    R = K + 3
+    pcode = pp[0, 0]
+    ccode = cost_p[0, 0, 0]
+    use_sat = ctrl_p[b0, 5] > 0.5
+    plin = pcode == 2.0
+    # per-member parameters, member axis innermost
+    theta = np.empty(W)
+    eps = np.empty(W)
+    k0 = np.empty(W)
+    sigma = np.empty(W)
+    for w in range(W):
+        theta[w] = ctrl_p[b0 + w, 1]
+        eps[w] = ctrl_p[b0 + w, 2]
+        k0[w] = ctrl_p[b0 + w, 3]
+        sigma[w] = ctrl_p[b0 + w, 4]
+    cp1 = np.empty((n, W))
+    cp2 = np.empty((n, W))
+    cp3 = np.empty((n, W))
+    for i in range(n):
+        for w in range(W):
+            cp1[i, w] = cost_p[b0 + w, i, 1]
+            cp2[i, w] = cost_p[b0 + w, i, 2]
+            cp3[i, w] = cost_p[b0 + w, i, 3]
+    ring_x = np.empty((R, n, W))
+    ring_dx = np.zeros((R if hermite else 1, n, W))
+    dx_end = np.empty((n, W))
+    for idx in range(-(K + 1), 1):
+        s = _slot(idx, R)
+        hi = H - 1 + idx if H > 1 else 0
+        for i in range(n):
+            for w in range(W):
+                ring_x[s, i, w] = hist_x[b0 + w, hi, i]
+                if hermite:
+                    ring_dx[s, i, w] = hist_dx[b0 + w, hi, i]
+    for i in range(n):
+        for w in range(W):
+            dx_end[i, w] = dx_end_all[b0 + w, i]
+    carry = np.zeros((n if carry_stage >= 0 else 1, W))
+    kspec = K if (zero_hist and frac == 0.0) else -(K + 5)
+    dx_spec = np.zeros((n if (hermite and kspec == K) else 1, W))
+    pkind = np.zeros(npts, dtype=np.int64)
+    psa = np.zeros(npts, dtype=np.int64)
+    psb = np.zeros(npts, dtype=np.int64)
+    ptau = np.zeros(npts)
+    pw = np.zeros((npts, 4))
+    carry_pt = stage_pt[carry_stage] if carry_stage >= 0 else -1
+    # lanes: the law's values at each point, and its running pieces
+    xi = np.zeros((3, W))
+    yi = np.empty(W)
+    yj = np.empty(W)
+    gv = np.empty(W)
+    ni = np.empty(W)
+    out = np.empty(W)
+    eff = np.zeros((3, W))
+    nbad = np.zeros(W)
+    alive = np.ones(W, dtype=np.bool_)
+    mean = np.empty(W)
+    cost = np.empty(W)
+    have_carry = False
+    a10 = A[1, 0] if ns > 1 else 0.0
+    a20 = A[2, 0] if ns > 2 else 0.0
+    a21 = A[2, 1] if ns > 2 else 0.0
+    a30 = A[3, 0] if ns > 3 else 0.0
+    a31 = A[3, 1] if ns > 3 else 0.0
+    a32 = A[3, 2] if ns > 3 else 0.0
+    hb0 = h * bw[0]
+    hb1 = h * bw[1] if ns > 1 else 0.0
+    hb2 = h * bw[2] if ns > 2 else 0.0
+    hb3 = h * bw[3] if ns > 3 else 0.0
+    sp0 = stage_pt[0]
+    sp1 = stage_pt[1] if ns > 1 else 0
+    sp2 = stage_pt[2] if ns > 2 else 0
+    sp3 = stage_pt[3] if ns > 3 else 0
+
+    ptr = 0
+    nsave = save_steps.shape[0]
+    s0 = _slot(0, R)
+    if ptr < nsave and save_steps[ptr] == 0:
+        for w in range(W):
+            for i in range(n):
+                out_x[ptr, b0 + w, i] = ring_x[s0, i, w]
+        ptr += 1
+    if win_start == 0:
+        _accumulate_lanes(ring_x, s0, n, W, alive, b0, cost_p, ccode, xstar, win_min, win_max,
+                          win_mean_sum, stats, mean, cost)
+    for w in range(W):
+        stats[b0 + w, S_STATUS] = STATUS_OK
+        stats[b0 + w, S_LAST_STEP] = 0
+
+    for step in range(nsteps):
+        s0 = _slot(step, R)
+        s1 = _slot(step + 1, R)
+        carry_invalid = False
+        # the step's schedule (sidt.kernel_fast._member_fast): shared by all members
+        for p in range(npts):
+            c = pt_c[p]
+            if c == 0.0 and have_carry:
+                pkind[p] = _CARRY
+                continue
+            q = c - frac
+            if q >= 0.0:
+                ka = step - K
+                tau = q
+                if tau >= 1.0:
+                    ka += 1
+                    tau = 0.0
+            else:
+                ka = step - K - 1
+                tau = 1.0 + q
+            left = c > 0.0 and ka == 0 and tau == 0.0
+            if zero_hist and (ka < 0 or left):
+                if left and pt_first[p] == carry_stage:
+                    carry_invalid = True
+                pkind[p] = _ZERO
+                continue
+            ptau[p] = tau
+            psa[p] = _slot(ka, R)
+            psb[p] = _slot(ka + 1, R)
+            if tau == 0.0:
+                pkind[p] = _GRID
+            elif not hermite:
+                pkind[p] = _LIN
+            elif ka + 1 == 0:
+                pkind[p] = _HEND
+            elif ka + 1 == kspec:
+                pkind[p] = _HSPEC
+            else:
+                pkind[p] = _HRING
+            if tau != 0.0 and hermite:
+                w00, w10, w01, w11 = hermite_weights(tau, h)
+                pw[p, 0] = w00
+                pw[p, 1] = w10
+                pw[p, 2] = w01
+                pw[p, 3] = w11
+        spec_now = hermite and step + 1 == kspec
+        for p in range(3):
+            for w in range(W):
+                eff[p, w] = 0.0
+        for w in range(W):
+            nbad[w] = 0.0
+        for i in range(n):
+            gi = pp[i, 2] if plin else 1.0
+            fi = pp[i, 1] if pcode != 1.0 else 0.0
+            for p in range(npts):
+                kd = pkind[p]
+                if kd == _ZERO:
+                    for w in range(W):
+                        xi[p, w] = 0.0
+                elif kd == _CARRY:
+                    for w in range(W):
+                        xi[p, w] = carry[i, w]
+                else:
+                    sa = psa[p]
+                    sb = psb[p]
+                    tau = ptau[p]
+                    w0 = pw[p, 0]
+                    w1 = pw[p, 1]
+                    w2 = pw[p, 2]
+                    w3 = pw[p, 3]
+                    # the right derivative of a Hermite read: the history's, the left one
+                    # at t = d, or the ring's (chosen once: the lane loops stay branch-free)
+                    if kd == _HEND:
+                        dxs = dx_end
+                    elif kd == _HSPEC:
+                        dxs = dx_spec
+                    else:
+                        dxs = ring_dx[sb]
+                    _read_lanes(kd, ring_x, ring_dx, dxs, sa, sb, i, tau, w0, w1, w2, w3, W, yi)
+                    _grad_lanes(ccode, yi, cp1[i], cp2[i], cp3[i], W, gv)
+                    for w in range(W):
+                        vi = -k0[w] * gv[w]
+                        ni[w] = abs(vi)
+                        out[w] = vi
+                    for e in range(indptr[i], indptr[i + 1]):
+                        j = indices[e]
+                        we = weights[e]
+                        _read_lanes(kd, ring_x, ring_dx, dxs, sa, sb, j, tau, w0, w1, w2, w3, W,
+                                    yj)
+                        _grad_lanes(ccode, yj, cp1[j], cp2[j], cp3[j], W, gv)
+                        if use_sat:
+                            for w in range(W):
+                                nj = abs(-k0[w] * gv[w])
+                                ta = theta[w] * we
+                                wp = eps[w] * (ni[w] + nj)
+                                dk = yj[w] - yi[w]
+                                nrm = np.sqrt(dk * dk)
+                                sg = sigma[w]
+                                cc = wp / (sg if nrm < sg else nrm)
+                                out[w] += ta * dk + cc * dk
+                        else:
+                            for w in range(W):
+                                nj = abs(-k0[w] * gv[w])
+                                ta = theta[w] * we
+                                wp = eps[w] * (ni[w] + nj)
+                                dk = yj[w] - yi[w]
+                                o = out[w]
+                                t = ta * dk
+                                vp = o + (t + wp)
+                                vm = o + (t - wp)
+                                out[w] = vp if dk > 0.0 else (vm if dk < 0.0 else o)
+                    _fval_lanes(pcode, fi, yi, W, gv)
+                    for w in range(W):
+                        v = out[w] - gv[w]
+                        if gi != 1.0:
+                            v = v / gi
+                        xi[p, w] = v
+                for w in range(W):
+                    eff[p, w] += xi[p, w] * xi[p, w]
+            # stages and combination (sidt.kernel_fast._block's operations, per lane)
+            for w in range(W):
+                x = ring_x[s0, i, w]
+                xv = xi[sp0, w]
+                k_0 = _f_val(pcode, fi, x)
+                k_0 += gi * xv
+                if hermite:
+                    ring_dx[s0, i, w] = k_0
+                acc = x
+                acc += hb0 * k_0
+                if ns > 1:
+                    ys = x
+                    if a10 != 0.0:
+                        ys += h * a10 * k_0
+                    k_1 = _f_val(pcode, fi, ys)
+                    k_1 += gi * xi[sp1, w]
+                    acc += hb1 * k_1
+                    if ns > 2:
+                        ys = x
+                        if a20 != 0.0:
+                            ys += h * a20 * k_0
+                        if a21 != 0.0:
+                            ys += h * a21 * k_1
+                        k_2 = _f_val(pcode, fi, ys)
+                        k_2 += gi * xi[sp2, w]
+                        acc += hb2 * k_2
+                        if ns > 3:
+                            ys = x
+                            if a30 != 0.0:
+                                ys += h * a30 * k_0
+                            if a31 != 0.0:
+                                ys += h * a31 * k_1
+                            if a32 != 0.0:
+                                ys += h * a32 * k_2
+                            k_3 = _f_val(pcode, fi, ys)
+                            k_3 += gi * xi[sp3, w]
+                            acc += hb3 * k_3
+                ring_x[s1, i, w] = acc
+                if not (abs(acc) <= blowup):
+                    nbad[w] += 1.0
+                if carry_pt >= 0:
+                    carry[i, w] = xi[carry_pt, w]
+                if spec_now:
+                    dx_spec[i, w] = _f_val(pcode, fi, acc)
+        # per member: control effort (stage by stage, as the fused kernel adds it), blow-up
+        for w in range(W):
+            if not alive[w]:
+                continue
+            b = b0 + w
+            for jst in range(ns):
+                stats[b, S_EFFORT] += h * bw[jst] * eff[stage_pt[jst], w]
+            if nbad[w] > 0.0:
+                stats[b, S_STATUS] = STATUS_DIVERGED
+                stats[b, S_FAIL_STEP] = step + 1
+                for i in range(n):
+                    last_x[b, i] = ring_x[s0, i, w]
+                stats[b, S_LAST_STEP] = step
+                stats[b, S_SAVED] = ptr
+                alive[w] = False
+                # carried on zeros from here (finite, ignored)
+                for s in range(R):
+                    for i in range(n):
+                        ring_x[s, i, w] = 0.0
+                        if hermite:
+                            ring_dx[s, i, w] = 0.0
+                for i in range(carry.shape[0]):
+                    carry[i, w] = 0.0
+                for i in range(dx_spec.shape[0]):
+                    dx_spec[i, w] = 0.0
+                for i in range(n):
+                    dx_end[i, w] = 0.0
+        if carry_stage >= 0:
+            have_carry = not carry_invalid
+        if ptr < nsave and save_steps[ptr] == step + 1:
+            for w in range(W):
+                if alive[w]:
+                    for i in range(n):
+                        out_x[ptr, b0 + w, i] = ring_x[s1, i, w]
+            ptr += 1
+        if step + 1 >= win_start:
+            _accumulate_lanes(ring_x, s1, n, W, alive, b0, cost_p, ccode, xstar, win_min,
+                              win_max, win_mean_sum, stats, mean, cost)
+    s1 = _slot(nsteps, R)
+    for w in range(W):
+        if alive[w]:
+            b = b0 + w
+            for i in range(n):
+                last_x[b, i] = ring_x[s1, i, w]
+            stats[b, S_LAST_STEP] = nsteps
+            stats[b, S_SAVED] = ptr
+
+
+@nb.njit(cache=True, error_model="numpy", parallel=True)
+def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, A, bw,
+                 cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
+                 zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
+                 win_max, win_mean_sum, stats, chunk):  # pragma: no cover - compiled
+    """All members, ``chunk`` at a time in lock step, the chunks on numba's threads (arrays
+    shaped as for :func:`sidt.kernel_fast.run_batch_fast`; ``K, frac`` shared scalars).
+    Each chunk writes only its members' slices: results do not depend on the threads."""
+    B = hist_x.shape[0]
+    nch = (B + chunk - 1) // chunk
+    for c in nb.prange(nch):
+        b0 = c * chunk
+        W = min(chunk, B - b0)
+        _chunk(b0, W, hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, A,
+               bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
+               zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
+               win_max, win_mean_sum, stats)
+
+
+# ------------------------------------------------------------- Python side
+def supports(problems: Sequence[Any], splits: Sequence[tuple[int, float]], ctrl_p: np.ndarray,
+             locate: bool) -> str | None:
+    """Why the lock-step kernel does not take this batch (which the fused kernel does
+    support), or None when it does."""
+    if locate:
+        return "kinks = 'locate' splits steps per node and member"
+    if len(problems) < MIN_BATCH:
+        return f"fewer than {MIN_BATCH} members"
+    if problems[0].n > BLOCK:
+        return f"more than {BLOCK} nodes (one member at a time uses the cores better there)"
+    if len(set(splits)) != 1:
+        return "the members' delays differ (each step would read other ring slots)"
+    if np.any(ctrl_p[:, 5] != ctrl_p[0, 5]):
+        return "the members' switches differ"
+    first = problems[0]
+    g = first.plant.params[:, 2] if float(first.plant.params[0, 0]) == 2.0 else np.ones(1)
+    if np.any(~(np.abs(g) > first.plant.g_min)):
+        return "an input gain is singular (the fused kernel reports it)"
+    return None
+
+
+def run(hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray, network: Any,
+        plant_p: np.ndarray, cost_p: np.ndarray, ctrl_p: np.ndarray, method: Any, h: float,
+        nsteps: int, K: int, frac: float, zero_hist: bool, save_steps: np.ndarray,
+        win_start: int, blowup: float, xstar: np.ndarray, out_x: np.ndarray,
+        last_x: np.ndarray, win_min: np.ndarray, win_max: np.ndarray, win_mean_sum: np.ndarray,
+        stats: np.ndarray, chunk: int = CHUNK) -> None:
+    """Run the lock-step kernel on arrays shaped as :func:`sidt.simulate.simulate_batch`
+    builds them (``m = 1``); outputs are written in place."""
+    pt_c, pt_first, stage_pt, carry_stage = method_points(method)
+    run_lockstep(hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0], network.indptr,
+                 network.indices, network.weights, plant_p, cost_p, ctrl_p,
+                 np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
+                 np.asarray(method.c, float), pt_c, pt_first, stage_pt, int(carry_stage),
+                 bool(method.hermite()), float(h), int(nsteps), int(K), float(frac),
+                 bool(zero_hist), save_steps, int(win_start), float(blowup), xstar,
+                 out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum, stats,
+                 int(chunk))
