@@ -34,9 +34,9 @@ allocates.  Nodes are processed in blocks of :data:`BLOCK` nodes; a parallel run
 
 One kernel serves batches and large networks: ``run_batch_fast`` runs members in parallel
 (each member's loop serial over its nodes), ``run_batch_fast_nodes`` one member at a time
-with its node blocks on the threads.  A lock-step layout with the member axis innermost
-(SIMD across members) was considered for ensembles but is not implemented: members are
-independent loops here, so a batch gains from the threads and the cheaper step only.
+with its node blocks on the threads.  Members are independent loops here; batches of many
+members of a small network run faster in lock step (:mod:`sidt.kernel_lockstep`, the member
+axis innermost), which reuses this module's scalar formulas and schedule.
 
 Why the node loop is written out in one function
 ------------------------------------------------
