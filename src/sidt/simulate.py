@@ -233,8 +233,11 @@ def simulate_batch(
     splits: list = []
     tables: list = []
     nnz = first.network.indices.size
-    node_d = np.zeros((B, n))
-    edge_d = np.zeros((B, nnz))
+    # per-node / per-edge delays in steps (one column when no member has them: the kernels
+    # read them only for such members; at n = 10^6 the full arrays are 24 MB)
+    any_hetero = any(p.hetero for p in problems)
+    node_d = np.zeros((B, n if any_hetero else 1))
+    edge_d = np.zeros((B, nnz if any_hetero else 1))
     hetero = np.zeros(B, dtype=np.bool_)
     for b, p in enumerate(problems):
         if p.hetero:
@@ -289,9 +292,7 @@ def simulate_batch(
     dx_end = np.empty((B, n, m))
     for b, p in enumerate(problems):
         hist_x[b], hist_dx[b], dx_end[b] = p.history.on_grid(n, m, h, H)
-    x0 = np.ascontiguousarray(hist_x[:, -1])
     nz = _controller_states(first)
-    z0 = np.zeros((B, n, nz))  # controller states start at 0
     optima = [p.optimum for p in problems]
 
     out_x = np.full((save.size, B, n, m), np.nan)
@@ -300,7 +301,8 @@ def simulate_batch(
     win_max = np.full((B, n, m), -np.inf)
     win_mean = np.zeros((B, m))
     stats = np.zeros((B, K.N_STATS))
-    cost_p = np.ascontiguousarray(np.stack([p.costs.params for p in problems]))
+    cost_p = (np.ascontiguousarray(first.costs.params)[None] if B == 1 else  # (no copy)
+              np.ascontiguousarray(np.stack([p.costs.params for p in problems])))
     ctrl_p = np.ascontiguousarray(np.stack([p.controller.params() for p in problems]))
     xstar = np.ascontiguousarray(np.stack([o.x_star for o in optima]).astype(float))
     if parallel not in ("auto", "members", "nodes", "serial"):
@@ -311,17 +313,23 @@ def simulate_batch(
         # 2-core machine they are ~2x faster only when the cores are otherwise idle and up to
         # 10x slower when another process competes, so they are opt-in ("nodes")
         mode = "members"
-    args = (
-        x0, z0, hist_x, hist_dx, dx_end,
-        first.network.indptr, first.network.indices, first.network.weights,
-        first.plant.params, cost_p, ctrl_p,
-        float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
-        np.asarray(rk.c, float), rk.hermite(), h, nsteps,
-        np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
-        s_tab, use_tab, node_d, edge_d, hetero, first.history_input == "zero", opts.kinks == "locate",
-        save, nsteps - nwin, float(opts.blowup), xstar,
-        out_x, last_x, win_min, win_max, win_mean, stats,
-    )
+    def general_args() -> tuple:
+        # (built only for the general kernel: x0 is a copy of the last history sample;
+        # controller states start at 0)
+        x0 = np.ascontiguousarray(hist_x[:, -1])
+        z0 = np.zeros((B, n, nz))
+        return (
+            x0, z0, hist_x, hist_dx, dx_end,
+            first.network.indptr, first.network.indices, first.network.weights,
+            first.plant.params, cost_p, ctrl_p,
+            float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
+            np.asarray(rk.c, float), rk.hermite(), h, nsteps,
+            np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
+            s_tab, use_tab, node_d, edge_d, hetero, first.history_input == "zero", opts.kinks == "locate",
+            save, nsteps - nwin, float(opts.blowup), xstar,
+            out_x, last_x, win_min, win_max, win_mean, stats,
+        )
+
     if kernel not in ("auto", "fast", "general", "lockstep"):
         raise ConfigError(f"kernel must be auto, fast, lockstep or general; got {kernel!r}")
     why_not = None
@@ -362,7 +370,7 @@ def simulate_batch(
                    win_mean, stats, locate=opts.kinks == "locate")
     else:
         with _threads(1 if mode == "serial" else None):
-            run(*args)
+            run(*general_args())
     wall = time.perf_counter() - t0
     results = []
     for b, problem in enumerate(problems):
