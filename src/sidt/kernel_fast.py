@@ -94,7 +94,7 @@ from .hetero import _slot, hermite_weights, split_time
 from .kernel import (N_STATS, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
                      STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, _accumulate)
 
-__all__ = ["BLOCK", "FAST_METHODS", "supports", "method_points", "run", "run_batch_fast",
+__all__ = ["BLOCK", "FAST_METHODS", "supports", "method_points", "point_kind", "run", "run_batch_fast",
            "run_batch_fast_nodes"]
 
 #: nodes per block: the unit of work of a thread and of the control-effort partial sums
@@ -155,6 +155,44 @@ def _hess_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
         return 2.0 + 2.0 * p1 * np.cos(2.0 * (y - p2))
     return p3
 
+
+@nb.njit(**_J)
+def point_kind(c, step, K, frac, have_carry, zero_hist, hermite,
+               kspec):  # pragma: no cover - compiled
+    """How a step reads u_i at its point ``c`` (the delayed time ``step + c - K - frac``
+    in steps): ``(kind, ka, tau, left)`` with the kind (``_CARRY``: the previous step's
+    c = 1 value; ``_ZERO``: zero history input before t = d; else the law on the stored
+    interval ``[ka, ka + 1]`` at fraction ``tau``, read on the grid, linearly, or by cubic
+    Hermite with the right derivative from the ring, the history (``_HEND``) or the left
+    derivative at t = d (``_HSPEC``)) and ``left``: the point is t = d approached from the
+    left.  Scalars only (inlined into the step loops of this module and of
+    :mod:`sidt.kernel_lockstep`)."""
+    if c == 0.0 and have_carry:
+        return _CARRY, 0, 0.0, False
+    q = c - frac
+    if q >= 0.0:
+        ka = step - K
+        tau = q
+        if tau >= 1.0:
+            ka += 1
+            tau = 0.0
+    else:
+        ka = step - K - 1
+        tau = 1.0 + q
+    left = c > 0.0 and ka == 0 and tau == 0.0
+    if zero_hist and (ka < 0 or left):
+        return _ZERO, ka, tau, left
+    if tau == 0.0:
+        kd = _GRID
+    elif not hermite:
+        kd = _LIN
+    elif ka + 1 == 0:
+        kd = _HEND
+    elif ka + 1 == kspec:
+        kd = _HSPEC
+    else:
+        kd = _HRING
+    return kd, ka, tau, left
 
 @nb.njit(**_J)
 def _interp_val(kind, xa, dxa, xb, dxb, tau, w0, w1, w2, w3):  # pragma: no cover - compiled
@@ -932,25 +970,12 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
         carry_invalid = False
         first_eval = -1
         for p in range(npts):
-            c = pt_c[p]
-            if c == 0.0 and have_carry:
-                pkind[p] = _CARRY
-                continue
-            q = c - frac
-            if q >= 0.0:
-                ka = step - K
-                tau = q
-                if tau >= 1.0:
-                    ka += 1
-                    tau = 0.0
-            else:
-                ka = step - K - 1
-                tau = 1.0 + q
-            left = c > 0.0 and ka == 0 and tau == 0.0
-            if zero_hist and (ka < 0 or left):
-                if left and pt_first[p] == carry_stage:
-                    carry_invalid = True
-                pkind[p] = _ZERO
+            kd, ka, tau, left = point_kind(pt_c[p], step, K, frac, have_carry, zero_hist,
+                                           hermite, kspec)
+            pkind[p] = kd
+            if kd == _ZERO and left and pt_first[p] == carry_stage:
+                carry_invalid = True
+            if kd == _CARRY or kd == _ZERO:
                 continue
             if first_eval < 0:
                 first_eval = p
@@ -958,16 +983,6 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
             ptau[p] = tau
             psa[p] = _slot(ka, R)
             psb[p] = _slot(ka + 1, R)
-            if tau == 0.0:
-                pkind[p] = _GRID
-            elif not hermite:
-                pkind[p] = _LIN
-            elif ka + 1 == 0:
-                pkind[p] = _HEND
-            elif ka + 1 == kspec:
-                pkind[p] = _HSPEC
-            else:
-                pkind[p] = _HRING
             if tau != 0.0 and hermite:
                 w00, w10, w01, w11 = hermite_weights(tau, h)
                 pw[p, 0] = w00

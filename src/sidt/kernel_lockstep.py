@@ -33,8 +33,8 @@ import numpy as np
 from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
-from .kernel_fast import (BLOCK, _CARRY, _GRID, _HEND, _HRING, _HSPEC, _LIN, _ZERO, _f_val, _grad_val,
-                          method_points)
+from .kernel_fast import (BLOCK, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO, _f_val, _grad_val,
+                          method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
 
@@ -259,39 +259,16 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
         carry_invalid = False
         # the step's schedule (sidt.kernel_fast._member_fast): shared by all members
         for p in range(npts):
-            c = pt_c[p]
-            if c == 0.0 and have_carry:
-                pkind[p] = _CARRY
-                continue
-            q = c - frac
-            if q >= 0.0:
-                ka = step - K
-                tau = q
-                if tau >= 1.0:
-                    ka += 1
-                    tau = 0.0
-            else:
-                ka = step - K - 1
-                tau = 1.0 + q
-            left = c > 0.0 and ka == 0 and tau == 0.0
-            if zero_hist and (ka < 0 or left):
-                if left and pt_first[p] == carry_stage:
-                    carry_invalid = True
-                pkind[p] = _ZERO
+            kd, ka, tau, left = point_kind(pt_c[p], step, K, frac, have_carry, zero_hist,
+                                           hermite, kspec)
+            pkind[p] = kd
+            if kd == _ZERO and left and pt_first[p] == carry_stage:
+                carry_invalid = True
+            if kd == _CARRY or kd == _ZERO:
                 continue
             ptau[p] = tau
             psa[p] = _slot(ka, R)
             psb[p] = _slot(ka + 1, R)
-            if tau == 0.0:
-                pkind[p] = _GRID
-            elif not hermite:
-                pkind[p] = _LIN
-            elif ka + 1 == 0:
-                pkind[p] = _HEND
-            elif ka + 1 == kspec:
-                pkind[p] = _HSPEC
-            else:
-                pkind[p] = _HRING
             if tau != 0.0 and hermite:
                 w00, w10, w01, w11 = hermite_weights(tau, h)
                 pw[p, 0] = w00
