@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--quick", action="store_true", help="n = 1000, two tolerances")
     ap.add_argument("--n", type=float, default=1e4, help="ring size (default 1e4)")
     ap.add_argument("--t-end", type=float, default=20.0, help="horizon (default 20)")
-    ap.add_argument("--tols", default="1e-3,1e-4,1e-5", help="solve-dde rtol = atol values")
+    ap.add_argument("--tols", default="1e-3,1e-4,1e-5,1e-6", help="solve-dde rtol = atol values")
     ap.add_argument("--ref-dt", type=float, default=1e-4, help="reference step (default 1e-4)")
     args, _ = ap.parse_known_args(argv)
     n = 1000 if args.quick else int(args.n)
