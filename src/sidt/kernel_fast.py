@@ -72,7 +72,9 @@ Newton on the interpolant, then RK substeps between them).  Split nodes' results
 the general kernel's (which splits the whole network's step at every corner): the two
 agree to truncation error.  :func:`_block_locate` repeats :func:`_block`'s law and
 combination instead of sharing them through a flag: a detection branch inside
-:func:`_block` made the plain step ~20% slower (Euler, 10^5 nodes).
+:func:`_block` made the plain step ~20% slower (Euler, 10^5 nodes).  For the same reason
+``locate`` is a compile-time constant of the member loops (``numba.literally``): with the
+locate path present in the plain loop, the 5-node Euler step was ~20-40% slower.
 
 Scope
 -----
@@ -927,10 +929,14 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
     part = np.zeros((nblk, 5))
     # kinks = "locate" (not for eps = 0: the law is smooth): kink-function signs at the
     # start of the delayed interval, per edge slot and per node, and per-block scratch
-    locate = locate and eps != 0.0
-    ecode = np.zeros(indices.shape[0] if locate else 1, dtype=np.int8)
-    ocode = np.zeros(n if locate else 1, dtype=np.int8)
-    scratch = np.empty((nblk if locate else 1, SCRATCH))
+    nb.literally(locate)  # one specialisation per value: the plain loop carries no locate code
+    if locate:
+        loc_on = eps != 0.0
+    else:
+        loc_on = False
+    ecode = np.zeros(indices.shape[0] if loc_on else 1, dtype=np.int8)
+    ocode = np.zeros(n if loc_on else 1, dtype=np.int8)
+    scratch = np.empty((nblk if loc_on else 1, SCRATCH))
     codes_ready = False
     pkind = np.zeros(npts, dtype=np.int64)
     psa = np.zeros(npts, dtype=np.int64)
@@ -969,13 +975,28 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
         s1 = _slot(step + 1, R)
         carry_invalid = False
         first_eval = -1
+        # (point_kind's logic, written out: calling the inlined helper here made the small
+        # networks' step ~15% slower, measured on the paper example)
         for p in range(npts):
-            kd, ka, tau, left = point_kind(pt_c[p], step, K, frac, have_carry, zero_hist,
-                                           hermite, kspec)
-            pkind[p] = kd
-            if kd == _ZERO and left and pt_first[p] == carry_stage:
-                carry_invalid = True
-            if kd == _CARRY or kd == _ZERO:
+            c = pt_c[p]
+            if c == 0.0 and have_carry:
+                pkind[p] = _CARRY
+                continue
+            q = c - frac
+            if q >= 0.0:
+                ka = step - K
+                tau = q
+                if tau >= 1.0:
+                    ka += 1
+                    tau = 0.0
+            else:
+                ka = step - K - 1
+                tau = 1.0 + q
+            left = c > 0.0 and ka == 0 and tau == 0.0
+            if zero_hist and (ka < 0 or left):
+                if left and pt_first[p] == carry_stage:
+                    carry_invalid = True
+                pkind[p] = _ZERO
                 continue
             if first_eval < 0:
                 first_eval = p
@@ -983,6 +1004,16 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
             ptau[p] = tau
             psa[p] = _slot(ka, R)
             psb[p] = _slot(ka + 1, R)
+            if tau == 0.0:
+                pkind[p] = _GRID
+            elif not hermite:
+                pkind[p] = _LIN
+            elif ka + 1 == 0:
+                pkind[p] = _HEND
+            elif ka + 1 == kspec:
+                pkind[p] = _HSPEC
+            else:
+                pkind[p] = _HRING
             if tau != 0.0 and hermite:
                 w00, w10, w01, w11 = hermite_weights(tau, h)
                 pw[p, 0] = w00
@@ -1000,36 +1031,32 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
             return
         spec_now = hermite and step + 1 == kspec
         sv0 = float(step - K) - frac
-        if locate and sv0 >= 0.0:
-            if not codes_ready:
-                _init_codes(sv0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indptr,
-                            indices, cp, ccode, sigma, use_sat, ecode, ocode)
-                codes_ready = True
-            for blk in nb.prange(nblk):
+        loc_now = loc_on and sv0 >= 0.0
+        if loc_now and not codes_ready:
+            _init_codes(sv0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indptr,
+                        indices, cp, ccode, sigma, use_sat, ecode, ocode)
+            codes_ready = True
+        for blk in nb.prange(nblk):
+            # the results are stored in the loop body itself: numba's parfor analysis then
+            # sees the writes to ``part`` (stored by the callee, they were read stale)
+            if loc_now:
                 r0, r1, r2, r3, r4 = _block_locate(
                     blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
                     pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup,
                     spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
                     sigma, use_sat, pdet, sv0, R, kspec, cs, ecode, ocode, scratch)
-                part[blk, 0] = r0
-                part[blk, 1] = r1
-                part[blk, 2] = r2
-                part[blk, 3] = r3
-                part[blk, 4] = r4
-        else:
-            for blk in nb.prange(nblk):
-                # the results are stored in the loop body itself: numba's parfor analysis then
-                # sees the writes to ``part`` (stored by the callee, they were read stale)
+            else:
                 r0, r1, r2, r3 = _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1,
                                         hermite, npts, pkind, psa, psb, ptau, pw, stage_pt,
                                         carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
                                         weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
                                         use_sat)
-                part[blk, 0] = r0
-                part[blk, 1] = r1
-                part[blk, 2] = r2
-                part[blk, 3] = r3
-                part[blk, 4] = 0.0
+                r4 = 0.0
+            part[blk, 0] = r0
+            part[blk, 1] = r1
+            part[blk, 2] = r2
+            part[blk, 3] = r3
+            part[blk, 4] = r4
         # control effort, stage by stage as the general kernel adds it (points shared)
         e0 = part[0, 0]
         e1 = part[0, 1]
@@ -1098,6 +1125,7 @@ def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p
     ``last_x`` (B, n), ``win_min, win_max`` (B, n, 1), ``win_mean_sum`` (B, 1), ``stats``
     (B, N_STATS).  Each member writes only its own slices: results do not depend on the
     number of threads."""
+    nb.literally(locate)
     for b in nb.prange(hist_x.shape[0]):
         _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp, cost_p[b],
                      ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite,
@@ -1114,6 +1142,7 @@ def run_batch_fast_nodes(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, 
                          xstar, out_x, last_x, win_min, win_max, win_mean_sum,
                          stats):  # pragma: no cover - compiled
     """Like :func:`run_batch_fast`, members one after the other, node blocks in parallel."""
+    nb.literally(locate)
     for b in range(hist_x.shape[0]):
         _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
                            cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
