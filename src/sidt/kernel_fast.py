@@ -86,14 +86,13 @@ mode.  Anything else runs on the general kernel.
 
 from __future__ import annotations
 
-import types
 from typing import Any, Sequence
 
 import numba as nb
 import numpy as np
 
 from .hetero import _slot, hermite_weights, split_time
-from .kernel import (N_STATS, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
+from .kernel import (N_STATS, _renamed, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
                      STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, _accumulate)
 
 __all__ = ["BLOCK", "FAST_METHODS", "supports", "method_points", "point_kind", "run", "run_batch_fast",
@@ -157,6 +156,51 @@ def _hess_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
         return 2.0 + 2.0 * p1 * np.cos(2.0 * (y - p2))
     return p3
 
+
+@nb.njit(**_J)
+def _rk_combine(x, u0, u1, u2, pcode, ci, gi, h, ns, a10, a20, a21, a30, a31, a32, hb0, hb1,
+                hb2, hb3, sp0, sp1, sp2, sp3):  # pragma: no cover - compiled
+    """One node's RK step from ``x`` with the inputs ``u0, u1, u2`` at the step's points
+    (stage j reads point ``sp_j``): ``(x(t + h), k_0)``.  The stage derivatives
+    ``k_j = f(ys_j) + g u`` are combined as ``x + sum (h b_j) k_j`` in stage order, with
+    ``ys_j = x + sum_l (h a_jl) k_l`` over the nonzero ``a_jl`` (the general kernel's
+    operations, in its order).  Scalars only (inlined into the node loops)."""
+    xv = u0 if sp0 == 0 else (u1 if sp0 == 1 else u2)
+    k_0 = _f_val(pcode, ci, x)
+    k_0 += gi * xv
+    acc = x
+    acc += hb0 * k_0
+    if ns > 1:
+        ys = x
+        if a10 != 0.0:
+            ys += h * a10 * k_0
+        xv = u0 if sp1 == 0 else (u1 if sp1 == 1 else u2)
+        k_1 = _f_val(pcode, ci, ys)
+        k_1 += gi * xv
+        acc += hb1 * k_1
+        if ns > 2:
+            ys = x
+            if a20 != 0.0:
+                ys += h * a20 * k_0
+            if a21 != 0.0:
+                ys += h * a21 * k_1
+            xv = u0 if sp2 == 0 else (u1 if sp2 == 1 else u2)
+            k_2 = _f_val(pcode, ci, ys)
+            k_2 += gi * xv
+            acc += hb2 * k_2
+            if ns > 3:
+                ys = x
+                if a30 != 0.0:
+                    ys += h * a30 * k_0
+                if a31 != 0.0:
+                    ys += h * a31 * k_1
+                if a32 != 0.0:
+                    ys += h * a32 * k_2
+                xv = u0 if sp3 == 0 else (u1 if sp3 == 1 else u2)
+                k_3 = _f_val(pcode, ci, ys)
+                k_3 += gi * xv
+                acc += hb3 * k_3
+    return acc, k_0
 
 @nb.njit(**_J)
 def point_kind(c, step, K, frac, have_carry, zero_hist, hermite,
@@ -316,46 +360,10 @@ def _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npt
                 xi2 = v
                 e2 += v * v
         x = ring_x[s0, i]
-        # stage derivatives k_j = f(ys_j) + g u, combined as acc = x + sum (h b_j) k_j in
-        # stage order; ys_j = x + sum_l (h a_jl) k_l over the nonzero a_jl (the general
-        # kernel's operations, in its order)
-        xv = xi0 if sp0 == 0 else (xi1 if sp0 == 1 else xi2)
-        k_0 = _f_val(pcode, ci, x)
-        k_0 += gi * xv
+        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+                                 a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
         if hermite:
             ring_dx[s0, i] = k_0
-        acc = x
-        acc += hb0 * k_0
-        if ns > 1:
-            ys = x
-            if a10 != 0.0:
-                ys += h * a10 * k_0
-            xv = xi0 if sp1 == 0 else (xi1 if sp1 == 1 else xi2)
-            k_1 = _f_val(pcode, ci, ys)
-            k_1 += gi * xv
-            acc += hb1 * k_1
-            if ns > 2:
-                ys = x
-                if a20 != 0.0:
-                    ys += h * a20 * k_0
-                if a21 != 0.0:
-                    ys += h * a21 * k_1
-                xv = xi0 if sp2 == 0 else (xi1 if sp2 == 1 else xi2)
-                k_2 = _f_val(pcode, ci, ys)
-                k_2 += gi * xv
-                acc += hb2 * k_2
-                if ns > 3:
-                    ys = x
-                    if a30 != 0.0:
-                        ys += h * a30 * k_0
-                    if a31 != 0.0:
-                        ys += h * a31 * k_1
-                    if a32 != 0.0:
-                        ys += h * a32 * k_2
-                    xv = xi0 if sp3 == 0 else (xi1 if sp3 == 1 else xi2)
-                    k_3 = _f_val(pcode, ci, ys)
-                    k_3 += gi * xv
-                    acc += hb3 * k_3
         ring_x[s1, i] = acc
         if not (abs(acc) <= blowup):
             nbad += 1.0
@@ -827,43 +835,10 @@ def _block_locate(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermi
                 e1 += xi1 * xi1
             if npts > 2:
                 e2 += xi2 * xi2
-            xv = xi0 if sp0 == 0 else (xi1 if sp0 == 1 else xi2)
-            k_0 = _f_val(pcode, ci, x)
-            k_0 += gi * xv
+            acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+                                     a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
             if hermite:
                 ring_dx[s0, i] = k_0
-            acc = x
-            acc += hb0 * k_0
-            if ns > 1:
-                ys = x
-                if a10 != 0.0:
-                    ys += h * a10 * k_0
-                xv = xi0 if sp1 == 0 else (xi1 if sp1 == 1 else xi2)
-                k_1 = _f_val(pcode, ci, ys)
-                k_1 += gi * xv
-                acc += hb1 * k_1
-                if ns > 2:
-                    ys = x
-                    if a20 != 0.0:
-                        ys += h * a20 * k_0
-                    if a21 != 0.0:
-                        ys += h * a21 * k_1
-                    xv = xi0 if sp2 == 0 else (xi1 if sp2 == 1 else xi2)
-                    k_2 = _f_val(pcode, ci, ys)
-                    k_2 += gi * xv
-                    acc += hb2 * k_2
-                    if ns > 3:
-                        ys = x
-                        if a30 != 0.0:
-                            ys += h * a30 * k_0
-                        if a31 != 0.0:
-                            ys += h * a31 * k_1
-                        if a32 != 0.0:
-                            ys += h * a32 * k_2
-                        xv = xi0 if sp3 == 0 else (xi1 if sp3 == 1 else xi2)
-                        k_3 = _f_val(pcode, ci, ys)
-                        k_3 += gi * xv
-                        acc += hb3 * k_3
         ring_x[s1, i] = acc
         if not (abs(acc) <= blowup):
             nbad += 1.0
@@ -1097,15 +1072,6 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
         last_x[i] = ring_x[s1, i]
     stats[S_LAST_STEP] = nsteps
     stats[S_SAVED] = ptr
-
-
-def _renamed(dispatcher: Any, name: str) -> types.FunctionType:
-    """The Python function behind ``dispatcher`` under another name (its own cache entry)."""
-    py = dispatcher.py_func
-    fn = types.FunctionType(py.__code__.replace(co_name=name), py.__globals__, name,
-                            py.__defaults__, py.__closure__)
-    fn.__qualname__ = name
-    return fn
 
 
 # the same member loop with the block loop on numba's threads (one parallel region a step)

@@ -34,7 +34,7 @@ from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
 from .kernel_fast import (BLOCK, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO, _f_val, _grad_val,
-                          method_points, point_kind)
+                          _rk_combine, method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
 
@@ -352,40 +352,11 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
             # stages and combination (sidt.kernel_fast._block's operations, per lane)
             for w in range(W):
                 x = ring_x[s0, i, w]
-                xv = xi[sp0, w]
-                k_0 = _f_val(pcode, fi, x)
-                k_0 += gi * xv
+                acc, k_0 = _rk_combine(x, xi[0, w], xi[1, w], xi[2, w], pcode, fi, gi, h, ns,
+                                       a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0,
+                                       sp1, sp2, sp3)
                 if hermite:
                     ring_dx[s0, i, w] = k_0
-                acc = x
-                acc += hb0 * k_0
-                if ns > 1:
-                    ys = x
-                    if a10 != 0.0:
-                        ys += h * a10 * k_0
-                    k_1 = _f_val(pcode, fi, ys)
-                    k_1 += gi * xi[sp1, w]
-                    acc += hb1 * k_1
-                    if ns > 2:
-                        ys = x
-                        if a20 != 0.0:
-                            ys += h * a20 * k_0
-                        if a21 != 0.0:
-                            ys += h * a21 * k_1
-                        k_2 = _f_val(pcode, fi, ys)
-                        k_2 += gi * xi[sp2, w]
-                        acc += hb2 * k_2
-                        if ns > 3:
-                            ys = x
-                            if a30 != 0.0:
-                                ys += h * a30 * k_0
-                            if a31 != 0.0:
-                                ys += h * a31 * k_1
-                            if a32 != 0.0:
-                                ys += h * a32 * k_2
-                            k_3 = _f_val(pcode, fi, ys)
-                            k_3 += gi * xi[sp3, w]
-                            acc += hb3 * k_3
                 ring_x[s1, i, w] = acc
                 if not (abs(acc) <= blowup):
                     nbad[w] += 1.0

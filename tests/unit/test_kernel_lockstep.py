@@ -48,8 +48,8 @@ def test_lockstep_batch_equals_single_runs(method, delay, switch, history_input)
 
 
 def test_chunks_threads_and_other_families_equal_single_runs():
-    """Chunks of 3 (the last one short), one thread and two; nonconvex costs, a linear
-    plant with gains, save_times; auto picks the lock-step kernel for such a batch."""
+    """One thread and two; nonconvex costs, a linear plant with gains, save_times; the
+    batch is in the lock-step kernel's scope (``supports``)."""
     n = 5
     base = paper(delay=0.0105).with_(plant=sidt.plants.linear(n, -0.5, [1.5, 2.0, 1.0, 0.7, 1.2]),
                                      costs=sidt.scenarios.load("paper-nonconvex").costs)
@@ -67,6 +67,7 @@ def test_chunks_threads_and_other_families_equal_single_runs():
 
 
 def test_small_chunks_equal_single_runs(monkeypatch):
+    """Chunks of 3 members, the last one short (11 members)."""
     probs = _members(0.01, "sat", "feedback")
     orig = KL.run
     monkeypatch.setattr(KL, "run", lambda *a, **k: orig(*a, **{**k, "chunk": 3}))
