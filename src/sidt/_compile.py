@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, Callable
 
 import numba as nb
@@ -72,3 +73,21 @@ def as_param_matrix(params: Any, n: int, field: str) -> np.ndarray:
     if arr.shape[1] == 0:
         arr = np.zeros((n, 1))
     return np.ascontiguousarray(arr)
+
+
+
+def with_user_params(obj: Any, params: Any, n: int | None, field: str, **changes: Any) -> Any:
+    """A copy of the user-callable plant or costs ``obj`` with new parameter rows.
+
+    The rows have shape (n, P) with the same number of columns ``P`` as before (the
+    compiled functions index the row); the compiled functions are shared, so the copy
+    runs on the kernel already compiled for them.  Built-in families refuse (their rows
+    start with a family code; their constructors are cheap and share one kernel)."""
+    if obj.builtin:
+        raise ConfigError(f"{field}: with_params is for user-callable (custom) {field.split('.')[0]}; "
+                          f"build the built-in {obj.name!r} family again instead")
+    rows = as_param_matrix(params, obj.n if n is None else n, field)
+    if rows.shape[1] != obj.params.shape[1]:
+        raise ConfigError(f"{field} must have {obj.params.shape[1]} column(s) per node, as the "
+                          f"functions were given, got {rows.shape[1]}")
+    return replace(obj, params=rows, **changes)

@@ -26,7 +26,8 @@ from typing import Any, Callable
 import numba as nb
 import numpy as np
 
-from ._compile import as_param_matrix, check_compiles, jit_user_function, rows_to_hook, scalars_to_hook
+from ._compile import (as_param_matrix, check_compiles, jit_user_function, rows_to_hook,
+                       scalars_to_hook, with_user_params)
 from ._model_hooks import COST_CODES, cost_grad, cost_values
 from .errors import ConfigError
 
@@ -73,6 +74,12 @@ class Costs:
     def n(self) -> int:
         """Number of nodes."""
         return int(self.params.shape[0])
+
+    def with_params(self, params: Any, n: int | None = None) -> "Costs":
+        """These custom costs' compiled ``value`` and ``grad`` with other parameter rows,
+        shape (n, P) (or (P,), shared) with the current ``P``; ``n`` defaults to the
+        current node count.  No recompilation (:func:`sidt._compile.with_user_params`)."""
+        return with_user_params(self, params, n, "costs.params")
 
     def values(self, x: np.ndarray) -> np.ndarray:
         """``phi_i(x_i)`` for all nodes; ``x`` has shape (n, m)."""

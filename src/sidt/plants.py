@@ -28,7 +28,8 @@ from typing import Any, Callable
 import numba as nb
 import numpy as np
 
-from ._compile import as_param_matrix, check_compiles, jit_user_function, rows_to_hook, scalars_to_hook
+from ._compile import (as_param_matrix, check_compiles, jit_user_function, rows_to_hook,
+                       scalars_to_hook, with_user_params)
 from ._model_hooks import PLANT_CODES, plant_f, plant_g
 from .errors import ConfigError
 
@@ -74,6 +75,17 @@ class Plant:
     def n(self) -> int:
         """Number of nodes the parameters describe."""
         return int(self.params.shape[0])
+
+    def with_params(self, params: Any, n: int | None = None, g_min: float | None = None) -> "Plant":
+        """This custom plant's compiled ``f`` and ``g`` with other parameter rows.
+
+        ``params`` has shape (n, P) (or (P,), shared) with the current ``P``; ``n``
+        defaults to the current node count and ``g_min`` to the current threshold.  The
+        copy runs on the kernel already compiled for these functions (see
+        :func:`sidt._compile.with_user_params`).
+        """
+        return with_user_params(self, params, n, "plant.params",
+                                g_min=self.g_min if g_min is None else float(g_min))
 
     def drift(self, x: np.ndarray) -> np.ndarray:
         """Evaluate ``f_i(x_i)`` for all nodes; ``x`` has shape (n, m)."""

@@ -13,6 +13,7 @@ import pytest
 
 import sidt
 from sidt.errors import ConfigError
+from tests.user_model import paper_costs, paper_plant
 
 TS = np.round(np.arange(0.0, 3.0001, 0.1), 6)
 
@@ -95,13 +96,12 @@ def test_locate_with_low_order_methods_converges_to_the_same_solution(sat_proble
 
 
 def test_sign_switch_and_user_costs_run(sat_problem):
-    """Sign switches are located as jumps; user-callable costs go through the same code."""
+    """Sign switches are located as jumps; user-callable plants and costs go through the
+    same code."""
     r = sidt.simulate(sat_problem.with_(switch="sign"), kinks="locate")
     assert r.success
-    costs = sidt.costs.custom(5, 1, lambda x, p: x[0] ** 2 + p[0] * x[0],
-                              lambda x, p: np.array([2 * x[0] + p[0]]),
-                              params=np.arange(1.0, 6.0)[:, None])
-    a = sidt.simulate(sat_problem.with_(costs=costs), dt=1e-3, kinks="locate")
+    user = sat_problem.with_(plant=paper_plant(), costs=paper_costs())  # tests/user_model.py
+    a = sidt.simulate(user, dt=1e-3, kinks="locate")
     b = sidt.simulate(sat_problem, dt=1e-3, kinks="locate", kernel="general")
     np.testing.assert_allclose(a.states, b.states, rtol=0, atol=1e-12)
 

@@ -7,6 +7,7 @@ import pytest
 import scipy.sparse as sp
 
 import sidt
+from tests.user_model import paper_costs, paper_plant, user_plant
 
 
 @pytest.fixture(scope="module")
@@ -91,11 +92,11 @@ def test_regression_user_plant_with_per_node_delays_uses_the_user_functions(base
     paper's, but with a different coefficient, must change the run."""
     delays = np.array([0.01, 0.02, 0.03, 0.02, 0.01])
     builtin = sidt.simulate(base.with_(actuator_delays=delays))
-    same = sidt.plants.custom(5, 1, lambda x, p: x * x, lambda x, p: 1.0)
-    r_same = sidt.simulate(base.with_(plant=same, actuator_delays=delays))
+    user = base.with_(costs=paper_costs(), actuator_delays=delays)
+    r_same = sidt.simulate(user.with_(plant=paper_plant()))
     np.testing.assert_allclose(r_same.states, builtin.states, rtol=0, atol=1e-12)
-    other = sidt.plants.custom(5, 1, lambda x, p: 0.5 * x * x, lambda x, p: 1.0)
-    r_other = sidt.simulate(base.with_(plant=other, actuator_delays=delays))
+    other = user_plant(np.tile([0.5, 1.0, 0.0], (5, 1)))
+    r_other = sidt.simulate(user.with_(plant=other))
     # feedback linearisation cancels f at the delayed state only: a different f shows
     assert np.abs(r_other.states - builtin.states).max() > 1e-4
 

@@ -9,6 +9,7 @@ import xarray as xr
 
 import sidt
 from sidt import Status
+from tests.user_model import user_costs, user_plant
 
 
 @pytest.fixture(scope="module")
@@ -82,20 +83,15 @@ def test_success_keeps_final_step(short):
 
 
 # ------------------------------------------------------------------ singular gain
-# one custom-callable problem (compiling it costs several seconds), reused by all cases
+# the shared user-callable plant (tests/user_model.py: one kernel compile for all tests)
 @pytest.fixture(scope="module")
 def singular():
-    def f(x, p):
-        return np.zeros(1)
-
-    def g(x, p):
-        return x[0]  # crosses zero at x = 0: violates Assumption 1
-
-    plant = sidt.plants.custom(2, 1, f, g, g_min=0.05)
+    # f = 0, g(x) = x: crosses zero at x = 0, which violates Assumption 1
+    plant = user_plant(np.tile([0.0, 0.0, 1.0], (2, 1)), g_min=0.05)
     net = sidt.Network.from_edges(2, [(0, 1)])
     # phi = x^2 + 2x (x* = -1), k0 = 0.5, identical nodes: x' = -(x + 1) at d = 0,
     # x(t) = -1 + 2 exp(-t), which reaches |x| = g_min = 0.05 at t = ln(2 / 1.05)
-    return sidt.Problem(net, plant, sidt.costs.quadratic_scalar(2, 1.0, 2.0),
+    return sidt.Problem(net, plant, user_costs(np.tile([2.0, 0.0], (2, 1))),
                         controller=sidt.SIDT(k0=0.5), history=[1.0, 1.0], t_end=2.0,
                         final_window=1.0)
 
