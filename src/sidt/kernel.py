@@ -123,8 +123,9 @@ def _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h, s0,
 
     The law is smooth in the delayed state except where a pair crosses the boundary layer
     ``||x_j - x_i|| = sigma`` (sat), a difference changes sign (sign), or (m = 1) a gradient
-    crosses zero (the corner of ``||ueta_i||``).  A sign change of such a function between
-    the interval's ends is bisected on the same interpolant the stages read; the sorted
+    crosses zero (the corner of ``||ueta_i||``).  Each such function is sampled at the
+    interval's ends and midpoint, and a sign change in either half is bisected on the same
+    interpolant the stages read (so a crossing undone within the step is found too); the sorted
     fractions go to ``thetas[1:nsub]`` with ``thetas[0] = 0``, ``thetas[nsub] = 1``.
     The functions' values at ``s0 + 1`` are kept in ``fcache``: they are the next step's
     values at its ``s0`` (same stored data), used when ``use_cache``.
@@ -163,22 +164,30 @@ def _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h, s0,
                                   dx_hist_end, kspec, dx_spec, h, sigma, cost_p, yv, gv)
                     fcache[idx] = fb
                     idx += 1
-                    if (fa < 0.0) == (fb < 0.0) or fa == 0.0 or fb == 0.0 or cnt >= MAX_KINKS:
-                        continue
-                    lo = 0.0
-                    hi = 1.0
-                    for _ in range(40):
-                        mid = 0.5 * (lo + hi)
-                        fm = _kink_fn(kind, ring_x, ring_dx, R, i, j, k, s0 + mid, hermite,
-                                      dx_hist_end, kspec, dx_spec, h, sigma, cost_p, yv, gv)
-                        if (fm < 0.0) == (fa < 0.0):
-                            lo = mid
-                        else:
-                            hi = mid
-                    th = 0.5 * (lo + hi)
-                    if 1e-6 < th < 1.0 - 1e-6:
-                        cnt += 1
-                        thetas[cnt] = th
+                    # the midpoint too: a function that crosses and crosses back within
+                    # the step (a pair dipping into the boundary layer) has a root in
+                    # each half
+                    fh = _kink_fn(kind, ring_x, ring_dx, R, i, j, k, s0 + 0.5, hermite,
+                                  dx_hist_end, kspec, dx_spec, h, sigma, cost_p, yv, gv)
+                    for half in range(2):
+                        ga = fa if half == 0 else fh
+                        gb = fh if half == 0 else fb
+                        if (ga < 0.0) == (gb < 0.0) or ga == 0.0 or gb == 0.0 or cnt >= MAX_KINKS:
+                            continue
+                        lo = 0.5 * half
+                        hi = lo + 0.5
+                        for _ in range(40):
+                            mid = 0.5 * (lo + hi)
+                            fm = _kink_fn(kind, ring_x, ring_dx, R, i, j, k, s0 + mid, hermite,
+                                          dx_hist_end, kspec, dx_spec, h, sigma, cost_p, yv, gv)
+                            if (fm < 0.0) == (ga < 0.0):
+                                lo = mid
+                            else:
+                                hi = mid
+                        th = 0.5 * (lo + hi)
+                        if 1e-6 < th < 1.0 - 1e-6:
+                            cnt += 1
+                            thetas[cnt] = th
     # sort, then drop near-duplicates
     for a in range(2, cnt + 1):
         v = thetas[a]
@@ -359,9 +368,10 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
         x = ring_x[_slot(step, R)]
         z = ring_z[_slot(step, R)]
         s1 = _slot(step + 1, R)
-        # substeps: [0, 1] unless kinks of the law are located inside the step
+        # substeps: [0, 1] unless kinks of the law are located inside the step (also while
+        # the law reads the initial history; with the zero history input it is 0 there)
         nsub = 1
-        if locate and step - K - frac >= 0.0:
+        if locate and (step - K - frac >= 0.0 or not zero_hist):
             nsub = _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h,
                                step - K - frac, indptr, indices, cost_p, ctrl_p, kink_y, kink_g,
                                kink_cache, have_kinks, thetas)

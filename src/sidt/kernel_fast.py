@@ -73,7 +73,8 @@ the general kernel's (which splits the whole network's step at every corner): th
 agree to truncation error.  :func:`_block_locate` repeats :func:`_block`'s law and
 combination instead of sharing them through a flag: a detection branch inside
 :func:`_block` made the plain step ~20% slower (Euler, 10^5 nodes).  For the same reason
-``locate`` is a compile-time constant of the member loops (``numba.literally``): with the
+``locate`` is a compile-time constant of the member loops (``numba.literally``; the entries
+pass it as a literal, so calls from Python do not re-dispatch): with the
 locate path present in the plain loop, the 5-node Euler step was ~20-40% slower.
 
 Scope
@@ -453,17 +454,42 @@ def _init_codes(s0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indp
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _pend(th, npend, diff, j):  # pragma: no cover - compiled
+def _pend(th, npend, diff, j, phase):  # pragma: no cover - compiled
     """Record the kink functions of edge (i, j) whose sign bits ``diff`` changed as pending
-    ``(kind, node)`` pairs in the scratch row (at most MAX_NODE_KINKS); the new count."""
+    ``(kind + 2 phase, node)`` pairs in the scratch row (at most MAX_NODE_KINKS; kind 0 the
+    pair, 1 node j's gradient; ``phase`` where the change was seen, see
+    :func:`_split_node`); the new count."""
     if diff & 1 and npend < MAX_NODE_KINKS:
-        th[_PEND + 2 * npend] = 0.0
+        th[_PEND + 2 * npend] = 2.0 * phase
         th[_PEND + 2 * npend + 1] = j
         npend += 1
     if diff & 2 and npend < MAX_NODE_KINKS:
-        th[_PEND + 2 * npend] = 1.0
+        th[_PEND + 2 * npend] = 1.0 + 2.0 * phase
         th[_PEND + 2 * npend + 1] = j
         npend += 1
+    return npend
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _detect(ecode, e, code, det, th, npend, j, phase):  # pragma: no cover - compiled
+    """Compare edge slot ``e``'s kink-function signs ``code`` (bits 0-1) with those at the
+    start of the delayed interval, at its midpoint (``det`` False) or end (``det`` True).
+    A change at the midpoint is recorded as pending at once and flagged in bits 2-3 (the
+    function crossed, whether or not it crosses back before the end: the pair that dips
+    into the boundary layer and out within one step); the end records the changes not yet
+    pending and stores the new start signs.  Returns the new pending count."""
+    old = ecode[e]
+    if det:
+        if old != code:
+            diff = (old ^ code) & 3 & (((old >> 2) & 3) ^ 3)
+            if diff:
+                npend = _pend(th, npend, diff, j, phase)
+            ecode[e] = code
+    else:
+        diff = (old ^ code) & 3
+        if diff:
+            npend = _pend(th, npend, diff, j, phase)
+            ecode[e] = old | (diff << 2)
     return npend
 
 
@@ -488,17 +514,32 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
     lo = indptr[i]
     hi = indptr[i + 1]
     # the roots of the pending functions: safeguarded Newton on the interpolant (its
-    # derivative from the Hermite / linear weights), inside the sign-change bracket
+    # derivative from the Hermite / linear weights) in each bracket with a sign change.
+    # Phase 0 (no midpoint check): the bracket is [0, 1].  Phase 1 (seen at the end, the
+    # midpoint unchanged): [1/2, 1].  Phase 2 (seen at the midpoint): [0, 1/2], and
+    # [1/2, 1] if the function changes sign again (a pair that dips into the boundary
+    # layer and out within one step has a root in each half).
     cnt = 0
     for q in range(npend):
-        kind = int(th[_PEND + 2 * q])
+        code = int(th[_PEND + 2 * q])
+        kind = code & 1
+        phase = code >> 1
         j = int(th[_PEND + 2 * q + 1])
+        c0 = 0.5 if phase == 1 else 0.0
+        c1 = 0.5 if phase == 2 else 1.0
+        nsamp = 3 if phase == 2 else 2
+        f0 = 0.0
+        f1 = 0.0
+        f2 = 0.0
         a = 0.0
         b = 1.0
         fa = 0.0
-        c = 0.0
+        c = c0
         root = -1.0
-        for it in range(40):
+        stage = 0  # < nsamp: the samples at c0, c1 (and 1); then Newton in [a, b]
+        half = 0  # the next bracket to search
+        nit = 0
+        while True:
             sv = s0 + c
             sa, sb, src, w0, w1, w2, w3, grid = _reader(sv, R, kspec, h, hermite)
             d0, d1, d2, d3 = _dweights(sv, h, hermite)
@@ -536,35 +577,60 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
                 else:
                     fc = dk
                     dfc = ddk
-            if it == 0:
-                fa = fc
-                c = 1.0
-                continue
-            if it == 1:
-                if (fa < 0.0) == (fc < 0.0):
-                    break  # no sign change over the interval (a double crossing, or rounding)
-                c = fa / (fa - fc)  # the secant as the first iterate
-                root = c  # (a bracket exists: the root is in it whatever happens below)
-                continue
-            if fc == 0.0:
-                root = c
-                break
-            if (fc < 0.0) == (fa < 0.0):
-                a = c
+            if stage < nsamp:
+                if stage == 0:
+                    f0 = fc
+                    c = c1
+                elif stage == 1:
+                    f1 = fc
+                    c = 1.0
+                else:
+                    f2 = fc
+                stage += 1
+                if stage < nsamp:
+                    continue
             else:
-                b = c
-            cn = c - fc / dfc if dfc != 0.0 else -1.0
-            if not (a < cn < b):
-                cn = 0.5 * (a + b)
-            root = cn
-            # 1e-10 of the step: far below what moves the solution, and above the noise
-            # of the function's rounding (~1e-16 / |f'|, |f'| ~ dt |x'|)
-            if abs(cn - c) < 1e-10 or b - a < 1e-10:
+                # one safeguarded Newton iteration in [a, b]
+                nit += 1
+                done = fc == 0.0
+                if done:
+                    root = c
+                else:
+                    if (fc < 0.0) == (fa < 0.0):
+                        a = c
+                        fa = fc
+                    else:
+                        b = c
+                    cn = c - fc / dfc if dfc != 0.0 else -1.0
+                    if not (a < cn < b):
+                        cn = 0.5 * (a + b)
+                    root = cn
+                    # 1e-10 of the step: far below what moves the solution, and above the
+                    # noise of the function's rounding (~1e-16 / |f'|, |f'| ~ dt |x'|)
+                    done = abs(cn - c) < 1e-10 or b - a < 1e-10 or nit >= 40
+                    c = cn
+                if not done:
+                    continue
+                if 1e-6 < root < 1.0 - 1e-6 and cnt < MAX_NODE_KINKS:
+                    cnt += 1
+                    th[_TH + cnt] = root
+            # the next half with a sign change (a bracket: a root is in it whatever the
+            # iterations do), started from the secant
+            found = False
+            while half < nsamp - 1 and not found:
+                ga = f0 if half == 0 else f1
+                gb = f1 if half == 0 else f2
+                if (ga < 0.0) != (gb < 0.0):
+                    found = True
+                    a = c0 if half == 0 else c1
+                    b = c1 if half == 0 else 1.0
+                    fa = ga
+                    c = a + (b - a) * ga / (ga - gb)
+                    root = c
+                    nit = 0
+                half += 1
+            if not found:
                 break
-            c = cn
-        if 1e-6 < root < 1.0 - 1e-6:
-            cnt += 1
-            th[_TH + cnt] = root
     # sort, drop near-duplicates (as the general kernel's search does)
     th[_TH] = 0.0
     for a in range(2, cnt + 1):
@@ -684,7 +750,7 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
 def _block_locate(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, pkind,
                   psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
                   indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
-                  use_sat, pdet, sv0, R, kspec, cs, ecode, ocode, scratch):  # pragma: no cover
+                  use_sat, pdet, pmid, sv0, R, kspec, cs, ecode, ocode, scratch):  # pragma: no cover
     """:func:`_block` with the corners of each node's input located (``kinks="locate"``).
 
     The law is evaluated at the step's points as in :func:`_block`; at point ``pdet`` (the
@@ -736,6 +802,10 @@ def _block_locate(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermi
                 v = carry[i]
             else:
                 det = p == pdet
+                mid = p == pmid
+                # where a change is seen (_split_node's brackets): 2 at the midpoint, 1 at
+                # the end after an unchanged midpoint, 0 at the end without a midpoint
+                phase = 2 if mid else (1 if pmid >= 0 else 0)
                 sa = psa[p]
                 sb = psb[p]
                 tau = ptau[p]
@@ -758,13 +828,19 @@ def _block_locate(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermi
                 yi = _interp_val(kd, xa, dxa, xb, dxb, tau, w0, w1, w2, w3)
                 gv = _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
                 vi = -k0 * gv
-                if det:
+                if mid or det:
+                    # own gradient: bit 1 its sign at the start, bit 2 "pending since the
+                    # midpoint" (a change there, even one undone by the end, is a root)
                     code = 2 if gv < 0.0 else 0
-                    if ocode[i] != code:
+                    old = ocode[i]
+                    if (old & 2) != code and not (old & 4) and npend < MAX_NODE_KINKS:
+                        th[_PEND + 2 * npend] = 1.0 + 2.0 * phase
+                        th[_PEND + 2 * npend + 1] = i
+                        npend += 1
+                        if mid:
+                            ocode[i] = old | 4
+                    if det and old != code:
                         ocode[i] = code
-                        th[_PEND] = 1.0
-                        th[_PEND + 1] = i
-                        npend = 1
                 ni = abs(vi)
                 out = vi
                 for e in range(indptr[i], indptr[i + 1]):
@@ -790,23 +866,19 @@ def _block_locate(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermi
                         nrm = np.sqrt(dk * dk)
                         c = wp / (sigma if nrm < sigma else nrm)
                         out += ta * dk + c * dk
-                        if det:
+                        if mid or det:
                             code = (1 if nrm < sigma else 0) | (2 if gj < 0.0 else 0)
-                            old = ecode[e]
-                            if old != code:
-                                ecode[e] = code
-                                npend = _pend(th, npend, old ^ code, j)
+                            if ecode[e] != code:  # (the helper only on a change)
+                                npend = _detect(ecode, e, code, det, th, npend, j, phase)
                     else:
                         t = ta * dk
                         vp = out + (t + wp)
                         vm = out + (t - wp)
                         out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-                        if det:
+                        if mid or det:
                             code = (1 if dk < 0.0 else 0) | (2 if gj < 0.0 else 0)
-                            old = ecode[e]
-                            if old != code:
-                                ecode[e] = code
-                                npend = _pend(th, npend, old ^ code, j)
+                            if ecode[e] != code:  # (the helper only on a change)
+                                npend = _detect(ecode, e, code, det, th, npend, j, phase)
                 v = out - _f_val(pcode, ci, yi)
                 if gi != 1.0:
                     v = v / gi
@@ -910,6 +982,12 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
     else:
         loc_on = False
     ecode = np.zeros(indices.shape[0] if loc_on else 1, dtype=np.int8)
+    # a point at the middle of the delayed interval (RK4's c = 1/2): the signs are compared
+    # there too, which catches a function crossing and crossing back within the step
+    pmid = -1
+    for p in range(npts):
+        if pt_c[p] == 0.5 and p < pdet:
+            pmid = p
     ocode = np.zeros(n if loc_on else 1, dtype=np.int8)
     scratch = np.empty((nblk if loc_on else 1, SCRATCH))
     codes_ready = False
@@ -1006,7 +1084,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
             return
         spec_now = hermite and step + 1 == kspec
         sv0 = float(step - K) - frac
-        loc_now = loc_on and sv0 >= 0.0
+        # (also while the law reads the initial history; with the zero history input it
+        # is 0 there, and smooth)
+        loc_now = loc_on and (sv0 >= 0.0 or not zero_hist)
         if loc_now and not codes_ready:
             _init_codes(sv0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indptr,
                         indices, cp, ccode, sigma, use_sat, ecode, ocode)
@@ -1019,7 +1099,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
                     blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
                     pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup,
                     spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
-                    sigma, use_sat, pdet, sv0, R, kspec, cs, ecode, ocode, scratch)
+                    sigma, use_sat, pdet, pmid, sv0, R, kspec, cs, ecode, ocode, scratch)
             else:
                 r0, r1, r2, r3 = _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1,
                                         hermite, npts, pkind, psa, psb, ptau, pw, stage_pt,
@@ -1091,14 +1171,22 @@ def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p
     ``last_x`` (B, n), ``win_min, win_max`` (B, n, 1), ``win_mean_sum`` (B, 1), ``stats``
     (B, N_STATS).  Each member writes only its own slices: results do not depend on the
     number of threads."""
-    nb.literally(locate)
-    for b in nb.prange(hist_x.shape[0]):
-        _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp, cost_p[b],
-                     ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite,
-                     h, nsteps, K[b], frac[b], zero_hist, locate, pdet, save_steps, win_start,
-                     blowup,
-                     xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
-                     win_mean_sum[b], stats[b])
+    # ``locate`` reaches the member loop as a literal constant (one specialisation each);
+    # ``numba.literally`` here instead would re-dispatch every call from Python (~3-10 ms)
+    if locate:
+        for b in nb.prange(hist_x.shape[0]):
+            _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
+                         cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
+                         carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, True, pdet,
+                         save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
+                         win_min[b], win_max[b], win_mean_sum[b], stats[b])
+    else:
+        for b in nb.prange(hist_x.shape[0]):
+            _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
+                         cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
+                         carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, False, pdet,
+                         save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
+                         win_min[b], win_max[b], win_mean_sum[b], stats[b])
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -1108,13 +1196,19 @@ def run_batch_fast_nodes(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, 
                          xstar, out_x, last_x, win_min, win_max, win_mean_sum,
                          stats):  # pragma: no cover - compiled
     """Like :func:`run_batch_fast`, members one after the other, node blocks in parallel."""
-    nb.literally(locate)
-    for b in range(hist_x.shape[0]):
-        _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
-                           cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
-                           carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, locate,
-                           pdet, save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
-                           win_min[b], win_max[b], win_mean_sum[b], stats[b])
+    for b in range(hist_x.shape[0]):  # (locate as a literal: see run_batch_fast)
+        if locate:
+            _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
+                               cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
+                               carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, True,
+                               pdet, save_steps, win_start, blowup, xstar[b], out_x[:, b],
+                               last_x[b], win_min[b], win_max[b], win_mean_sum[b], stats[b])
+        else:
+            _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
+                               cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
+                               carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, False,
+                               pdet, save_steps, win_start, blowup, xstar[b], out_x[:, b],
+                               last_x[b], win_min[b], win_max[b], win_mean_sum[b], stats[b])
 
 
 # ------------------------------------------------------------- Python side

@@ -123,3 +123,61 @@ def test_kinks_option_validation_and_config(tmp_path):
                       kinks="locate")
     with pytest.raises(ConfigError, match="per-edge"):
         sidt.simulate(q.with_(delay=0.0, actuator_delays=np.full(5, 0.03)), kinks="locate")
+
+
+# ------------------------------------------------- a crossing undone within one step
+_S, _R = -0.055, 0.002  # the pair dips into the layer around s = _S, to depth _R
+_TH_, _EPS_, _K0_, _SIG_ = 0.1, 11.0, 0.1, 0.05
+
+
+def _dip(s):
+    """x_1 - x_0 on the history: sigma - _R + 400 (s - _S)^2, inside the boundary layer
+    only on (_S - w, _S + w), w = sqrt(_R / 400) ~ 0.0022: one grid interval of h = 0.01
+    holds both crossings, and its ends (0.058) are outside."""
+    return _SIG_ - _R + 400.0 * (s - _S) ** 2
+
+
+def _ubar(s):
+    """The SIDT law of both nodes at history time s (x_0 = 0, x_1 = _dip; costs
+    x^2 + x, so grad phi_i = 2 x_i + 1 > 0)."""
+    dk = _dip(s)
+    nu0, nu1 = _K0_ * 1.0, _K0_ * (2.0 * dk + 1.0)
+    sat = dk / max(_SIG_, abs(dk))
+    u0 = _TH_ * dk + _EPS_ * (nu0 + nu1) * sat - _K0_ * 1.0
+    u1 = -_TH_ * dk - _EPS_ * (nu0 + nu1) * sat - _K0_ * (2.0 * dk + 1.0)
+    return np.array([u0, u1])
+
+
+@pytest.mark.parametrize("kernel", ["fast", "general"])
+def test_a_pair_dipping_into_the_layer_within_one_step_is_located(kernel):
+    """Both crossings of the boundary layer inside one step: the signs at the delayed
+    interval's ends agree, so only the midpoint sample sees them.  Single integrators on
+    [0, d] read only the history, so x(d) = x(0) + the integral of the law: exact by
+    quadrature with the crossings as breakpoints.  RK4 on x' = u(t - d) is Simpson's rule
+    on each substep; with the corners located the substeps are the pieces, and the law is
+    quadratic in s outside the layer (Simpson exact) and quartic inside, so the error is
+    exactly Simpson's on the inner piece, (2w)^5 / 2880 * u."""
+    from scipy.integrate import quad
+
+    d, h = 0.1, 0.01
+    hist = sidt.History.from_function(
+        lambda s: np.array([[0.0], [_dip(s)]]),
+        derivative=lambda s: np.array([[0.0], [800.0 * (s - _S)]]))
+    net = sidt.Network.from_edges(2, [(0, 1)])
+    p = sidt.Problem(net, sidt.plants.single_integrator(2), sidt.costs.quadratic_scalar(2, 1.0, 1.0),
+                     sidt.SIDT(theta=_TH_, eps=_EPS_, k0=_K0_, switch="sat", sigma=_SIG_),
+                     delay=d, history=hist, t_end=d, final_window=d)
+    w = np.sqrt(_R / 400.0)
+    exact = np.array([0.0, _dip(0.0)]) + np.array(
+        [quad(lambda s: _ubar(s)[k], -d, 0.0, points=[_S - w, _S + w], epsabs=1e-14,
+              epsrel=1e-14, limit=200)[0] for k in range(2)])
+    located = sidt.simulate(p, method="rk4", dt=h, kinks="locate", kernel=kernel)
+    stepped = sidt.simulate(p, method="rk4", dt=h, kinks="step", kernel=kernel)
+    # inside the layer u_0 = theta dk + eps k0 (2 + 2 dk) dk / sigma - k0, dk = _dip(s):
+    # its s^4 coefficient is eps k0 2 400^2 / sigma; u_1's is minus that
+    d4 = _EPS_ * _K0_ * 2.0 * 400.0 ** 2 * 24.0 / _SIG_
+    simpson = np.array([1.0, -1.0]) * (2 * w) ** 5 / 2880.0 * d4  # ~1.05e-7
+    err_loc = located.last_state[:, 0] - exact
+    err_step = np.abs(stepped.last_state[:, 0] - exact).max()
+    assert err_step > 1e-4  # the crossings stepped over (the ends' signs alone miss them)
+    np.testing.assert_allclose(err_loc, simpson, rtol=1e-4, atol=1e-13)

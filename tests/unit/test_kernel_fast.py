@@ -196,3 +196,19 @@ def test_located_kinks_threads_blocks_and_batches_equal_serial(method):
     batch = sidt.simulate_batch(probs, method=method, kernel="fast", parallel="members")
     for a, q in zip(batch, probs):
         assert_same(a, sidt.simulate(q, method=method, kernel="fast", parallel="serial"))
+
+
+def test_entries_take_locate_at_run_time_without_literal_dispatch():
+    """``locate`` selects a compile-time specialisation of the member loop inside the
+    entries; an entry typed on a literal (``numba.literally`` at the entry) would be
+    re-dispatched on every call from Python, a fixed ~3-10 ms per ``simulate``."""
+    import numba as nb
+
+    p = paper(delay=0.03, t_end=0.1, final_window=0.05)
+    for kinks in ("step", "locate"):
+        for parallel in ("members", "nodes"):
+            assert sidt.simulate(p, kernel="fast", kinks=kinks, parallel=parallel).success
+    for entry in (KF.run_batch_fast, KF.run_batch_fast_nodes):
+        assert entry.signatures
+        for sig in entry.signatures:
+            assert not any(isinstance(t, nb.types.Literal) for t in sig), sig
