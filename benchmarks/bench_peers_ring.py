@@ -12,8 +12,8 @@ t in [0, ``--t-end``] (default 20).
   and must be below 1/4 of every error it judges).
 * **sidt**: RK4 at dt = 2e-3 ... 2.5e-4 with the default ``kinks="step"`` and with
   ``kinks="locate"`` (each node's step split at the corners of its own input, found in the
-  stored past: the fused kernel's per-node splits), best of 2 calls after warm-up
-  (``perf_counter`` around ``simulate``).
+  stored past: the fused kernel's per-node splits; also at dt = 1.5625e-3 and 1.25e-3),
+  best of 2 calls after warm-up (``perf_counter`` around ``simulate``).
 * **solve-dde** 1.0.1 (``pip install solve-dde --no-deps``; it needs numpy, scipy,
   matplotlib): its RK23 method (cubic Hermite for the past) at rtol = atol = ``--tols``, the
   right-hand side vectorised with numpy over the edge list, one run each (they take tens of
@@ -124,8 +124,10 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"n = {n}, t in [0, {t_end:g}]; reference rk4+locate dt {args.ref_dt:g} "
           f"(vs dt {2 * args.ref_dt:g}: {ref_check:.2g}); {time.perf_counter() - t0:.1f} s")
     rows = []
+    grids = {"step": (2e-3, 1e-3, 5e-4, 2.5e-4),
+             "locate": (2e-3, 1.5625e-3, 1.25e-3, 1e-3, 5e-4, 2.5e-4)}  # (t = 0.5 k on each)
     for kinks in ("step", "locate"):
-        for dt in (2e-3, 1e-3, 5e-4, 2.5e-4):
+        for dt in grids[kinks]:
             best, r = np.inf, None
             for _ in range(2):
                 r, w = run(dt, kinks)

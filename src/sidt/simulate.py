@@ -286,25 +286,7 @@ def simulate_batch(
     # constant histories need one sample each (the kernel broadcasts it over the past)
     H = 1 if all(p.history.kind == "constant" for p in problems) else kmax + 2
     save = _save_steps(nsteps, h, save_every, save_times, opts.save_dt)
-    _check_memory(B, n, m, kmax, rk.hermite(), H, save.size)
-    hist_x = np.empty((B, H, n, m))
-    hist_dx = np.empty((B, H, n, m))
-    dx_end = np.empty((B, n, m))
-    for b, p in enumerate(problems):
-        hist_x[b], hist_dx[b], dx_end[b] = p.history.on_grid(n, m, h, H)
-    nz = _controller_states(first)
-    optima = [p.optimum for p in problems]
-
-    out_x = np.full((save.size, B, n, m), np.nan)
-    last_x = np.empty((B, n, m))
-    win_min = np.full((B, n, m), np.inf)
-    win_max = np.full((B, n, m), -np.inf)
-    win_mean = np.zeros((B, m))
-    stats = np.zeros((B, K.N_STATS))
-    cost_p = (np.ascontiguousarray(first.costs.params)[None] if B == 1 else  # (no copy)
-              np.ascontiguousarray(np.stack([p.costs.params for p in problems])))
     ctrl_p = np.ascontiguousarray(np.stack([p.controller.params() for p in problems]))
-    xstar = np.ascontiguousarray(np.stack([o.x_star for o in optima]).astype(float))
     if parallel not in ("auto", "members", "nodes", "serial"):
         raise ConfigError(f"parallel must be auto, members, nodes or serial; got {parallel!r}")
     mode = parallel
@@ -313,23 +295,6 @@ def simulate_batch(
         # 2-core machine they are ~2x faster only when the cores are otherwise idle and up to
         # 10x slower when another process competes, so they are opt-in ("nodes")
         mode = "members"
-    def general_args() -> tuple:
-        # (built only for the general kernel: x0 is a copy of the last history sample;
-        # controller states start at 0)
-        x0 = np.ascontiguousarray(hist_x[:, -1])
-        z0 = np.zeros((B, n, nz))
-        return (
-            x0, z0, hist_x, hist_dx, dx_end,
-            first.network.indptr, first.network.indices, first.network.weights,
-            first.plant.params, cost_p, ctrl_p,
-            float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
-            np.asarray(rk.c, float), rk.hermite(), h, nsteps,
-            np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
-            s_tab, use_tab, node_d, edge_d, hetero, first.history_input == "zero", opts.kinks == "locate",
-            save, nsteps - nwin, float(opts.blowup), xstar,
-            out_x, last_x, win_min, win_max, win_mean, stats,
-        )
-
     if kernel not in ("auto", "fast", "general", "lockstep"):
         raise ConfigError(f"kernel must be auto, fast, lockstep or general; got {kernel!r}")
     why_not = None
@@ -350,6 +315,47 @@ def simulate_batch(
             raise ConfigError(f"kernel='lockstep' cannot run this batch: {why_lock}; use "
                               "kernel='auto'")
         use_lock = why_lock is None
+    import numba
+
+    _check_memory(B, n, m, kmax, rk.hermite(), H, save.size,
+                  "lockstep" if use_lock else ("fast" if use_fast else "general"),
+                  1 if mode == "serial" else numba.get_num_threads(),
+                  "nodes" if mode == "nodes" and not use_lock else "members")
+    hist_x = np.empty((B, H, n, m))
+    hist_dx = np.empty((B, H, n, m))
+    dx_end = np.empty((B, n, m))
+    for b, p in enumerate(problems):
+        hist_x[b], hist_dx[b], dx_end[b] = p.history.on_grid(n, m, h, H)
+    nz = _controller_states(first)
+    optima = [p.optimum for p in problems]
+
+    out_x = np.full((save.size, B, n, m), np.nan)
+    last_x = np.empty((B, n, m))
+    win_min = np.full((B, n, m), np.inf)
+    win_max = np.full((B, n, m), -np.inf)
+    win_mean = np.zeros((B, m))
+    stats = np.zeros((B, K.N_STATS))
+    cost_p = (np.ascontiguousarray(first.costs.params)[None] if B == 1 else  # (no copy)
+              np.ascontiguousarray(np.stack([p.costs.params for p in problems])))
+    xstar = np.ascontiguousarray(np.stack([o.x_star for o in optima]).astype(float))
+
+    def general_args() -> tuple:
+        # (built only for the general kernel: x0 is a copy of the last history sample;
+        # controller states start at 0)
+        x0 = np.ascontiguousarray(hist_x[:, -1])
+        z0 = np.zeros((B, n, nz))
+        return (
+            x0, z0, hist_x, hist_dx, dx_end,
+            first.network.indptr, first.network.indices, first.network.weights,
+            first.plant.params, cost_p, ctrl_p,
+            float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
+            np.asarray(rk.c, float), rk.hermite(), h, nsteps,
+            np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
+            s_tab, use_tab, node_d, edge_d, hetero, first.history_input == "zero", opts.kinks == "locate",
+            save, nsteps - nwin, float(opts.blowup), xstar,
+            out_x, last_x, win_min, win_max, win_mean, stats,
+        )
+
     if not use_fast:
         run = K.kernel_for(first.plant, first.costs,
                            "run_batch_nodes" if mode == "nodes" else "run_batch")
@@ -391,19 +397,50 @@ def _controller_states(problem: Problem) -> int:
 
 
 def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
-                    n_saved: int) -> dict[str, int]:
+                    n_saved: int, kernel: str = "general", threads: int = 1,
+                    mode: str = "members") -> dict[str, int]:
     """Bytes a batched run allocates, by part.
 
-    ``delay_buffer``: the ring of past states, (K + 3) x B x n x m floats, doubled for
-    Hermite interpolation (RK4 stores derivatives too), with ``K = d / dt``;
-    ``history``: the initial history on the grid (one sample when constant);
-    ``saved``: the decimated trajectory; ``work``: stage and scratch arrays.
+    Parameters
+    ----------
+    B, n, m : int
+        Batch members, nodes, state dimension.
+    k_delay : int
+        ``K = d / dt`` (steps of the delay, rounded up).
+    hermite : bool
+        Whether derivatives are stored too (RK4: cubic Hermite reads of the past).
+    n_hist, n_saved : int
+        History samples on the grid (1 for constant histories) and saved times.
+    kernel : {"general", "fast", "lockstep"}
+        The kernel that runs (each keeps its own work arrays).
+    threads : int
+        numba threads: members run in parallel, and each member (a chunk of 64 members
+        in lock step) holds its ring only while it runs, so at most ``threads`` members'
+        (chunks') rings exist at once.
+    mode : {"members", "nodes"}
+        ``"nodes"``: one member at a time (its node loops on the threads).
+
+    Returns
+    -------
+    dict
+        ``delay_buffer``: the rings of past states alive at once, (K + 3) x members x n x m
+        floats, doubled for Hermite interpolation; ``history``: the initial history on the
+        grid (values and derivatives, every member); ``saved``: the decimated trajectory;
+        ``work``: the kernel's stage and scratch arrays plus the per-member result arrays;
+        ``total``.
     """
     f = 8
-    ring = (k_delay + 3) * B * n * m * f * (2 if hermite else 1)
-    hist = 2 * n_hist * B * n * m * f
+    if mode == "nodes":
+        alive = 1
+    elif kernel == "lockstep":
+        alive = min(B, 64 * max(1, threads))
+    else:
+        alive = min(B, max(1, threads))
+    ring = (k_delay + 3) * alive * n * m * f * (2 if hermite else 1)
+    hist = 2 * n_hist * B * n * m * f + B * n * m * f
     saved = n_saved * B * n * m * f
-    work = B * n * m * f * 16
+    per_member = {"general": 16, "fast": 3, "lockstep": 6}[kernel]  # arrays of n x m
+    work = alive * n * m * f * per_member + 3 * B * n * m * f  # + last state, window min/max
     return {"delay_buffer": ring, "history": hist, "saved": saved, "work": work,
             "total": ring + hist + saved + work}
 
@@ -423,13 +460,14 @@ def _available_memory() -> int | None:
 
 
 def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
-                  n_saved: int) -> None:
-    est = memory_estimate(B, n, m, k_delay, hermite, n_hist, n_saved)
+                  n_saved: int, kernel: str, threads: int, mode: str) -> None:
+    est = memory_estimate(B, n, m, k_delay, hermite, n_hist, n_saved, kernel, threads, mode)
+    alive = est["delay_buffer"] // max(1, (k_delay + 3) * n * m * 8 * (2 if hermite else 1))
     avail = _available_memory()
     if avail is not None and est["total"] > 0.9 * avail:
         raise ConfigError(
             f"this run needs about {_fmt_bytes(est['total'])} (delay buffer "
-            f"{_fmt_bytes(est['delay_buffer'])} = (d/dt + 3) x {B} x {n} x {m} x 8 B"
+            f"{_fmt_bytes(est['delay_buffer'])} = (d/dt + 3) x {alive} x {n} x {m} x 8 B"
             f"{' x 2 for rk4' if hermite else ''}; saved trajectory {_fmt_bytes(est['saved'])}) but "
             f"only {_fmt_bytes(avail)} are available; use a larger dt, fewer batch members, "
             "euler/heun (no stored derivatives), or save less (save_every)"

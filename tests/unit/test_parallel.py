@@ -71,9 +71,28 @@ def test_memory_estimate_and_early_failure(monkeypatch):
 
     sim_mod = importlib.import_module("sidt.simulate")
 
-    est = sim_mod.memory_estimate(B=2, n=1000, m=1, k_delay=50, hermite=True, n_hist=1, n_saved=11)
+    est = sim_mod.memory_estimate(B=2, n=1000, m=1, k_delay=50, hermite=True, n_hist=1, n_saved=11,
+                                  threads=2)
     assert est["delay_buffer"] == (50 + 3) * 2 * 1000 * 8 * 2
     assert est["total"] == sum(v for k, v in est.items() if k != "total")
+    # a member holds its ring only while it runs: threads (lock step: 64-member chunks per
+    # thread) bound the rings alive at once, not the batch size
+    kw = dict(n=1000, m=1, k_delay=50, hermite=True, n_hist=1, n_saved=11)
+    ring = (50 + 3) * 1000 * 8 * 2
+    assert sim_mod.memory_estimate(B=1000, threads=2, **kw)["delay_buffer"] == 2 * ring
+    assert sim_mod.memory_estimate(B=1000, threads=2, kernel="lockstep", **kw)["delay_buffer"] == 128 * ring
+    assert sim_mod.memory_estimate(B=1000, threads=2, mode="nodes", **kw)["delay_buffer"] == ring
+    assert (sim_mod.memory_estimate(B=1, kernel="fast", **kw)["work"]
+            < sim_mod.memory_estimate(B=1, kernel="general", **kw)["work"])
+    # a batch whose rings would not fit all at once still runs when the ones alive fit
+    base = sidt.scenarios.load("paper-convex", delay=0.05, t_end=1.0, final_window=0.5)
+    batch = [base.with_(history=np.linspace(-4, 4, 5) + 0.01 * b) for b in range(40)]
+    kw = dict(B=40, n=5, m=1, k_delay=50, hermite=True, n_hist=1, n_saved=2)
+    all_alive = sim_mod.memory_estimate(threads=40, kernel="fast", **kw)["total"]
+    monkeypatch.setattr(sim_mod, "_available_memory", lambda: all_alive)
+    assert sim_mod.memory_estimate(threads=40, kernel="general", **kw)["total"] > 0.9 * all_alive
+    rs = sidt.simulate_batch(batch, kernel="fast", save_every=1000)
+    assert all(r.success for r in rs)
     monkeypatch.setattr(sim_mod, "_available_memory", lambda: 10_000)
     p = sidt.scenarios.load("paper-convex", delay=0.05)
     with pytest.raises(sidt.ConfigError, match=r"needs about .*delay buffer .* x 2 for rk4.* available; use a larger dt"):
