@@ -158,6 +158,28 @@ def _hess_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
     return p3
 
 
+@nb.njit(cache=True, error_model="numpy")
+def _stage_coeffs(A, bw, stage_pt, ns, h):  # pragma: no cover - compiled
+    """The RK tableau as the scalars :func:`_rk_combine` takes (once per block or chunk,
+    not per node): ``(a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2,
+    sp3)`` with ``hb_j = h b_j`` and ``sp_j`` the point stage j reads; zeros past ``ns``."""
+    a10 = A[1, 0] if ns > 1 else 0.0
+    a20 = A[2, 0] if ns > 2 else 0.0
+    a21 = A[2, 1] if ns > 2 else 0.0
+    a30 = A[3, 0] if ns > 3 else 0.0
+    a31 = A[3, 1] if ns > 3 else 0.0
+    a32 = A[3, 2] if ns > 3 else 0.0
+    hb0 = h * bw[0]
+    hb1 = h * bw[1] if ns > 1 else 0.0
+    hb2 = h * bw[2] if ns > 2 else 0.0
+    hb3 = h * bw[3] if ns > 3 else 0.0
+    sp0 = stage_pt[0]
+    sp1 = stage_pt[1] if ns > 1 else 0
+    sp2 = stage_pt[2] if ns > 2 else 0
+    sp3 = stage_pt[3] if ns > 3 else 0
+    return a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3
+
+
 @nb.njit(**_J)
 def _rk_combine(x, u0, u1, u2, pcode, ci, gi, h, ns, a10, a20, a21, a30, a31, a32, hb0, hb1,
                 hb2, hb3, sp0, sp1, sp2, sp3):  # pragma: no cover - compiled
@@ -264,20 +286,8 @@ def _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npt
     kernel's operations and order."""
     lo = blk * BLOCK
     hi = min(n, lo + BLOCK)
-    a10 = A[1, 0] if ns > 1 else 0.0
-    a20 = A[2, 0] if ns > 2 else 0.0
-    a21 = A[2, 1] if ns > 2 else 0.0
-    a30 = A[3, 0] if ns > 3 else 0.0
-    a31 = A[3, 1] if ns > 3 else 0.0
-    a32 = A[3, 2] if ns > 3 else 0.0
-    hb0 = h * bw[0]
-    hb1 = h * bw[1] if ns > 1 else 0.0
-    hb2 = h * bw[2] if ns > 2 else 0.0
-    hb3 = h * bw[3] if ns > 3 else 0.0
-    sp0 = stage_pt[0]
-    sp1 = stage_pt[1] if ns > 1 else 0
-    sp2 = stage_pt[2] if ns > 2 else 0
-    sp3 = stage_pt[3] if ns > 3 else 0
+    a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
+        A, bw, stage_pt, ns, h)
     plin = pcode == 2.0
     e0 = 0.0
     e1 = 0.0
@@ -360,6 +370,81 @@ def _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npt
             else:
                 xi2 = v
                 e2 += v * v
+        x = ring_x[s0, i]
+        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+                                 a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
+        if hermite:
+            ring_dx[s0, i] = k_0
+        ring_x[s1, i] = acc
+        if not (abs(acc) <= blowup):
+            nbad += 1.0
+        if carry_pt >= 0:
+            carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
+        if spec_now:
+            dx_spec[i] = _f_val(pcode, ci, acc)
+    return e0, e1, e2, nbad
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _block_grid(blk, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
+                stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights,
+                pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat):  # pragma: no cover
+    """:func:`_block` for a step whose only evaluation of the law is at a grid time (point
+    ``pg``, ring slot ``sa``; the other points carried or zero): Euler and Heun with the
+    delay on the grid.  The same operations in the same order (bitwise the same results),
+    without the per-point dispatch and interpolation: Euler at 10^6 nodes, one thread,
+    16-18 ns per node-step against 23-26 ns through :func:`_block` (interleaved runs).  The
+    law and the node's update are written out here as in :func:`_block` on purpose: a
+    helper taking the ring arrays costs reference counting per node (module docstring)."""
+    lo = blk * BLOCK
+    hi = min(n, lo + BLOCK)
+    a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
+        A, bw, stage_pt, ns, h)
+    k0_ = pkind[0]
+    k1_ = pkind[1] if npts > 1 else _ZERO
+    k2_ = pkind[2] if npts > 2 else _ZERO
+    plin = pcode == 2.0
+    e0 = 0.0
+    e1 = 0.0
+    e2 = 0.0
+    nbad = 0.0
+    for i in range(lo, hi):
+        gi = pp[i, 2] if plin else 1.0
+        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        yi = ring_x[sa, i]
+        vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+        ni = abs(vi)
+        out = vi
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            yj = ring_x[sa, j]
+            nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+            ta = theta * weights[e]
+            wp = eps * (ni + nj)
+            dk = yj - yi
+            if use_sat:
+                nrm = np.sqrt(dk * dk)
+                c = wp / (sigma if nrm < sigma else nrm)
+                out += ta * dk + c * dk
+            else:
+                t = ta * dk
+                vp = out + (t + wp)
+                vm = out + (t - wp)
+                out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
+        v = out - _f_val(pcode, ci, yi)
+        if gi != 1.0:
+            v = v / gi
+        cv = carry[i] if carry_pt >= 0 else 0.0
+        xi0 = v if pg == 0 else (cv if k0_ == _CARRY else 0.0)
+        e0 += xi0 * xi0
+        xi1 = 0.0
+        xi2 = 0.0
+        if npts > 1:
+            xi1 = v if pg == 1 else (cv if k1_ == _CARRY else 0.0)
+            e1 += xi1 * xi1
+        if npts > 2:
+            xi2 = v if pg == 2 else (cv if k2_ == _CARRY else 0.0)
+            e2 += xi2 * xi2
         x = ring_x[s0, i]
         acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
                                  a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
@@ -764,20 +849,8 @@ def _block_locate(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermi
     lo = blk * BLOCK
     hi = min(n, lo + BLOCK)
     th = scratch[blk]
-    a10 = A[1, 0] if ns > 1 else 0.0
-    a20 = A[2, 0] if ns > 2 else 0.0
-    a21 = A[2, 1] if ns > 2 else 0.0
-    a30 = A[3, 0] if ns > 3 else 0.0
-    a31 = A[3, 1] if ns > 3 else 0.0
-    a32 = A[3, 2] if ns > 3 else 0.0
-    hb0 = h * bw[0]
-    hb1 = h * bw[1] if ns > 1 else 0.0
-    hb2 = h * bw[2] if ns > 2 else 0.0
-    hb3 = h * bw[3] if ns > 3 else 0.0
-    sp0 = stage_pt[0]
-    sp1 = stage_pt[1] if ns > 1 else 0
-    sp2 = stage_pt[2] if ns > 2 else 0
-    sp3 = stage_pt[3] if ns > 3 else 0
+    a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
+        A, bw, stage_pt, ns, h)
     plin = pcode == 2.0
     e0 = 0.0
     e1 = 0.0
@@ -1091,10 +1164,30 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
             _init_codes(sv0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indptr,
                         indices, cp, ccode, sigma, use_sat, ecode, ocode)
             codes_ready = True
+        # one evaluation of the law, at a grid time (Euler, Heun; d on the grid): the
+        # dispatch-free block
+        pg = -1
+        ngrid = 0
+        nother = 0
+        for p in range(npts):
+            if pkind[p] == _GRID:
+                pg = p
+                ngrid += 1
+            elif pkind[p] != _CARRY and pkind[p] != _ZERO:
+                nother += 1
+        grid1 = ngrid == 1 and nother == 0
+        sag = psa[pg] if grid1 else 0
         for blk in nb.prange(nblk):
             # the results are stored in the loop body itself: numba's parfor analysis then
             # sees the writes to ``part`` (stored by the callee, they were read stale)
-            if loc_now:
+            if grid1 and not loc_now:
+                r0, r1, r2, r3 = _block_grid(blk, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                             hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
+                                             ns, A, bw, h, blowup, spec_now, indptr, indices,
+                                             weights, pp, pcode, cp, ccode, theta, eps, k0,
+                                             sigma, use_sat)
+                r4 = 0.0
+            elif loc_now:
                 r0, r1, r2, r3, r4 = _block_locate(
                     blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
                     pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup,

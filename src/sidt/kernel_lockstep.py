@@ -34,7 +34,7 @@ from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
 from .kernel_fast import (BLOCK, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO, _f_val, _grad_val,
-                          _rk_combine, method_points, point_kind)
+                          _rk_combine, _stage_coeffs, method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
 
@@ -223,20 +223,8 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
     mean = np.empty(W)
     cost = np.empty(W)
     have_carry = False
-    a10 = A[1, 0] if ns > 1 else 0.0
-    a20 = A[2, 0] if ns > 2 else 0.0
-    a21 = A[2, 1] if ns > 2 else 0.0
-    a30 = A[3, 0] if ns > 3 else 0.0
-    a31 = A[3, 1] if ns > 3 else 0.0
-    a32 = A[3, 2] if ns > 3 else 0.0
-    hb0 = h * bw[0]
-    hb1 = h * bw[1] if ns > 1 else 0.0
-    hb2 = h * bw[2] if ns > 2 else 0.0
-    hb3 = h * bw[3] if ns > 3 else 0.0
-    sp0 = stage_pt[0]
-    sp1 = stage_pt[1] if ns > 1 else 0
-    sp2 = stage_pt[2] if ns > 2 else 0
-    sp3 = stage_pt[3] if ns > 3 else 0
+    a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
+        A, bw, stage_pt, ns, h)
 
     ptr = 0
     nsave = save_steps.shape[0]
