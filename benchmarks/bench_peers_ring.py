@@ -18,6 +18,10 @@ t in [0, ``--t-end``] (default 20).
   matplotlib): its RK23 method (cubic Hermite for the past) at rtol = atol = ``--tols``, the
   right-hand side vectorised with numpy over the edge list, one run each (they take tens of
   seconds at 10^4 nodes).
+* **Memory**: each solve-dde run is spawned in its own process with its address space
+  capped (``--peer-mem-gb``, default 80% of the available memory); a run that needs more
+  is reported as not finished (it keeps every step's dense output: at n = 10^4 and
+  tol 1e-7 it was OOM-killed at 23 GB on this 24 GB machine).
 * **Matching**: each solve-dde run is matched with the fastest sidt run whose error is equal
   or smaller; the target (issue 4) is >= 10x at every matched tolerance.
 
@@ -85,6 +89,37 @@ def solve_dde_run(n, c, x0, t_end, ts, tol):
     return states, wall, int(sol.t.size)
 
 
+def _limited_run(limit_bytes, *args):
+    """:func:`solve_dde_run` in this (child) process with its address space capped, so that
+    a peer run that needs more memory than the machine has fails with MemoryError instead
+    of being killed by the OOM killer together with the benchmark."""
+    import resource
+
+    resource.setrlimit(resource.RLIMIT_AS, (limit_bytes, limit_bytes))
+    try:
+        return solve_dde_run(*args)
+    except MemoryError:
+        return None
+
+
+def peer_run(limit_bytes, *args):
+    """solve-dde in a fresh process (spawned) under ``limit_bytes`` of address space:
+    ``(states, seconds, steps)``, or ``None`` when it ran out of memory."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(1, mp_context=mp.get_context("spawn")) as ex:
+        return ex.submit(_limited_run, limit_bytes, *args).result()
+
+
+def _available_bytes() -> int:
+    with open("/proc/meminfo") as fh:
+        for line in fh:
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    return 8 << 30
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", type=Path, default=DEFAULT_JSON, help="where to write the results")
@@ -93,6 +128,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--t-end", type=float, default=20.0, help="horizon (default 20)")
     ap.add_argument("--tols", default="1e-3,1e-4,1e-5,1e-6", help="solve-dde rtol = atol values")
     ap.add_argument("--ref-dt", type=float, default=1e-4, help="reference step (default 1e-4)")
+    ap.add_argument("--peer-mem-gb", type=float, default=None,
+                    help="address-space cap of each solve-dde run (default 80%% of the memory "
+                         "available at the start)")
     args, _ = ap.parse_known_args(argv)
     n = 1000 if args.quick else int(args.n)
     tols = [1e-3, 1e-4] if args.quick else [float(v) for v in args.tols.split(",")]
@@ -138,16 +176,25 @@ def main(argv: list[str] | None = None) -> dict:
                          "ns_per_node_step": best / (n * round(t_end / dt)) * 1e9})
     peers = []
     if have_peer:
+        limit = int(args.peer_mem_gb * 2 ** 30) if args.peer_mem_gb else int(0.8 * _available_bytes())
         for tol in tols:
-            states, wall, nt = solve_dde_run(n, c, x0, t_end, ts, tol)
+            got = peer_run(limit, n, c, x0, t_end, ts, tol)
+            if got is None:
+                print(f"solve-dde tol {tol:g}: out of memory (address space capped at "
+                      f"{limit / 2 ** 30:.1f} GiB): it keeps every step's dense output")
+                peers.append({"solver": "solve-dde", "setting": f"RK23 tol {tol:g}", "error": None,
+                              "seconds": None, "finished": False,
+                              "reason": f"out of memory at {limit / 2 ** 30:.1f} GiB"})
+                continue
+            states, wall, nt = got
             err = float(np.abs(states[:, :, None] - ref.states).max())
             peers.append({"solver": "solve-dde", "setting": f"RK23 tol {tol:g}", "error": err,
-                          "seconds": wall, "steps": nt})
+                          "seconds": wall, "steps": nt, "finished": True})
     print(f"{'solver':10s} {'setting':22s} {'error':>9s} {'runtime':>9s}")
-    for row in rows + peers:
+    for row in rows + [pr for pr in peers if pr.get("finished", True)]:
         print(f"{row['solver']:10s} {row['setting']:22s} {row['error']:9.2e} {row['seconds']:8.2f}s")
     matches = []
-    for pr in peers:
+    for pr in [pr for pr in peers if pr.get("finished", True)]:
         ok = [r for r in rows if r["error"] <= pr["error"]]
         if not ok:
             matches.append({"peer": pr["setting"], "sidt": None, "ratio": None})
@@ -165,7 +212,7 @@ def main(argv: list[str] | None = None) -> dict:
         "targets": ([{"name": f"n = {n} ring: >= 10x faster than solve-dde at matched accuracy",
                       "value": worst, "pass": worst >= 10.0}] if worst is not None else [])
         + [{"name": "reference check below 1/4 of the smallest error", "value": ref_check,
-            "pass": ref_check < 0.25 * min(r["error"] for r in rows + peers)}],
+            "pass": ref_check < 0.25 * min(r["error"] for r in rows + peers if r["error"] is not None)}],
         "n": n, "t_end": t_end, "reference_check": ref_check, "sidt": rows, "peers": peers,
         "matches": matches,
     }
