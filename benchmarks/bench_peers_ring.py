@@ -112,14 +112,6 @@ def peer_run(limit_bytes, *args):
         return ex.submit(_limited_run, limit_bytes, *args).result()
 
 
-def _available_bytes() -> int:
-    with open("/proc/meminfo") as fh:
-        for line in fh:
-            if line.startswith("MemAvailable:"):
-                return int(line.split()[1]) * 1024
-    return 8 << 30
-
-
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--json", type=Path, default=DEFAULT_JSON, help="where to write the results")
@@ -176,7 +168,12 @@ def main(argv: list[str] | None = None) -> dict:
                          "ns_per_node_step": best / (n * round(t_end / dt)) * 1e9})
     peers = []
     if have_peer:
-        limit = int(args.peer_mem_gb * 2 ** 30) if args.peer_mem_gb else int(0.8 * _available_bytes())
+        import sys
+
+        # sidt's own reading of the available memory (sidt.simulate is the function; the
+        # module is reached through it)
+        avail = sys.modules[sidt.simulate.__module__]._available_memory() or 8 << 30
+        limit = int(args.peer_mem_gb * 2 ** 30) if args.peer_mem_gb else int(0.8 * avail)
         for tol in tols:
             got = peer_run(limit, n, c, x0, t_end, ts, tol)
             if got is None:

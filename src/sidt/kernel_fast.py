@@ -400,9 +400,9 @@ def _block_grid(blk, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
     hi = min(n, lo + BLOCK)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    k0_ = pkind[0]
-    k1_ = pkind[1] if npts > 1 else _ZERO
-    k2_ = pkind[2] if npts > 2 else _ZERO
+    kind0 = pkind[0]  # (the kinds of the other points: carried or zero)
+    kind1 = pkind[1] if npts > 1 else _ZERO
+    kind2 = pkind[2] if npts > 2 else _ZERO
     plin = pcode == 2.0
     e0 = 0.0
     e1 = 0.0
@@ -435,15 +435,15 @@ def _block_grid(blk, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
         if gi != 1.0:
             v = v / gi
         cv = carry[i] if carry_pt >= 0 else 0.0
-        xi0 = v if pg == 0 else (cv if k0_ == _CARRY else 0.0)
+        xi0 = v if pg == 0 else (cv if kind0 == _CARRY else 0.0)
         e0 += xi0 * xi0
         xi1 = 0.0
         xi2 = 0.0
         if npts > 1:
-            xi1 = v if pg == 1 else (cv if k1_ == _CARRY else 0.0)
+            xi1 = v if pg == 1 else (cv if kind1 == _CARRY else 0.0)
             e1 += xi1 * xi1
         if npts > 2:
-            xi2 = v if pg == 2 else (cv if k2_ == _CARRY else 0.0)
+            xi2 = v if pg == 2 else (cv if kind2 == _CARRY else 0.0)
             e2 += xi2 * xi2
         x = ring_x[s0, i]
         acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,

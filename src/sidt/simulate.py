@@ -430,12 +430,7 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
         ``total``.
     """
     f = 8
-    if mode == "nodes":
-        alive = 1
-    elif kernel == "lockstep":
-        alive = min(B, 64 * max(1, threads))
-    else:
-        alive = min(B, max(1, threads))
+    alive = _members_alive(B, kernel, threads, mode)
     ring = (k_delay + 3) * alive * n * m * f * (2 if hermite else 1)
     hist = 2 * n_hist * B * n * m * f + B * n * m * f
     saved = n_saved * B * n * m * f
@@ -443,6 +438,15 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
     work = alive * n * m * f * per_member + 3 * B * n * m * f  # + last state, window min/max
     return {"delay_buffer": ring, "history": hist, "saved": saved, "work": work,
             "total": ring + hist + saved + work}
+
+
+def _members_alive(B: int, kernel: str, threads: int, mode: str) -> int:
+    """Members whose rings exist at once (see :func:`memory_estimate`)."""
+    if mode == "nodes":
+        return 1
+    if kernel == "lockstep":
+        return min(B, 64 * max(1, threads))
+    return min(B, max(1, threads))
 
 
 def _available_memory() -> int | None:
@@ -462,7 +466,7 @@ def _available_memory() -> int | None:
 def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
                   n_saved: int, kernel: str, threads: int, mode: str) -> None:
     est = memory_estimate(B, n, m, k_delay, hermite, n_hist, n_saved, kernel, threads, mode)
-    alive = est["delay_buffer"] // max(1, (k_delay + 3) * n * m * 8 * (2 if hermite else 1))
+    alive = _members_alive(B, kernel, threads, mode)
     avail = _available_memory()
     if avail is not None and est["total"] > 0.9 * avail:
         raise ConfigError(
