@@ -29,7 +29,8 @@ Layout
 ------
 State dimension ``m = 1`` only: the ring is ``(K + 3, n)`` (states) plus, for RK4, the same
 for derivatives, and the carry is ``(n,)``.  Those are the only arrays of size n the kernel
-allocates.  Nodes are processed in blocks of :data:`BLOCK` nodes; a parallel run
+allocates.  Nodes are processed in blocks (:func:`block_size`: the whole network up to
+:data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each); a parallel run
 (``run_batch_fast_nodes``) hands blocks to numba's threads, one parallel region per step.
 
 One kernel serves batches and large networks: ``run_batch_fast`` runs members in parallel
@@ -55,7 +56,7 @@ reassociation; division by a gain of exactly 1 is skipped, which is exact), so s
 saved trajectories, status, failure times and every final-window metric are bitwise equal.
 One exception: the control-effort integral sums ``||u_i||^2`` over the nodes block by
 block (a partial sum per block, the blocks added in order), so that any number of threads
-gives the same bits.  For ``n <= BLOCK`` that is the general kernel's sum exactly; for
+gives the same bits.  For ``n <= ONE_BLOCK_MAX`` that is the general kernel's sum exactly; for
 larger n it differs from it by rounding only (relative ~1e-15).
 
 Located corners (``kinks="locate"``)
@@ -96,11 +97,19 @@ from .hetero import _slot, hermite_weights, split_time
 from .kernel import (N_STATS, _renamed, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
                      STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, _accumulate)
 
-__all__ = ["BLOCK", "FAST_METHODS", "supports", "method_points", "point_kind", "run", "run_batch_fast",
-           "run_batch_fast_nodes"]
+__all__ = ["BLOCK", "ONE_BLOCK_MAX", "block_size", "FAST_METHODS", "supports", "method_points",
+           "point_kind", "run", "run_batch_fast", "run_batch_fast_nodes"]
 
-#: nodes per block: the unit of work of a thread and of the control-effort partial sums
-BLOCK = 4096
+#: networks of at most this many nodes are one block: their control effort is summed node
+#: by node, the general kernel's sum exactly (and the lock-step kernel's, which takes only
+#: networks this small)
+ONE_BLOCK_MAX = 4096
+
+#: nodes per block in larger networks: the unit of work of a thread and of the
+#: control-effort partial sums.  Small enough that a network just above ONE_BLOCK_MAX
+#: spreads evenly over the threads (10^4 nodes: 10 blocks; with 4096-node blocks it was 3,
+#: so 2 threads could be at most 1.22x faster than one)
+BLOCK = 1024
 
 #: the Runge-Kutta methods the fused step implements (at most 4 stages, c in {0, 1/2, 1})
 FAST_METHODS = ("euler", "heun", "rk4")
@@ -122,6 +131,13 @@ _HSPEC = 6   # ... by cubic Hermite on [kspec - 1, kspec]: left derivative at th
 # arguments leaves NRT reference-count updates (atomic operations) in the loop, which made
 # it 3-4x slower.
 _J = dict(cache=True, error_model="numpy", inline="always")
+
+
+@nb.njit(**_J)
+def block_size(n):  # pragma: no cover - compiled (also callable from Python)
+    """Nodes per block of an n-node network: n itself up to :data:`ONE_BLOCK_MAX`, else
+    :data:`BLOCK`.  It depends on n only, so every number of threads sums the same blocks."""
+    return n if n <= ONE_BLOCK_MAX else BLOCK
 
 
 @nb.njit(**_J)
@@ -274,7 +290,7 @@ def _interp_val(kind, xa, dxa, xb, dxb, tau, w0, w1, w2, w3):  # pragma: no cove
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, pkind, psa,
+def _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, pkind, psa,
            psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
            indptr, indices, weights, pp, pcode, cp, ccode, theta, eps,
            k0, sigma, use_sat):  # pragma: no cover - compiled
@@ -284,8 +300,8 @@ def _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npt
     For every node: u_i at each point (the law evaluated from the ring for the node and its
     neighbours, or carried, or zero), then the stages and the combination, in the general
     kernel's operations and order."""
-    lo = blk * BLOCK
-    hi = min(n, lo + BLOCK)
+    lo = blk * bsz
+    hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
     plin = pcode == 2.0
@@ -386,7 +402,7 @@ def _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npt
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_grid(blk, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
+def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
                 stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights,
                 pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat):  # pragma: no cover
     """:func:`_block` for a step whose only evaluation of the law is at a grid time (point
@@ -396,8 +412,8 @@ def _block_grid(blk, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
     16-18 ns per node-step against 23-26 ns through :func:`_block` (interleaved runs).  The
     law and the node's update are written out here as in :func:`_block` on purpose: a
     helper taking the ring arrays costs reference counting per node (module docstring)."""
-    lo = blk * BLOCK
-    hi = min(n, lo + BLOCK)
+    lo = blk * bsz
+    hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
     kind0 = pkind[0]  # (the kinds of the other points: carried or zero)
@@ -832,8 +848,8 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_locate(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, pkind,
-                  psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
+def _block_locate(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
+                  pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
                   indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
                   use_sat, pdet, pmid, sv0, R, kspec, cs, ecode, ocode, scratch):  # pragma: no cover
     """:func:`_block` with the corners of each node's input located (``kinks="locate"``).
@@ -846,8 +862,8 @@ def _block_locate(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermi
     step in substeps between the located corners (:func:`_split_node`).  With d >= dt the
     substeps are local: a node's stages read only the stored past and its own values.
     Returns ``(e0, e1, e2, nbad, effort of the split nodes)``."""
-    lo = blk * BLOCK
-    hi = min(n, lo + BLOCK)
+    lo = blk * bsz
+    hi = min(n, lo + bsz)
     th = scratch[blk]
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
@@ -1045,7 +1061,8 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
     carry = np.zeros(n if carry_stage >= 0 else 1)
     kspec = K if (zero_hist and frac == 0.0) else -(K + 5)
     dx_spec = np.zeros(n if (hermite and kspec == K) else 1)
-    nblk = (n + BLOCK - 1) // BLOCK
+    bsz = block_size(n)
+    nblk = (n + bsz - 1) // bsz
     part = np.zeros((nblk, 5))
     # kinks = "locate" (not for eps = 0: the law is smooth): kink-function signs at the
     # start of the delayed interval, per edge slot and per node, and per-block scratch
@@ -1181,7 +1198,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
             # the results are stored in the loop body itself: numba's parfor analysis then
             # sees the writes to ``part`` (stored by the callee, they were read stale)
             if grid1 and not loc_now:
-                r0, r1, r2, r3 = _block_grid(blk, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                r0, r1, r2, r3 = _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                              hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
                                              ns, A, bw, h, blowup, spec_now, indptr, indices,
                                              weights, pp, pcode, cp, ccode, theta, eps, k0,
@@ -1189,13 +1206,13 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
                 r4 = 0.0
             elif loc_now:
                 r0, r1, r2, r3, r4 = _block_locate(
-                    blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
+                    blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
                     pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup,
                     spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
                     sigma, use_sat, pdet, pmid, sv0, R, kspec, cs, ecode, ocode, scratch)
             else:
-                r0, r1, r2, r3 = _block(blk, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1,
-                                        hermite, npts, pkind, psa, psb, ptau, pw, stage_pt,
+                r0, r1, r2, r3 = _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0,
+                                        s1, hermite, npts, pkind, psa, psb, ptau, pw, stage_pt,
                                         carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
                                         weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
                                         use_sat)

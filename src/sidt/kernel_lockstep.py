@@ -18,7 +18,7 @@ recorded (status, time, last finite state, saved count) and then carried along o
 with its outputs frozen: the other members run on.
 
 Scope (:func:`supports`): the fused kernel's scope with ``kinks="step"``, at least
-:data:`MIN_BATCH` members of at most ``kernel_fast.BLOCK`` nodes, one ``(K, frac)`` split of the delay for all members, one switch
+:data:`MIN_BATCH` members of at most ``kernel_fast.ONE_BLOCK_MAX`` nodes, one ``(K, frac)`` split of the delay for all members, one switch
 (sign or sat) for all, and input gains away from zero (a singular gain runs on the fused
 kernel, which reports it).
 """
@@ -33,8 +33,8 @@ import numpy as np
 from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
-from .kernel_fast import (BLOCK, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO, _f_val, _grad_val,
-                          _rk_combine, _stage_coeffs, method_points, point_kind)
+from .kernel_fast import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO, _f_val,
+                          _grad_val, _rk_combine, _stage_coeffs, method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
 
@@ -428,8 +428,8 @@ def supports(problems: Sequence[Any], splits: Sequence[tuple[int, float]], ctrl_
         return "kinks = 'locate' splits steps per node and member"
     if len(problems) < MIN_BATCH:
         return f"fewer than {MIN_BATCH} members"
-    if problems[0].n > BLOCK:
-        return f"more than {BLOCK} nodes (one member at a time uses the cores better there)"
+    if problems[0].n > ONE_BLOCK_MAX:
+        return f"more than {ONE_BLOCK_MAX} nodes (one member at a time uses the cores better there)"
     if len(set(splits)) != 1:
         return "the members' delays differ (each step would read other ring slots)"
     if np.any(ctrl_p[:, 5] != ctrl_p[0, 5]):

@@ -203,11 +203,11 @@ def simulate_batch(
     when the batch is outside that scope.  ``lockstep`` (:mod:`sidt.kernel_lockstep`)
     runs the members of such a batch together, the member axis innermost (vectorised),
     when there are at least ``kernel_lockstep.MIN_BATCH`` members of at most
-    ``kernel_fast.BLOCK`` nodes sharing the delay and the switch, with ``kinks="step"``;
+    ``kernel_fast.ONE_BLOCK_MAX`` nodes sharing the delay and the switch, with ``kinks="step"``;
     bitwise the fused kernel's results.  ``general`` is the kernel for everything.
     ``auto`` (default) takes ``lockstep``, else ``fast``, else ``general``, as they apply.  With
     ``kinks="step"`` both give the same results, bit for bit, except the control effort of
-    networks larger than ``sidt.kernel_fast.BLOCK`` nodes, which the fast kernel sums block
+    networks larger than ``sidt.kernel_fast.ONE_BLOCK_MAX`` nodes, which the fast kernel sums block
     by block (rounding differences only).  With ``kinks="locate"`` the fast kernel splits
     each node's step at its own corners and the general kernel the whole network's step
     (equal to truncation error; see ``docs/accuracy.md``).

@@ -4,7 +4,7 @@ Tolerance: none.  The fused step performs the general kernel's floating-point op
 per node in the same order, so states, times, final states, status, failure times and all
 metrics must be *equal* (``np.array_equal``; NaN padding compared as equal).  The one
 documented exception is the control effort of networks larger than
-``sidt.kernel_fast.BLOCK`` nodes (summed block by block): checked to 1e-12 relative there.
+``sidt.kernel_fast.ONE_BLOCK_MAX`` nodes (summed block by block): checked to 1e-12 relative there.
 Small t_end keeps the file fast; both kernels load from the numba cache after the first run.
 """
 
@@ -140,14 +140,15 @@ def test_other_families(method):
 
 @pytest.mark.parametrize("method", ["euler", "rk4"])
 def test_threads_and_blocks_equal_serial(method):
-    n = 2 * KF.BLOCK + 37  # three blocks
+    n = KF.ONE_BLOCK_MAX + KF.BLOCK + 37  # six blocks, the last of 37 nodes
+    assert KF.block_size(n) == KF.BLOCK and KF.block_size(KF.ONE_BLOCK_MAX) == KF.ONE_BLOCK_MAX
     p = ring_problem(n, t_end=0.05)
     serial = sidt.simulate(p, method=method, kernel="fast", parallel="serial", save_every=10)
     for mode in ("nodes", "members", "auto"):
         assert_same(serial, sidt.simulate(p, method=method, kernel="fast", parallel=mode,
                                           save_every=10))
     gen = sidt.simulate(p, method=method, kernel="general", parallel="serial", save_every=10)
-    assert_same(gen, serial, effort_rtol=1e-12)  # effort summed per block beyond BLOCK nodes
+    assert_same(gen, serial, effort_rtol=1e-12)  # effort summed per block beyond ONE_BLOCK_MAX
     # members in parallel == one at a time
     probs = [paper(delay=0.02, history=np.random.default_rng(i).uniform(-5, 5, 5))
              for i in range(7)]
@@ -182,7 +183,7 @@ def test_scope_and_dispatch():
 def test_located_kinks_threads_blocks_and_batches_equal_serial(method):
     """kinks = "locate": each node splits its own step, so the node blocks on threads, the
     members in parallel and one member at a time give the same bits."""
-    n = 2 * KF.BLOCK + 37
+    n = KF.ONE_BLOCK_MAX + KF.BLOCK + 37
     p = ring_problem(n, controller=sidt.SIDT(eps=4.0, switch="sat", sigma=0.3), delay=0.0104,
                      t_end=0.3).with_(kinks="locate")
     serial = sidt.simulate(p, method=method, kernel="fast", parallel="serial", save_every=10)
