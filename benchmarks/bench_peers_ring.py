@@ -12,8 +12,12 @@ t in [0, ``--t-end``] (default 20).
   and must be below 1/4 of every error it judges).
 * **sidt**: RK4 at dt = 2e-3 ... 2.5e-4 with the default ``kinks="step"`` and with
   ``kinks="locate"`` (each node's step split at the corners of its own input, found in the
-  stored past: the fused kernel's per-node splits; also at dt = 1.5625e-3 and 1.25e-3),
-  best of 2 calls after warm-up (``perf_counter`` around ``simulate``).
+  stored past: the fused kernel's per-node splits; also at dt = 2.5e-3, 1.5625e-3 and
+  1.25e-3), and Heun + locate at dt = 2.5e-3 (the cheapest run below the loosest peer's
+  error), best of 2 calls after warm-up (``perf_counter`` around ``simulate``), with
+  ``parallel=--parallel`` (default ``nodes``: the node blocks on numba's threads, all the
+  cores; ``serial`` for one core).  The locate rows at dt >= 1e-3 are also run serial, once
+  each, so the table shows what the second core buys.
 * **solve-dde** 1.0.1 (``pip install solve-dde --no-deps``; it needs numpy, scipy,
   matplotlib): its RK23 method (cubic Hermite for the past) at rtol = atol = ``--tols``, the
   right-hand side vectorised with numpy over the edge list, one run each (they take tens of
@@ -120,6 +124,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--t-end", type=float, default=20.0, help="horizon (default 20)")
     ap.add_argument("--tols", default="1e-3,1e-4,1e-5,1e-6", help="solve-dde rtol = atol values")
     ap.add_argument("--ref-dt", type=float, default=1e-4, help="reference step (default 1e-4)")
+    ap.add_argument("--parallel", default="nodes",
+                    help="sidt.simulate(parallel=...) of the sidt rows (default nodes: all cores)")
     ap.add_argument("--peer-mem-gb", type=float, default=None,
                     help="address-space cap of each solve-dde run (default 80%% of the memory "
                          "available at the start)")
@@ -140,13 +146,17 @@ def main(argv: list[str] | None = None) -> dict:
     p, c, x0 = make_problem(n, t_end)
     ts = np.round(np.arange(0.0, t_end + 1e-9, 0.5), 6)
 
-    def run(dt, kinks="step"):
+    def run(dt, kinks="step", method="rk4", parallel=args.parallel):
         t0 = time.perf_counter()
-        r = sidt.simulate(p, method="rk4", dt=dt, save_times=ts, kinks=kinks)
+        r = sidt.simulate(p, method=method, dt=dt, save_times=ts, kinks=kinks, parallel=parallel)
         return r, time.perf_counter() - t0
 
-    run(2e-3)  # warm-up (numba cache load / compile)
-    run(2e-3, "locate")
+    import numba
+
+    threads = numba.get_num_threads() if args.parallel in ("nodes", "members", "auto") else 1
+    for method, kinks, par in [("rk4", "step", args.parallel), ("rk4", "locate", args.parallel),
+                               ("heun", "locate", args.parallel), ("rk4", "locate", "serial")]:
+        run(1e-2, kinks, method, par)  # warm-up (numba cache load / compile)
     t0 = time.perf_counter()
     ref, _ = run(args.ref_dt, "locate")
     ref2, _ = run(2 * args.ref_dt, "locate")
@@ -154,18 +164,24 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"n = {n}, t in [0, {t_end:g}]; reference rk4+locate dt {args.ref_dt:g} "
           f"(vs dt {2 * args.ref_dt:g}: {ref_check:.2g}); {time.perf_counter() - t0:.1f} s")
     rows = []
-    grids = {"step": (2e-3, 1e-3, 5e-4, 2.5e-4),
-             "locate": (2e-3, 1.5625e-3, 1.25e-3, 1e-3, 5e-4, 2.5e-4)}  # (t = 0.5 k on each)
-    for kinks in ("step", "locate"):
-        for dt in grids[kinks]:
-            best, r = np.inf, None
-            for _ in range(2):
-                r, w = run(dt, kinks)
-                best = min(best, w)
-            err = float(np.abs(r.states - ref.states).max())
-            name = f"rk4 dt {dt:g}" if kinks == "step" else f"rk4+locate dt {dt:g}"
-            rows.append({"solver": "sidt", "setting": name, "error": err, "seconds": best,
-                         "ns_per_node_step": best / (n * round(t_end / dt)) * 1e9})
+    # (method, kinks, dt, parallel, repeats); t = 0.5 k lies on every grid
+    cases = [("heun", "locate", 2.5e-3, args.parallel, 2)]
+    cases += [("rk4", "step", dt, args.parallel, 2) for dt in (2e-3, 1e-3, 5e-4, 2.5e-4)]
+    cases += [("rk4", "locate", dt, args.parallel, 2)
+              for dt in (2.5e-3, 2e-3, 1.5625e-3, 1.25e-3, 1e-3, 5e-4, 2.5e-4)]
+    if args.parallel != "serial":
+        cases += [("rk4", "locate", dt, "serial", 1) for dt in (2.5e-3, 2e-3, 1.5625e-3, 1e-3)]
+    for method, kinks, dt, par, repeats in cases:
+        best, r = np.inf, None
+        for _ in range(repeats):
+            r, w = run(dt, kinks, method, par)
+            best = min(best, w)
+        err = float(np.abs(r.states - ref.states).max())
+        name = f"{method}{'+locate' if kinks == 'locate' else ''} dt {dt:g}"
+        nthr = threads if par == args.parallel else 1
+        rows.append({"solver": "sidt", "setting": name + (f" ({nthr} thr)" if threads > 1 else ""),
+                     "parallel": par, "threads": nthr, "error": err, "seconds": best,
+                     "ns_per_node_step": best / (n * round(t_end / dt)) * 1e9})
     peers = []
     if have_peer:
         import sys
@@ -187,21 +203,32 @@ def main(argv: list[str] | None = None) -> dict:
             err = float(np.abs(states[:, :, None] - ref.states).max())
             peers.append({"solver": "solve-dde", "setting": f"RK23 tol {tol:g}", "error": err,
                           "seconds": wall, "steps": nt, "finished": True})
-    print(f"{'solver':10s} {'setting':22s} {'error':>9s} {'runtime':>9s}")
+    print(f"{'solver':10s} {'setting':30s} {'error':>9s} {'runtime':>9s}")
     for row in rows + [pr for pr in peers if pr.get("finished", True)]:
-        print(f"{row['solver']:10s} {row['setting']:22s} {row['error']:9.2e} {row['seconds']:8.2f}s")
-    matches = []
-    for pr in [pr for pr in peers if pr.get("finished", True)]:
-        ok = [r for r in rows if r["error"] <= pr["error"]]
-        if not ok:
-            matches.append({"peer": pr["setting"], "sidt": None, "ratio": None})
-            print(f"  {pr['setting']}: no sidt run in the table is as accurate ({pr['error']:.2g})")
-            continue
-        best = min(ok, key=lambda r: r["seconds"])
-        ratio = pr["seconds"] / best["seconds"]
-        matches.append({"peer": pr["setting"], "sidt": best["setting"], "ratio": ratio})
-        print(f"  {pr['setting']} ({pr['error']:.2g}, {pr['seconds']:.1f} s) vs sidt "
-              f"{best['setting']} ({best['error']:.2g}, {best['seconds']:.3f} s): {ratio:.1f}x")
+        print(f"{row['solver']:10s} {row['setting']:30s} {row['error']:9.2e} {row['seconds']:8.2f}s")
+    def match(pool, label):
+        """Each finished peer run against the fastest run of ``pool`` at equal or smaller
+        error."""
+        found = []
+        print(f"matched ({label}):")
+        for pr in [pr for pr in peers if pr.get("finished", True)]:
+            ok = [r for r in pool if r["error"] <= pr["error"]]
+            if not ok:
+                found.append({"peer": pr["setting"], "sidt": None, "ratio": None})
+                print(f"  {pr['setting']}: no sidt run in the table is as accurate "
+                      f"({pr['error']:.2g})")
+                continue
+            best = min(ok, key=lambda r: r["seconds"])
+            ratio = pr["seconds"] / best["seconds"]
+            found.append({"peer": pr["setting"], "sidt": best["setting"], "ratio": ratio})
+            print(f"  {pr['setting']} ({pr['error']:.2g}, {pr['seconds']:.1f} s) vs sidt "
+                  f"{best['setting']} ({best['error']:.2g}, {best['seconds']:.3f} s): {ratio:.1f}x")
+        return found
+
+    matches = match(rows, "any sidt run")
+    serial_rows = [r for r in rows if r["threads"] == 1]
+    matches_serial = match(serial_rows, "sidt on one thread") if len(serial_rows) < len(rows) \
+        else matches
     ratios = [m["ratio"] for m in matches if m["ratio"] is not None]
     worst = min(ratios) if ratios else None
     out = {
@@ -211,7 +238,7 @@ def main(argv: list[str] | None = None) -> dict:
         + [{"name": "reference check below 1/4 of the smallest error", "value": ref_check,
             "pass": ref_check < 0.25 * min(r["error"] for r in rows + peers if r["error"] is not None)}],
         "n": n, "t_end": t_end, "reference_check": ref_check, "sidt": rows, "peers": peers,
-        "matches": matches,
+        "matches": matches, "matches_one_thread": matches_serial, "threads": threads,
     }
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=2))
