@@ -3,6 +3,10 @@ PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
+# test processes (pytest-xdist): the suite is dominated by numba compiling the kernels, one
+# core per process, so two processes use a 2-core machine fully (`make test JOBS=0`: in one
+# process)
+JOBS ?= 2
 
 .PHONY: reproduce test bench install clean
 
@@ -18,7 +22,7 @@ reproduce: $(STAMP)
 	$(VENV)/bin/sidt reproduce --out results
 
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n $(JOBS)
 
 bench: $(STAMP)
 	$(PY) benchmarks/run.py

@@ -365,7 +365,7 @@ def _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite
                     wp = eps * (ni + nj)
                     dk = yj - yi
                     if use_sat:
-                        nrm = np.sqrt(dk * dk)
+                        nrm = abs(dk)
                         c = wp / (sigma if nrm < sigma else nrm)
                         out += ta * dk + c * dk
                     else:  # sign: the general kernel's branches, as selects (the sign of
@@ -439,7 +439,7 @@ def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, n
             wp = eps * (ni + nj)
             dk = yj - yi
             if use_sat:
-                nrm = np.sqrt(dk * dk)
+                nrm = abs(dk)
                 c = wp / (sigma if nrm < sigma else nrm)
                 out += ta * dk + c * dk
             else:
@@ -550,7 +550,7 @@ def _init_codes(s0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indp
                 ocode[i] = code
             else:
                 dk = yv[0] - yv[1]
-                f = np.sqrt(dk * dk) - sigma if use_sat else dk
+                f = abs(dk) - sigma if use_sat else dk
                 ecode[e] = code | (1 if f < 0.0 else 0)
 
 
@@ -673,7 +673,7 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
                 dk = yj - yi
                 ddk = dyj - dyi
                 if use_sat:
-                    fc = np.sqrt(dk * dk) - sigma
+                    fc = abs(dk) - sigma
                     dfc = ddk if dk >= 0.0 else -ddk
                 else:
                     fc = dk
@@ -814,7 +814,7 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
                         wp = eps * (ni + nj)
                         dk = yj - yi
                         if use_sat:
-                            nrm = np.sqrt(dk * dk)
+                            nrm = abs(dk)
                             cc = wp / (sigma if nrm < sigma else nrm)
                             out += ta * dk + cc * dk
                         else:
@@ -952,7 +952,7 @@ def _block_locate(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, 
                     wp = eps * (ni + nj)
                     dk = yj - yi
                     if use_sat:
-                        nrm = np.sqrt(dk * dk)
+                        nrm = abs(dk)
                         c = wp / (sigma if nrm < sigma else nrm)
                         out += ta * dk + c * dk
                         if mid or det:

@@ -314,7 +314,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
                                 ta = theta[w] * we
                                 wp = eps[w] * (ni[w] + nj)
                                 dk = yj[w] - yi[w]
-                                nrm = np.sqrt(dk * dk)
+                                nrm = abs(dk)
                                 sg = sigma[w]
                                 cc = wp / (sg if nrm < sg else nrm)
                                 out[w] += ta * dk + cc * dk

@@ -100,3 +100,17 @@ def test_one_euler_step_moves_mean_by_gradient(setup, dt):
     got = res.states[1].mean(axis=0) - res.states[0].mean(axis=0)
     tol = 1e-12 * dt * scale_of(problem, a, b, x0) + 1e-13 * (1 + np.abs(x0).max())
     np.testing.assert_allclose(got, want, rtol=0, atol=tol)
+
+
+@SETTINGS
+@given(st.floats(-1e150, 1e150, **finite))
+def test_the_scalar_pair_norm_is_the_absolute_value_bit_for_bit(s):
+    """The m = 1 sat term takes ||s|| = |s| (controllers.sidt.edge_term and the fused
+    kernels); the general m uses sqrt(sum s_k^2).  In binary64 with round-to-nearest
+    sqrt(fl(s^2)) == |s| whenever s^2 neither overflows nor underflows to a subnormal,
+    and below that both norms are under any sigma > 0, so the sat term is the same."""
+    sq = float(np.sqrt(np.float64(s) * np.float64(s)))
+    if abs(s) >= 2.0 ** -511:
+        assert sq == abs(s)
+    else:
+        assert sq < 1e-150 and abs(s) < 1e-150

@@ -92,11 +92,17 @@ def edge_term(out, i, ya, ia, yb, ib, ta, wp, sigma, use_sat):  # pragma: no cov
     Shared by the uniform-delay law and the heterogeneous-delay law (:mod:`sidt.hetero`)."""
     m = out.shape[1]
     if use_sat:
-        nrm = 0.0
-        for k in range(m):
-            dk = yb[ib, k] - ya[ia, k]
-            nrm += dk * dk
-        nrm = np.sqrt(nrm)
+        if m == 1:
+            # ||s|| = |s|: the same bits as sqrt(s^2) wherever s^2 neither overflows nor
+            # underflows (and an underflow gives sigma either way); the fused kernels use
+            # the same |s|, which keeps a square root off each edge's dependency chain
+            nrm = abs(yb[ib, 0] - ya[ia, 0])
+        else:
+            nrm = 0.0
+            for k in range(m):
+                dk = yb[ib, k] - ya[ia, k]
+                nrm += dk * dk
+            nrm = np.sqrt(nrm)
         c = wp / (sigma if nrm < sigma else nrm)
         for k in range(m):
             dk = yb[ib, k] - ya[ia, k]
