@@ -47,7 +47,11 @@ run-time branches on the kind of interpolation inside such helpers made the loop
 slower than the same arithmetic written out; the sign switch is written with selects
 because its branches mispredict while the law chatters.  The block partial sums are
 stored into ``part`` in the parallel loop's own body: stored by the callee, numba's parfor
-lowering read them one step stale.
+lowering read them one step stale.  The two most common steps have their own blocks
+without the per-point dispatch (:func:`_block_grid`: Euler and Heun with the delay on the
+grid; :func:`_block_hg`: RK4 with the delay on the grid, points carried / Hermite / grid),
+bitwise the same as :func:`_block`; every other step (the first steps, the switch of the
+zero history input, off-grid delays) goes through :func:`_block`.
 
 Bitwise agreement with the general kernel
 -----------------------------------------
@@ -471,6 +475,96 @@ def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, n
             nbad += 1.0
         if carry_pt >= 0:
             carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
+        if spec_now:
+            dx_spec[i] = _f_val(pcode, ci, acc)
+    return e0, e1, e2, nbad
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
+              stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp,
+              ccode, theta, eps, k0, sigma, use_sat):  # pragma: no cover - compiled
+    """:func:`_block` for RK4's usual step with the delay on the grid: point 0 (c = 0)
+    carried, point 1 (c = 1/2) by cubic Hermite from the ring (slots ``ha``, ``hb``, weights
+    ``w0..w3``), point 2 (c = 1) at a grid time (slot ``sg``), whose value is the next
+    step's carry.  The same operations in the same order as :func:`_block` (bitwise the
+    same results), without its per-point dispatch; written out for the reason given in
+    :func:`_block_grid`.  At 10^6 nodes on one thread 38-42 ns per node-step against
+    58-62 ns through :func:`_block` (interleaved runs)."""
+    lo = blk * bsz
+    hi = min(n, lo + bsz)
+    a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
+        A, bw, stage_pt, ns, h)
+    plin = pcode == 2.0
+    e0 = 0.0
+    e1 = 0.0
+    e2 = 0.0
+    nbad = 0.0
+    for i in range(lo, hi):
+        gi = pp[i, 2] if plin else 1.0
+        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        xi0 = carry[i]
+        e0 += xi0 * xi0
+        # point 1: the past by cubic Hermite
+        yi = w0 * ring_x[ha, i] + w1 * ring_dx[ha, i] + w2 * ring_x[hb, i] + w3 * ring_dx[hb, i]
+        vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+        ni = abs(vi)
+        out = vi
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            yj = w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j] + w3 * ring_dx[hb, j]
+            nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+            ta = theta * weights[e]
+            wp = eps * (ni + nj)
+            dk = yj - yi
+            if use_sat:
+                nrm = abs(dk)
+                c = wp / (sigma if nrm < sigma else nrm)
+                out += ta * dk + c * dk
+            else:
+                t = ta * dk
+                vp = out + (t + wp)
+                vm = out + (t - wp)
+                out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
+        v = out - _f_val(pcode, ci, yi)
+        if gi != 1.0:
+            v = v / gi
+        xi1 = v
+        e1 += xi1 * xi1
+        # point 2: the past at a grid time
+        yi = ring_x[sg, i]
+        vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+        ni = abs(vi)
+        out = vi
+        for e in range(indptr[i], indptr[i + 1]):
+            j = indices[e]
+            yj = ring_x[sg, j]
+            nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+            ta = theta * weights[e]
+            wp = eps * (ni + nj)
+            dk = yj - yi
+            if use_sat:
+                nrm = abs(dk)
+                c = wp / (sigma if nrm < sigma else nrm)
+                out += ta * dk + c * dk
+            else:
+                t = ta * dk
+                vp = out + (t + wp)
+                vm = out + (t - wp)
+                out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
+        v = out - _f_val(pcode, ci, yi)
+        if gi != 1.0:
+            v = v / gi
+        xi2 = v
+        e2 += xi2 * xi2
+        x = ring_x[s0, i]
+        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+                                 a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
+        ring_dx[s0, i] = k_0
+        ring_x[s1, i] = acc
+        if not (abs(acc) <= blowup):
+            nbad += 1.0
+        carry[i] = xi2
         if spec_now:
             dx_spec[i] = _f_val(pcode, ci, acc)
     return e0, e1, e2, nbad
@@ -1194,6 +1288,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
                 nother += 1
         grid1 = ngrid == 1 and nother == 0
         sag = psa[pg] if grid1 else 0
+        # RK4's usual step, d on the grid: carried, Hermite, grid (the dispatch-free block)
+        hg = (npts == 3 and pkind[0] == _CARRY and pkind[1] == _HRING and pkind[2] == _GRID
+              and carry_pt == 2)
         for blk in nb.prange(nblk):
             # the results are stored in the loop body itself: numba's parfor analysis then
             # sees the writes to ``part`` (stored by the callee, they were read stale)
@@ -1203,6 +1300,13 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
                                              ns, A, bw, h, blowup, spec_now, indptr, indices,
                                              weights, pp, pcode, cp, ccode, theta, eps, k0,
                                              sigma, use_sat)
+                r4 = 0.0
+            elif hg and not loc_now:
+                r0, r1, r2, r3 = _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                           psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
+                                           pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
+                                           spec_now, indptr, indices, weights, pp, pcode, cp,
+                                           ccode, theta, eps, k0, sigma, use_sat)
                 r4 = 0.0
             elif loc_now:
                 r0, r1, r2, r3, r4 = _block_locate(
