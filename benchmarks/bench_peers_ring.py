@@ -153,7 +153,11 @@ def main(argv: list[str] | None = None) -> dict:
 
     import numba
 
-    threads = numba.get_num_threads() if args.parallel in ("nodes", "members", "auto") else 1
+    from sidt import kernel_fast
+
+    # one problem: only parallel="nodes" uses the threads, one node block each at most
+    nblk = -(-n // kernel_fast.block_size(n))
+    threads = min(numba.get_num_threads(), nblk) if args.parallel == "nodes" else 1
     for method, kinks, par in [("rk4", "step", args.parallel), ("rk4", "locate", args.parallel),
                                ("heun", "locate", args.parallel), ("rk4", "locate", "serial")]:
         run(1e-2, kinks, method, par)  # warm-up (numba cache load / compile)
@@ -169,7 +173,7 @@ def main(argv: list[str] | None = None) -> dict:
     cases += [("rk4", "step", dt, args.parallel, 2) for dt in (2e-3, 1e-3, 5e-4, 2.5e-4)]
     cases += [("rk4", "locate", dt, args.parallel, 2)
               for dt in (2.5e-3, 2e-3, 1.5625e-3, 1.25e-3, 1e-3, 5e-4, 2.5e-4)]
-    if args.parallel != "serial":
+    if threads > 1:
         cases += [("rk4", "locate", dt, "serial", 1) for dt in (2.5e-3, 2e-3, 1.5625e-3, 1e-3)]
     for method, kinks, dt, par, repeats in cases:
         best, r = np.inf, None
