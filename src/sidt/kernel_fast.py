@@ -505,58 +505,47 @@ def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, 
         ci = pp[i, 1] if pcode != 1.0 else 0.0
         xi0 = carry[i]
         e0 += xi0 * xi0
-        # point 1: the past by cubic Hermite
-        yi = w0 * ring_x[ha, i] + w1 * ring_dx[ha, i] + w2 * ring_x[hb, i] + w3 * ring_dx[hb, i]
-        vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
-        ni = abs(vi)
-        out = vi
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
-            yj = w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j] + w3 * ring_dx[hb, j]
-            nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
-            ta = theta * weights[e]
-            wp = eps * (ni + nj)
-            dk = yj - yi
-            if use_sat:
-                nrm = abs(dk)
-                c = wp / (sigma if nrm < sigma else nrm)
-                out += ta * dk + c * dk
+        xi1 = 0.0
+        xi2 = 0.0
+        for q in range(2):
+            # q = 0: point 1, the past by cubic Hermite; q = 1: point 2, at a grid time
+            if q == 0:
+                yi = (w0 * ring_x[ha, i] + w1 * ring_dx[ha, i] + w2 * ring_x[hb, i]
+                      + w3 * ring_dx[hb, i])
             else:
-                t = ta * dk
-                vp = out + (t + wp)
-                vm = out + (t - wp)
-                out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-        v = out - _f_val(pcode, ci, yi)
-        if gi != 1.0:
-            v = v / gi
-        xi1 = v
-        e1 += xi1 * xi1
-        # point 2: the past at a grid time
-        yi = ring_x[sg, i]
-        vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
-        ni = abs(vi)
-        out = vi
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
-            yj = ring_x[sg, j]
-            nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
-            ta = theta * weights[e]
-            wp = eps * (ni + nj)
-            dk = yj - yi
-            if use_sat:
-                nrm = abs(dk)
-                c = wp / (sigma if nrm < sigma else nrm)
-                out += ta * dk + c * dk
+                yi = ring_x[sg, i]
+            vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+            ni = abs(vi)
+            out = vi
+            for e in range(indptr[i], indptr[i + 1]):
+                j = indices[e]
+                if q == 0:
+                    yj = (w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j]
+                          + w3 * ring_dx[hb, j])
+                else:
+                    yj = ring_x[sg, j]
+                nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+                ta = theta * weights[e]
+                wp = eps * (ni + nj)
+                dk = yj - yi
+                if use_sat:
+                    nrm = abs(dk)
+                    c = wp / (sigma if nrm < sigma else nrm)
+                    out += ta * dk + c * dk
+                else:
+                    t = ta * dk
+                    vp = out + (t + wp)
+                    vm = out + (t - wp)
+                    out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
+            v = out - _f_val(pcode, ci, yi)
+            if gi != 1.0:
+                v = v / gi
+            if q == 0:
+                xi1 = v
+                e1 += v * v
             else:
-                t = ta * dk
-                vp = out + (t + wp)
-                vm = out + (t - wp)
-                out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-        v = out - _f_val(pcode, ci, yi)
-        if gi != 1.0:
-            v = v / gi
-        xi2 = v
-        e2 += xi2 * xi2
+                xi2 = v
+                e2 += v * v
         x = ring_x[s0, i]
         acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
                                  a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)

@@ -414,9 +414,9 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
     kernel : {"general", "fast", "lockstep"}
         The kernel that runs (each keeps its own work arrays).
     threads : int
-        numba threads: members run in parallel, and each member (a chunk of 64 members
-        in lock step) holds its ring only while it runs, so at most ``threads`` members'
-        (chunks') rings exist at once.
+        numba threads: members run in parallel, and each member (a chunk of
+        ``kernel_lockstep.CHUNK`` members in lock step) holds its ring only while it
+        runs, so at most ``threads`` members' (chunks') rings exist at once.
     mode : {"members", "nodes"}
         ``"nodes"``: one member at a time (its node loops on the threads).
 
@@ -445,7 +445,9 @@ def _members_alive(B: int, kernel: str, threads: int, mode: str) -> int:
     if mode == "nodes":
         return 1
     if kernel == "lockstep":
-        return min(B, 64 * max(1, threads))
+        from .kernel_lockstep import CHUNK
+
+        return min(B, CHUNK * max(1, threads))
     return min(B, max(1, threads))
 
 

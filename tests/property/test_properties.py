@@ -103,14 +103,19 @@ def test_one_euler_step_moves_mean_by_gradient(setup, dt):
 
 
 @SETTINGS
-@given(st.floats(-1e150, 1e150, **finite))
-def test_the_scalar_pair_norm_is_the_absolute_value_bit_for_bit(s):
+@given(st.floats(-1e150, 1e150, **finite), st.floats(1e-6, 10.0, **finite))
+def test_the_scalar_pair_norm_is_the_absolute_value_bit_for_bit(s, sigma):
     """The m = 1 sat term takes ||s|| = |s| (controllers.sidt.edge_term and the fused
     kernels); the general m uses sqrt(sum s_k^2).  In binary64 with round-to-nearest
-    sqrt(fl(s^2)) == |s| whenever s^2 neither overflows nor underflows to a subnormal,
-    and below that both norms are under any sigma > 0, so the sat term is the same."""
-    sq = float(np.sqrt(np.float64(s) * np.float64(s)))
-    if abs(s) >= 2.0 ** -511:
-        assert sq == abs(s)
-    else:
-        assert sq < 1e-150 and abs(s) < 1e-150
+    sqrt(fl(s^2)) == |s| whenever s^2 neither overflows nor underflows to a subnormal, and
+    below that both norms are under sigma, so the sat term is the same bits either way."""
+    from sidt.controllers.sidt import edge_term
+
+    ta, wp = 0.7, 3.0
+    ya = np.zeros((1, 1))
+    yb = np.array([[s]])
+    out = np.zeros((1, 1))
+    edge_term(out, 0, ya, 0, yb, 0, ta, wp, sigma, True)
+    nrm = float(np.sqrt(np.float64(s) * np.float64(s)))  # the m > 1 formula
+    expect = 0.0 + (ta * s + (wp / (sigma if nrm < sigma else nrm)) * s)
+    assert out[0, 0] == expect
