@@ -42,7 +42,9 @@ __all__ = ["hetero_feedback"]
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _slot(k, R):  # pragma: no cover
-    return (k % R + R) % R
+    """Ring slot of grid index ``k`` (any sign) in a ring of ``R`` slots: ``k mod R`` in
+    [0, R).  One modulo: numba's integer ``%`` takes the divisor's sign, as Python's does."""
+    return k % R
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

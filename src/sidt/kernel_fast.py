@@ -75,7 +75,10 @@ pass, with those at its start (one byte per edge slot and per node, ``ecode``/``
 only a node with a change leaves the pass for :func:`_split_node` (roots by safeguarded
 Newton on the interpolant, then RK substeps between them).  Split nodes' results are not
 the general kernel's (which splits the whole network's step at every corner): the two
-agree to truncation error.  :func:`_block_locate` repeats :func:`_block`'s law and
+agree to truncation error.  RK4's usual step (delay on the grid) has its own located block
+without the per-point dispatch, :func:`_block_locate_hg` (bitwise the same as
+:func:`_block_locate`; tests/unit/test_kernel_fast_blocks.py runs both on the same
+buffers).  :func:`_block_locate` repeats :func:`_block`'s law and
 combination instead of sharing them through a flag: a detection branch inside
 :func:`_block` made the plain step ~20% slower (Euler, 10^5 nodes).  For the same reason
 ``locate`` is a compile-time constant of the member loops (``numba.literally``; the entries
@@ -574,16 +577,28 @@ SCRATCH = _PEND + 2 * MAX_NODE_KINKS
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _reader(sv, R, kspec, h, hermite):  # pragma: no cover - compiled
+def _reader(sv, R, kspec, h, hermite, ka0, sa0):  # pragma: no cover - compiled
     """How to read the stored past at time ``sv`` (steps), as :func:`sidt.hetero.value_at`
     does: ``(sa, sb, src, w0, w1, w2, w3, grid)`` with the slots of the interval, the source
     of the right derivative (0 ring, 1 the history's at index 0, 2 ``dx_spec``), the
     weights (Hermite, or linear in ``w0, w2``) and whether ``sv`` is a grid time.  Scalars
     only: the reads themselves are written out where they are needed (an inlined helper
-    taking the ring arrays costs reference counting on every call)."""
+    taking the ring arrays costs reference counting on every call).
+
+    ``sa0`` is the slot of grid index ``ka0`` (a split step reads the past near one index):
+    slots are counted on from it, without the integer division of :func:`_slot` (~20
+    cycles; a split step reads the past ~10 times)."""
     ka, tau = split_time(sv)
-    sa = _slot(ka, R)
-    sb = _slot(ka + 1, R)
+    dk = ka - ka0
+    if 0 <= dk < R:
+        sa = sa0 + dk
+        if sa >= R:
+            sa -= R
+    else:
+        sa = _slot(ka, R)
+    sb = sa + 1
+    if sb == R:
+        sb = 0
     src = 1 if ka + 1 == 0 else (2 if ka + 1 == kspec else 0)
     if tau == 0.0:
         return sa, sb, src, 1.0, 0.0, 0.0, 0.0, True
@@ -612,7 +627,8 @@ def _init_codes(s0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indp
     edge slot e (i -> j) bit 0 = pair function < 0 (sat: ``|x_j - x_i| < sigma``; sign:
     ``x_j < x_i``), bit 1 = ``grad phi_j(x_j) < 0``; per node bit 1 = ``grad phi_i < 0``."""
     n = indptr.shape[0] - 1
-    sa, sb, src, w0, w1, w2, w3, grid = _reader(s0, R, kspec, h, hermite)
+    ka0 = split_time(s0)[0]
+    sa, sb, src, w0, w1, w2, w3, grid = _reader(s0, R, kspec, h, hermite, ka0, _slot(ka0, R))
     yv = np.empty(2)
     for i in range(n):
         for e in range(indptr[i] - 1, indptr[i + 1]):
@@ -697,6 +713,8 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
     were 2-3x slower (reference counting per call)."""
     lo = indptr[i]
     hi = indptr[i + 1]
+    ka0 = split_time(s0)[0]  # every read is near this grid index (see _reader)
+    sa0 = _slot(ka0, R)
     # the roots of the pending functions: safeguarded Newton on the interpolant (its
     # derivative from the Hermite / linear weights) in each bracket with a sign change.
     # Phase 0 (no midpoint check): the bracket is [0, 1].  Phase 1 (seen at the end, the
@@ -725,7 +743,7 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
         nit = 0
         while True:
             sv = s0 + c
-            sa, sb, src, w0, w1, w2, w3, grid = _reader(sv, R, kspec, h, hermite)
+            sa, sb, src, w0, w1, w2, w3, grid = _reader(sv, R, kspec, h, hermite, ka0, sa0)
             d0, d1, d2, d3 = _dweights(sv, h, hermite)
             xa = ring_x[sa, j]
             xb = xa if grid else ring_x[sb, j]  # (at a grid end sb may be the slot being written)
@@ -870,7 +888,8 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
                         break
                 if uj != uj:  # the law at this stage's delayed time
                     sv = s0 + t1 if c == 1.0 else s0 + t0 + c * span
-                    sa, sb, src, w0, w1, w2, w3, grid = _reader(sv, R, kspec, h, hermite)
+                    sa, sb, src, w0, w1, w2, w3, grid = _reader(sv, R, kspec, h, hermite, ka0,
+                                                                sa0)
                     xa = ring_x[sa, i]
                     if grid:
                         yi = xa
@@ -1092,6 +1111,122 @@ def _block_locate(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, 
             dx_spec[i] = _f_val(pcode, ci, acc)
     return e0, e1, e2, nbad, ext
 
+@nb.njit(cache=True, error_model="numpy")
+def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha, hb, w0,
+                     w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
+                     weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, sv0, R,
+                     kspec, cs, ecode, ocode, scratch):  # pragma: no cover - compiled
+    """:func:`_block_locate` for RK4's usual step with the delay on the grid (the points of
+    :func:`_block_hg`: carried, Hermite at the midpoint of the delayed interval, grid at its
+    end), without the per-point dispatch: the same operations in the same order (bitwise
+    the same results).  The signs are compared at the Hermite point (the midpoint check,
+    phase 2) and at the grid point (the end, phase 1).  Written out for the reason given in
+    :func:`_block_grid`: on a ring where ~6 % of the nodes split their step, most node-steps
+    are plain ones and pay :func:`_block_locate`'s dispatch.  Returns ``(e0, e1, e2, nbad,
+    effort of the split nodes)``."""
+    lo = blk * bsz
+    hi = min(n, lo + bsz)
+    th = scratch[blk]
+    a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
+        A, bw, stage_pt, ns, h)
+    plin = pcode == 2.0
+    e0 = 0.0
+    e1 = 0.0
+    e2 = 0.0
+    ext = 0.0
+    nbad = 0.0
+    for i in range(lo, hi):
+        gi = pp[i, 2] if plin else 1.0
+        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        xi0 = carry[i]
+        xi1 = 0.0
+        xi2 = 0.0
+        npend = 0
+        for q in range(2):
+            # q = 0: the Hermite point (midpoint, phase 2); q = 1: the grid point (end, phase 1)
+            det = q == 1
+            phase = 1 if det else 2
+            if q == 0:
+                yi = (w0 * ring_x[ha, i] + w1 * ring_dx[ha, i] + w2 * ring_x[hb, i]
+                      + w3 * ring_dx[hb, i])
+            else:
+                yi = ring_x[sg, i]
+            gv = _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+            vi = -k0 * gv
+            code = 2 if gv < 0.0 else 0
+            old = ocode[i]
+            if (old & 2) != code and not (old & 4) and npend < MAX_NODE_KINKS:
+                th[_PEND + 2 * npend] = 1.0 + 2.0 * phase
+                th[_PEND + 2 * npend + 1] = i
+                npend += 1
+                if not det:
+                    ocode[i] = old | 4
+            if det and old != code:
+                ocode[i] = code
+            ni = abs(vi)
+            out = vi
+            for e in range(indptr[i], indptr[i + 1]):
+                j = indices[e]
+                if q == 0:
+                    yj = (w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j]
+                          + w3 * ring_dx[hb, j])
+                else:
+                    yj = ring_x[sg, j]
+                gj = _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3])
+                nj = abs(-k0 * gj)
+                ta = theta * weights[e]
+                wp = eps * (ni + nj)
+                dk = yj - yi
+                if use_sat:
+                    nrm = abs(dk)
+                    c = wp / (sigma if nrm < sigma else nrm)
+                    out += ta * dk + c * dk
+                    code = (1 if nrm < sigma else 0) | (2 if gj < 0.0 else 0)
+                else:
+                    t = ta * dk
+                    vp = out + (t + wp)
+                    vm = out + (t - wp)
+                    out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
+                    code = (1 if dk < 0.0 else 0) | (2 if gj < 0.0 else 0)
+                if ecode[e] != code:  # (the helper only on a change)
+                    npend = _detect(ecode, e, code, det, th, npend, j, phase)
+            v = out - _f_val(pcode, ci, yi)
+            if gi != 1.0:
+                v = v / gi
+            if q == 0:
+                xi1 = v
+            else:
+                xi2 = v
+        x = ring_x[s0, i]
+        changed = npend > 0
+        acc = 0.0
+        kf = 0.0
+        eff = 0.0
+        if changed:
+            acc, kf, eff = _split_node(i, sv0, x, xi0, xi2, th, npend, ring_x, ring_dx, R,
+                                       True, dx_end, kspec, dx_spec, h, indptr, indices,
+                                       weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+                                       use_sat, A, bw, cs)
+            changed = kf == kf
+        if changed:
+            ring_dx[s0, i] = kf
+            ext += eff
+        else:
+            e0 += xi0 * xi0
+            e1 += xi1 * xi1
+            e2 += xi2 * xi2
+            acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+                                     a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
+            ring_dx[s0, i] = k_0
+        ring_x[s1, i] = acc
+        if not (abs(acc) <= blowup):
+            nbad += 1.0
+        carry[i] = xi2
+        if spec_now:
+            dx_spec[i] = _f_val(pcode, ci, acc)
+    return e0, e1, e2, nbad, ext
+
+
 
 @nb.njit(cache=True, error_model="numpy")
 def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pragma: no cover
@@ -1280,6 +1415,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
         # RK4's usual step, d on the grid: carried, Hermite, grid (the dispatch-free block)
         hg = (npts == 3 and pkind[0] == _CARRY and pkind[1] == _HRING and pkind[2] == _GRID
               and carry_pt == 2)
+        hg_loc = hg and loc_now and pdet == 2 and pmid == 1
         for blk in nb.prange(nblk):
             # the results are stored in the loop body itself: numba's parfor analysis then
             # sees the writes to ``part`` (stored by the callee, they were read stale)
@@ -1297,6 +1433,12 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
                                            spec_now, indptr, indices, weights, pp, pcode, cp,
                                            ccode, theta, eps, k0, sigma, use_sat)
                 r4 = 0.0
+            elif hg_loc:
+                r0, r1, r2, r3, r4 = _block_locate_hg(
+                    blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
+                    psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
+                    h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
+                    eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch)
             elif loc_now:
                 r0, r1, r2, r3, r4 = _block_locate(
                     blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,

@@ -1,0 +1,104 @@
+"""The dispatch-free located block against the general one, called directly.
+
+``sidt.kernel_fast._block_locate_hg`` is ``_block_locate`` for RK4's usual step (points
+carried / Hermite / grid) written out without the per-point dispatch.  Located runs are not
+the general kernel's (per-node against global splits), so the fused-vs-general equality
+tests cannot see a slip in it; here both blocks run on the same ring-buffer contents, kink
+codes and carry, and every output (states, derivatives, carry, kink codes, effort sums)
+must be bitwise equal.  The contents are random near a consensus value, so that some nodes
+split their step at located corners and the others take the plain step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import sidt
+from sidt import kernel_fast as KF
+from sidt.hetero import hermite_weights
+from sidt.integrators import get_method
+
+N, K, STEP, H = 60, 4, 9, 0.01
+
+
+def _case(seed: int, sat: bool, costs_family: str, linear_plant: bool):
+    rng = np.random.default_rng(seed)
+    net = sidt.topologies.ring(N, k=2 if seed % 2 else 1)
+    plant = (sidt.plants.linear(N, rng.uniform(-0.5, 0.5, N), rng.uniform(0.5, 2.0, N))
+             if linear_plant else sidt.plants.paper(N))
+    if costs_family == "quadratic":
+        costs = sidt.costs.quadratic_scalar(N, 1.0, rng.uniform(1.0, 5.0, N))
+    else:
+        costs = sidt.costs.table2(N, 2.0, rng.uniform(-2.0, 2.0, N))
+    R = K + 3
+    ring_x = -1.5 + rng.uniform(-0.15, 0.15, (R, N))
+    ring_dx = rng.uniform(-3.0, 3.0, (R, N))
+    method = get_method("rk4")()
+    pt_c, _first, stage_pt, carry_stage = KF.method_points(method)
+    assert list(pt_c) == [0.0, 0.5, 1.0] and stage_pt[carry_stage] == 2
+    sv0 = float(STEP - K)  # the delayed interval [sv0, sv0 + 1] (d on the grid)
+    sa, sb, sc = (int(sv0) % R, (int(sv0) + 1) % R, (int(sv0) + 2) % R)
+    w = hermite_weights(0.5, H)
+    theta, eps, k0, sigma = 0.1, 11.0, 0.1, 0.05
+    ecode = np.zeros(net.indices.size, np.int8)
+    ocode = np.zeros(N, np.int8)
+    dx_end = np.zeros(N)
+    dx_spec = np.zeros(1)
+    kspec = -(K + 5)
+    pp = np.ascontiguousarray(plant.params)
+    cp = np.ascontiguousarray(costs.params)
+    KF._init_codes(sv0, ring_x, ring_dx, R, True, dx_end, kspec, dx_spec, H, net.indptr,
+                   net.indices, cp, cp[0, 0], sigma, sat, ecode, ocode)
+    common = dict(ring_x=ring_x, ring_dx=ring_dx, carry=rng.uniform(-1.0, 1.0, N),
+                  ecode=ecode, ocode=ocode)
+    law = (net.indptr, net.indices, net.weights, pp, pp[0, 0], cp, cp[0, 0], theta, eps, k0,
+           sigma, sat)
+    rk = (np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
+          np.asarray(method.c, float))
+    return common, law, rk, stage_pt, (sa, sb, sc, w, sv0, R, kspec, dx_spec, dx_end)
+
+
+def _run_both(common, law, rk, stage_pt, where):
+    sa, sb, sc, w, sv0, R, kspec, dx_spec, dx_end = where
+    A, bw, cs = rk
+    s0, s1 = STEP % R, (STEP + 1) % R
+    outs = []
+    for variant in ("general", "hg"):
+        arr = {k: v.copy() for k, v in common.items()}
+        scratch = np.zeros((1, KF.SCRATCH))
+        if variant == "general":
+            pkind = np.array([KF._CARRY, KF._HRING, KF._GRID], np.int64)
+            psa = np.array([0, sa, sb], np.int64)
+            psb = np.array([0, sb, sc], np.int64)
+            ptau = np.array([0.0, 0.5, 0.0])
+            pw = np.zeros((3, 4))
+            pw[1] = w
+            ret = KF._block_locate(0, N, N, arr["ring_x"], arr["ring_dx"], arr["carry"],
+                                   dx_spec.copy(), dx_end, s0, s1, True, 3, pkind, psa, psb,
+                                   ptau, pw, stage_pt, 2, 4, A, bw, H, 1e6, False, *law, 2, 1,
+                                   sv0, R, kspec, cs, arr["ecode"], arr["ocode"], scratch)
+        else:
+            ret = KF._block_locate_hg(0, N, N, arr["ring_x"], arr["ring_dx"], arr["carry"],
+                                      dx_spec.copy(), dx_end, s0, s1, sa, sb, w[0], w[1], w[2],
+                                      w[3], sb, stage_pt, 4, A, bw, H, 1e6, False, *law, sv0,
+                                      R, kspec, cs, arr["ecode"], arr["ocode"], scratch)
+        outs.append((ret, arr))
+    return outs
+
+
+@pytest.mark.parametrize("seed, sat, costs_family, linear_plant", [
+    (0, True, "quadratic", False), (1, False, "quadratic", True),
+    (2, True, "table2", True), (3, False, "table2", False)])
+def test_dispatch_free_located_block_equals_the_general_block(seed, sat, costs_family,
+                                                              linear_plant):
+    common, law, rk, stage_pt, where = _case(seed, sat, costs_family, linear_plant)
+    (ret_g, arr_g), (ret_h, arr_h) = _run_both(common, law, rk, stage_pt, where)
+    assert ret_g == ret_h  # effort sums (plain nodes by stage, split nodes), blow-ups
+    for key in arr_g:
+        np.testing.assert_array_equal(arr_g[key], arr_h[key], err_msg=key)
+    # both paths ran: some nodes split at located corners (their effort is the fifth
+    # return), the others took the plain step (the first three)
+    assert ret_g[4] > 0.0 and ret_g[0] > 0.0
+    s1 = (STEP + 1) % where[5]
+    assert not np.array_equal(arr_g["ring_x"][s1], common["ring_x"][s1])
