@@ -330,7 +330,9 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
     optimum_s = time.perf_counter() - t0
     rss_built = _rss_now()
     walls, totals = [], []
+    r = None
     for _ in range(repeats):
+        r = None  # the peak is one run's: the previous repeat's result is not kept alive
         t0 = time.perf_counter()
         r = sidt.simulate(p, method=method, dt=DT, save_every=steps, **kw)
         totals.append(time.perf_counter() - t0)
