@@ -41,6 +41,10 @@ axis innermost), which reuses this module's scalar formulas and schedule.
 
 Why the node loop is written out in one function
 ------------------------------------------------
+The dispatch-free blocks index with unsigned integers (``numba.uint64`` of the node and
+neighbour indices): numba adds the array's length to a negative signed index before every
+read, a shift, an and and an add per read, with the shape reloaded from the stack in these
+many-argument functions; unsigned, it does not (5-10 % at 10^6 nodes, one thread).
 Helpers inlined into the hot loop take scalars only.  Inlined helpers with array
 arguments left NRT reference-count updates (atomic operations) inside the loop, and
 run-time branches on the kind of interpolation inside such helpers made the loop 3-4x
@@ -431,15 +435,16 @@ def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, n
     e1 = 0.0
     e2 = 0.0
     nbad = 0.0
-    for i in range(lo, hi):
+    for ii in range(lo, hi):
+        i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
         gi = pp[i, 2] if plin else 1.0
         ci = pp[i, 1] if pcode != 1.0 else 0.0
         yi = ring_x[sa, i]
         vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
         ni = abs(vi)
         out = vi
-        for e in range(indptr[i], indptr[i + 1]):
-            j = indices[e]
+        for e in range(indptr[ii], indptr[ii + 1]):
+            j = nb.uint64(indices[e])
             yj = ring_x[sa, j]
             nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
             ta = theta * weights[e]
@@ -503,7 +508,8 @@ def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, 
     e1 = 0.0
     e2 = 0.0
     nbad = 0.0
-    for i in range(lo, hi):
+    for ii in range(lo, hi):
+        i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
         gi = pp[i, 2] if plin else 1.0
         ci = pp[i, 1] if pcode != 1.0 else 0.0
         xi0 = carry[i]
@@ -520,8 +526,8 @@ def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, 
             vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
             ni = abs(vi)
             out = vi
-            for e in range(indptr[i], indptr[i + 1]):
-                j = indices[e]
+            for e in range(indptr[ii], indptr[ii + 1]):
+                j = nb.uint64(indices[e])
                 if q == 0:
                     yj = (w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j]
                           + w3 * ring_dx[hb, j])
@@ -1135,7 +1141,8 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
     e2 = 0.0
     ext = 0.0
     nbad = 0.0
-    for i in range(lo, hi):
+    for ii in range(lo, hi):
+        i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
         gi = pp[i, 2] if plin else 1.0
         ci = pp[i, 1] if pcode != 1.0 else 0.0
         xi0 = carry[i]
@@ -1157,7 +1164,7 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
             old = ocode[i]
             if (old & 2) != code and not (old & 4) and npend < MAX_NODE_KINKS:
                 th[_PEND + 2 * npend] = 1.0 + 2.0 * phase
-                th[_PEND + 2 * npend + 1] = i
+                th[_PEND + 2 * npend + 1] = ii
                 npend += 1
                 if not det:
                     ocode[i] = old | 4
@@ -1165,8 +1172,8 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
                 ocode[i] = code
             ni = abs(vi)
             out = vi
-            for e in range(indptr[i], indptr[i + 1]):
-                j = indices[e]
+            for e in range(indptr[ii], indptr[ii + 1]):
+                j = nb.uint64(indices[e])
                 if q == 0:
                     yj = (w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j]
                           + w3 * ring_dx[hb, j])
@@ -1189,7 +1196,7 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
                     out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
                     code = (1 if dk < 0.0 else 0) | (2 if gj < 0.0 else 0)
                 if ecode[e] != code:  # (the helper only on a change)
-                    npend = _detect(ecode, e, code, det, th, npend, j, phase)
+                    npend = _detect(ecode, e, code, det, th, npend, indices[e], phase)
             v = out - _f_val(pcode, ci, yi)
             if gi != 1.0:
                 v = v / gi
@@ -1203,7 +1210,7 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
         kf = 0.0
         eff = 0.0
         if changed:
-            acc, kf, eff = _split_node(i, sv0, x, xi0, xi2, th, npend, ring_x, ring_dx, R,
+            acc, kf, eff = _split_node(ii, sv0, x, xi0, xi2, th, npend, ring_x, ring_dx, R,
                                        True, dx_end, kspec, dx_spec, h, indptr, indices,
                                        weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
                                        use_sat, A, bw, cs)
