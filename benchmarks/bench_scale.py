@@ -72,14 +72,16 @@ nothing is reused from cache between steps).  Counting, for m = 1, degree deg = 
 Memory estimate (the issue's): the delay buffer sidt allocates, (d/dt + 3) n m 8 bytes of
 states (sidt's ring has d/dt + 3 slots), times 2 for RK4, which also stores derivatives.
 Two ratios are printed: the raw process peak / estimate (interpreter, numpy, scipy, numba
-and the loaded kernels included), and the peak above the child's baseline (after
-``import sidt`` and the 5-node warm-up) / estimate: the memory of building the problem
+and the loaded kernels included), and the peak above the child's baseline (its resident
+memory after ``import sidt`` and the 5-node warm-up, not the warm-up's peak, so transient
+warm-up memory is not subtracted) / estimate: the memory of building the problem
 (network, parameters, history) and running it.  The memory target is judged on the second:
 the baseline (~210 MiB here) does not grow with n, and at the issue's d/dt = 50 it is half
 the buffer, so no Python + numba process could meet 1.5x counting it (peak <= 1.5 x 404 MiB
 = 606 MiB leaves 202 MiB next to the buffer for everything else).  Memory rows: at the
 largest n each method runs once more with a longer delay (``--memory-delays``, default
-0.2: 203 slots), where the buffer outweighs the baseline and the raw ratio shows it.
+0.2: 203 slots; not with ``--quick``), where the buffer outweighs the baseline and the raw
+ratio shows it.
 
 Targets (from the issue): at n = 10^6, cost per node-step within 1.5x of the bound, and peak
 RSS above the baseline within 1.5x of the delay-buffer estimate (each method).
@@ -410,7 +412,7 @@ def main(argv: list[str] | None = None) -> dict:
                     "(default auto: the fused kernel; at the largest n the general kernel is run "
                     "too, for comparison)")
     ap.add_argument("--memory-delays", default="0.2", help="comma-separated longer delays run at "
-                    "the largest n for the memory rows (default 0.2; '' for none)")
+                    "the largest n for the memory rows (default 0.2; '' for none; none with --quick)")
     ap.add_argument("--delay", type=float, default=DELAY, help=argparse.SUPPRESS)
     ap.add_argument("--case", nargs=3, metavar=("N", "METHOD", "STEPS"), help=argparse.SUPPRESS)
     ap.add_argument("--machine", action="store_true", help=argparse.SUPPRESS)
@@ -446,7 +448,7 @@ def main(argv: list[str] | None = None) -> dict:
                     est = buffer_estimate(n, method)
                     c["buffer_estimate_bytes"] = est
                     c["rss_ratio"] = c["rss_peak_bytes"] / est
-                    base = c["vm_hwm_baseline_bytes"] or c["rss_baseline_peak_bytes"]
+                    base = c["rss_baseline_bytes"]  # resident after warm-up (not its peak: stricter)
                     c["rss_above_baseline_ratio"] = (c["rss_peak_bytes"] - base) / est
                     if c["default_mode"] and n == ns[-1] and not args.quick:
                         if c.get("threads", 1) > 1:
@@ -461,7 +463,7 @@ def main(argv: list[str] | None = None) -> dict:
                          if "error" not in c else c["error"]), flush=True)
     # memory rows: the largest n with a longer delay, so the buffer outweighs the process's
     # fixed baseline (interpreter, libraries, compiled kernels)
-    mem_delays = [float(v) for v in args.memory_delays.split(",") if v.strip()]
+    mem_delays = [] if args.quick else [float(v) for v in args.memory_delays.split(",") if v.strip()]
     for delay in mem_delays:
         steps = args.steps or 100
         for method in METHODS:
@@ -473,7 +475,7 @@ def main(argv: list[str] | None = None) -> dict:
                 est = buffer_estimate(ns[-1], method, delay=delay)
                 c["buffer_estimate_bytes"] = est
                 c["rss_ratio"] = c["rss_peak_bytes"] / est
-                base = c["vm_hwm_baseline_bytes"] or c["rss_baseline_peak_bytes"]
+                base = c["rss_baseline_bytes"]  # resident after warm-up (not its peak: stricter)
                 c["rss_above_baseline_ratio"] = (c["rss_peak_bytes"] - base) / est
             cases.append(c)
             print(f"  ran n={ns[-1]:<8} {method:<5} steps={steps:<6} d = {delay:g} (memory row)",
@@ -526,7 +528,8 @@ def main(argv: list[str] | None = None) -> dict:
         if c["n"] != 10**6 or "error" in c or not c.get("default_mode", True) or c.get("threads", 1) < 2:
             continue
         one = [d for d in cases if "error" not in d and d["n"] == c["n"] and d["method"] == c["method"]
-               and d.get("kernel") == c.get("kernel") and d.get("threads", 1) == 1]
+               and d.get("kernel") == c.get("kernel") and d.get("threads", 1) == 1
+               and not d.get("memory_row")]
         if one:
             sp = one[0]["ns_per_node_step"] / c["ns_per_node_step"]
             c["speedup_vs_1_thread"] = sp
@@ -572,7 +575,7 @@ def main(argv: list[str] | None = None) -> dict:
                   f"{c.get('threads', 1):>3} {c['ns_per_node_step']:>12.1f} {'':>8} "
                   f"{c['wall_time_s']:>8.2f}s {c['build_s']:>6.2f}s "
                   f"{c['rss_peak_bytes'] / 2**20:>7.0f}Mi {c['buffer_estimate_bytes'] / 2**20:>7.0f}Mi "
-                  f"{c['rss_ratio']:>6.2f} {c['rss_above_baseline_ratio']:>6.2f} "
+                  f"{c['rss_ratio']:>6.2f} {c['rss_above_baseline_ratio']:>6.3f} "
                   + (f"{c['sidt_memory_estimate_bytes'] / 2**20:>7.0f}Mi"
                      if c.get("sidt_memory_estimate_bytes") else f"{'-':>9}"))
             continue
@@ -581,11 +584,11 @@ def main(argv: list[str] | None = None) -> dict:
               f"{c.get('threads', 1):>3} {c['ns_per_node_step']:>12.1f} "
               f"{c['bound_ratio']:>8.1f} {c['wall_time_s']:>8.2f}s {c['build_s']:>6.2f}s "
               f"{c['rss_peak_bytes'] / 2**20:>7.0f}Mi {c['buffer_estimate_bytes'] / 2**20:>7.0f}Mi "
-              f"{c['rss_ratio']:>6.2f} {c['rss_above_baseline_ratio']:>6.2f} "
+              f"{c['rss_ratio']:>6.2f} {c['rss_above_baseline_ratio']:>6.3f} "
               + (f"{c['sidt_memory_estimate_bytes'] / 2**20:>7.0f}Mi" if c.get("sidt_memory_estimate_bytes")
                  else f"{'-':>9}")
               + ("" if c["success"] else f"  status {c['status']}"))
-    print("  (ratio = peak RSS / estimate; >base = (peak RSS - peak after import and warm-up) / estimate; "
+    print("  (ratio = peak RSS / estimate; >base = (peak RSS - RSS after import and warm-up) / estimate; "
           "sidt est = sidt.simulate.memory_estimate total)")
     for t in targets:
         raw = (f"; raw process peak / estimate {t['raw_process_peak_ratio']:.3g}"

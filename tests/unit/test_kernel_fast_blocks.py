@@ -63,27 +63,33 @@ def _run_both(common, law, rk, stage_pt, where):
     sa, sb, sc, w, sv0, R, kspec, dx_spec, dx_end = where
     A, bw, cs = rk
     s0, s1 = STEP % R, (STEP + 1) % R
+    bsz = N // 3  # three blocks, each with its own scratch row, as on threads
     outs = []
     for variant in ("general", "hg"):
         arr = {k: v.copy() for k, v in common.items()}
-        scratch = np.zeros((1, KF.SCRATCH))
-        if variant == "general":
-            pkind = np.array([KF._CARRY, KF._HRING, KF._GRID], np.int64)
-            psa = np.array([0, sa, sb], np.int64)
-            psb = np.array([0, sb, sc], np.int64)
-            ptau = np.array([0.0, 0.5, 0.0])
-            pw = np.zeros((3, 4))
-            pw[1] = w
-            ret = KF._block_locate(0, N, N, arr["ring_x"], arr["ring_dx"], arr["carry"],
-                                   dx_spec.copy(), dx_end, s0, s1, True, 3, pkind, psa, psb,
-                                   ptau, pw, stage_pt, 2, 4, A, bw, H, 1e6, False, *law, 2, 1,
-                                   sv0, R, kspec, cs, arr["ecode"], arr["ocode"], scratch)
-        else:
-            ret = KF._block_locate_hg(0, N, N, arr["ring_x"], arr["ring_dx"], arr["carry"],
-                                      dx_spec.copy(), dx_end, s0, s1, sa, sb, w[0], w[1], w[2],
-                                      w[3], sb, stage_pt, 4, A, bw, H, 1e6, False, *law, sv0,
-                                      R, kspec, cs, arr["ecode"], arr["ocode"], scratch)
-        outs.append((ret, arr))
+        scratch = np.zeros((3, KF.SCRATCH))
+        rets = []
+        for blk in range(3):
+            if variant == "general":
+                pkind = np.array([KF._CARRY, KF._HRING, KF._GRID], np.int64)
+                psa = np.array([0, sa, sb], np.int64)
+                psb = np.array([0, sb, sc], np.int64)
+                ptau = np.array([0.0, 0.5, 0.0])
+                pw = np.zeros((3, 4))
+                pw[1] = w
+                ret = KF._block_locate(blk, bsz, N, arr["ring_x"], arr["ring_dx"],
+                                       arr["carry"], dx_spec.copy(), dx_end, s0, s1, True, 3,
+                                       pkind, psa, psb, ptau, pw, stage_pt, 2, 4, A, bw, H, 1e6,
+                                       False, *law, 2, 1, sv0, R, kspec, cs, arr["ecode"],
+                                       arr["ocode"], scratch)
+            else:
+                ret = KF._block_locate_hg(blk, bsz, N, arr["ring_x"], arr["ring_dx"],
+                                          arr["carry"], dx_spec.copy(), dx_end, s0, s1, sa, sb,
+                                          w[0], w[1], w[2], w[3], sb, stage_pt, 4, A, bw, H, 1e6,
+                                          False, *law, sv0, R, kspec, cs, arr["ecode"],
+                                          arr["ocode"], scratch)
+            rets.append(ret)
+        outs.append((rets, arr))
     return outs
 
 
@@ -94,11 +100,12 @@ def test_dispatch_free_located_block_equals_the_general_block(seed, sat, costs_f
                                                               linear_plant):
     common, law, rk, stage_pt, where = _case(seed, sat, costs_family, linear_plant)
     (ret_g, arr_g), (ret_h, arr_h) = _run_both(common, law, rk, stage_pt, where)
-    assert ret_g == ret_h  # effort sums (plain nodes by stage, split nodes), blow-ups
+    assert ret_g == ret_h  # per block: effort sums (plain, by stage; split nodes), blow-ups
     for key in arr_g:
         np.testing.assert_array_equal(arr_g[key], arr_h[key], err_msg=key)
-    # both paths ran: some nodes split at located corners (their effort is the fifth
-    # return), the others took the plain step (the first three)
-    assert ret_g[4] > 0.0 and ret_g[0] > 0.0
+    # both paths ran: nodes of every block split at located corners (their effort is the
+    # fifth return), and other nodes took the plain step (the first three; with the sign
+    # switch every node of a block may split)
+    assert all(r[4] > 0.0 for r in ret_g) and sum(r[0] for r in ret_g) > 0.0
     s1 = (STEP + 1) % where[5]
     assert not np.array_equal(arr_g["ring_x"][s1], common["ring_x"][s1])
