@@ -6,7 +6,9 @@ the general kernel's (per-node against global splits), so the fused-vs-general e
 tests cannot see a slip in it; here both blocks run on the same ring-buffer contents, kink
 codes and carry, and every output (states, derivatives, carry, kink codes, effort sums)
 must be bitwise equal.  The contents are random near a consensus value, so that some nodes
-split their step at located corners and the others take the plain step.
+split their step at located corners and the others take the plain step.  A second test
+goes through the member loop: on a run without corners the located step must give the
+plain step's bits (a 1e-15 perturbation of the located block fails it).
 """
 
 from __future__ import annotations
@@ -109,3 +111,28 @@ def test_dispatch_free_located_block_equals_the_general_block(seed, sat, costs_f
     assert all(r[4] > 0.0 for r in ret_g) and sum(r[0] for r in ret_g) > 0.0
     s1 = (STEP + 1) % where[5]
     assert not np.array_equal(arr_g["ring_x"][s1], common["ring_x"][s1])
+
+
+def test_located_rk4_without_corners_equals_the_plain_step_bitwise():
+    """End to end through the member loop: with every pair inside a wide boundary layer
+    and every gradient of one sign, no kink function changes sign, so ``kinks="locate"``
+    (which runs ``_block_locate_hg`` for RK4 with the delay on the grid) must give the
+    plain step's bits (``_block_hg``).  A slip in the dispatch or in the slots, weights
+    or carry passed to the located block shows here."""
+    n = KF.ONE_BLOCK_MAX + KF.BLOCK + 37  # several blocks
+    rng = np.random.default_rng(7)
+    c = rng.uniform(1.0, 5.0, n)
+    p = sidt.Problem(sidt.topologies.ring(n), sidt.plants.paper(n),
+                     sidt.costs.quadratic_scalar(n, 1.0, c),
+                     sidt.SIDT(eps=4.0, switch="sat", sigma=100.0), delay=0.01,
+                     history=rng.uniform(3.0, 4.0, n), t_end=0.2, final_window=0.05)
+    for parallel in ("serial", "nodes"):
+        step = sidt.simulate(p, method="rk4", dt=1e-3, kernel="fast", kinks="step",
+                             parallel=parallel, save_every=10)
+        loc = sidt.simulate(p, method="rk4", dt=1e-3, kernel="fast", kinks="locate",
+                            parallel=parallel, save_every=10)
+        assert step.success and loc.success
+        np.testing.assert_array_equal(step.states, loc.states)
+        assert step.metrics == loc.metrics
+        # the states stay where the gradients 2 x + c_i keep their sign
+        assert np.all(loc.states > 0.0)
