@@ -143,6 +143,16 @@ def buffer_estimate(n: int, method: str, m: int = 1, delay: float = DELAY) -> fl
     return slots * n * m * 8 * (2 if method == "rk4" else 1)
 
 
+def add_memory_ratios(case: dict, n: int, method: str, delay: float) -> None:
+    """The buffer estimate and both memory ratios of a finished case, in place: the raw
+    process peak over the estimate, and the peak above the child's resident memory after
+    the warm-up (not the warm-up's peak: transient warm-up memory is not subtracted)."""
+    est = buffer_estimate(n, method, delay=delay)
+    case["buffer_estimate_bytes"] = est
+    case["rss_ratio"] = case["rss_peak_bytes"] / est
+    case["rss_above_baseline_ratio"] = (case["rss_peak_bytes"] - case["rss_baseline_bytes"]) / est
+
+
 # ---------------------------------------------------------------- machine figures
 def machine_figures(mb: int, repeats: int = 5) -> dict:
     import numba as nb
@@ -332,7 +342,6 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
     optimum_s = time.perf_counter() - t0
     rss_built = _rss_now()
     walls, totals = [], []
-    r = None
     for _ in range(repeats):
         r = None  # the peak is one run's: the previous repeat's result is not kept alive
         t0 = time.perf_counter()
@@ -445,11 +454,7 @@ def main(argv: list[str] | None = None) -> dict:
                 c = spawn_case(n, method, steps, reps, par, timeout=900, kernel=kern)
                 c["default_mode"] = par is None and kern == args.kernel
                 if "error" not in c:
-                    est = buffer_estimate(n, method)
-                    c["buffer_estimate_bytes"] = est
-                    c["rss_ratio"] = c["rss_peak_bytes"] / est
-                    base = c["rss_baseline_bytes"]  # resident after warm-up (not its peak: stricter)
-                    c["rss_above_baseline_ratio"] = (c["rss_peak_bytes"] - base) / est
+                    add_memory_ratios(c, n, method, DELAY)
                     if c["default_mode"] and n == ns[-1] and not args.quick:
                         if c.get("threads", 1) > 1:
                             todo.append(("serial", kern))  # the same case on one thread
@@ -472,11 +477,7 @@ def main(argv: list[str] | None = None) -> dict:
             c["default_mode"] = False
             c["memory_row"] = True
             if "error" not in c:
-                est = buffer_estimate(ns[-1], method, delay=delay)
-                c["buffer_estimate_bytes"] = est
-                c["rss_ratio"] = c["rss_peak_bytes"] / est
-                base = c["rss_baseline_bytes"]  # resident after warm-up (not its peak: stricter)
-                c["rss_above_baseline_ratio"] = (c["rss_peak_bytes"] - base) / est
+                add_memory_ratios(c, ns[-1], method, delay)
             cases.append(c)
             print(f"  ran n={ns[-1]:<8} {method:<5} steps={steps:<6} d = {delay:g} (memory row)",
                   flush=True)
