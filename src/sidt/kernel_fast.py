@@ -1276,10 +1276,12 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
     use_sat = ctrl[5] > 0.5
     ring_x = np.empty((R, n))
     ring_dx = np.empty((R if hermite else 1, n))
+    # (prange: in the node-parallel loop the threads share the first touch of the ring's
+    # pages, which at 10^6 nodes costs about as much as 20 steps on one thread)
     for idx in range(-(K + 1), 1):
         s = _slot(idx, R)
         hi = H - 1 + idx if H > 1 else 0
-        for i in range(n):
+        for i in nb.prange(n):
             ring_x[s, i] = hist_x[hi, i]
             if hermite:
                 ring_dx[s, i] = hist_dx[hi, i]
@@ -1493,7 +1495,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
         if carry_stage >= 0:
             have_carry = not carry_invalid
         if ptr < nsave and save_steps[ptr] == step + 1:
-            for i in range(n):
+            for i in nb.prange(n):
                 out_x[ptr, i] = ring_x[s1, i]
             ptr += 1
         if step + 1 >= win_start:
