@@ -6,13 +6,22 @@ weights) with n = 10^3, 10^4, 10^5, 10^6 (``--max-n``); plant f = x^2, g = 1
 (``sidt.plants.paper``); costs phi_i = x^2 + c_i x with c_i ~ U[1, 5] (seed 0); initial
 history constant, the pattern [-5, -2.5, 0, 2.5, 5] repeated around the ring; SIDT gains of
 the paper (theta 0.1, eps 11, k0 0.1), sign switch; d = 0.05; dt = 1e-3; t in [0, 20]
-(20 000 steps) unless that exceeds ``--budget`` node-steps (default 5e7: n = 10^4 runs
-5000 steps, 10^5 500, 10^6 100, the minimum), in which case fewer steps are run
-(``--steps`` forces a count for every n); Euler and RK4.  Best of ``--repeats`` simulate
+(20 000 steps) unless that exceeds ``--budget`` node-steps (default 5e8: n = 10^3 and 10^4
+run all 20 000 steps, 10^5 5000, 10^6 500), in which case fewer steps are run (at least
+100; ``--steps`` forces a count for every n); Euler and RK4.  ``--full-run`` adds the issue's
+whole workload at n = 10^6 (20 000 steps, each method, default mode, one call).  Best of ``--repeats`` simulate
 calls per case (2): the shared machine's noise is large (the same case has measured 24 and
 256 ns per node-step in two runs a minute apart).  Only the first
 and last states are saved and the final window is 10 steps, so saving and metrics cost
 nothing measurable.  Cost per node-step = kernel ``Result.wall_time / (n * steps)``.
+
+The kernel call has a fixed cost besides its steps: at n = 10^6 about 0.15-0.25 s, mostly
+the first touch of the ring buffer's pages (53 slots x 8 MB, ~1.7 us per 4 KiB page fault on
+this VM).  Each case measures it with a one-step call of the same problem (``setup_s``,
+best of 2) and also prints the marginal cost ``(wall - setup) / (n (steps - 1))``.  With the
+old budget (100 steps at 10^6) the fixed cost was ~25 % of the serial Euler call and ~30 %
+of the 2-thread one, and, since the first touch ran on one thread, it pulled the thread
+ratio down; at 500 steps it is ~5 %.  The targets are judged on the whole call.
 
 Each (n, method) case runs in its own subprocess, so its peak RSS is its own: the child
 records ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` and ``VmHWM`` of /proc/self/status
@@ -351,6 +360,15 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
     peak = _rss_peak()
     hwm = _vm_hwm()
     x = r.last_state
+    success, status = bool(r.success), str(r.status)
+    del r
+    # the call's fixed cost: a one-step run of the same problem (after the peak is taken)
+    one = p.with_(t_end=DT, final_window=DT)
+    setup = min(sidt.simulate(one, method=method, dt=DT, save_every=1, **kw).wall_time
+                for _ in range(2))
+    del one
+    wall = min(walls)
+    marginal = (wall - setup) / (n * (steps - 1)) * 1e9 if steps > 1 else float("nan")
     try:  # sidt's own estimate of what the run allocates, where this sidt has one
         est = sys.modules[sidt.simulate.__module__].memory_estimate(
             1, n, 1, int(round(delay / DT)), method == "rk4", 1, 2)
@@ -358,14 +376,15 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
     except Exception:  # noqa: BLE001 - absent or another signature
         sidt_est = None
     return {
-        "n": n, "method": method, "steps": steps, "delay": delay, "success": bool(r.success),
+        "n": n, "method": method, "steps": steps, "delay": delay, "success": success,
         "kernel": kernel,
         "parallel_mode": mode, "threads": threads,
-        "status": str(r.status), "wall_time_s": min(walls), "simulate_s": min(totals),
+        "status": status, "wall_time_s": wall, "simulate_s": min(totals),
+        "setup_s": setup, "marginal_ns_per_node_step": marginal,
         "wall_times_s": walls,
         "build_s": build_s, "import_warmup_s": warm_s, "optimum_s": optimum_s,
         "optimum_how": optimum_how,
-        "ns_per_node_step": min(walls) / (n * steps) * 1e9,
+        "ns_per_node_step": wall / (n * steps) * 1e9,
         "rss_baseline_peak_bytes": rss_base_peak, "rss_baseline_bytes": rss_base_now,
         "rss_after_build_bytes": rss_built, "ru_maxrss_bytes": peak,
         "vm_hwm_baseline_bytes": hwm_base, "vm_hwm_bytes": hwm,
@@ -408,8 +427,10 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--max-n", type=float, default=None, help="largest n (default 1e6)")
     ap.add_argument("--steps", type=int, default=None, help="steps for every case (default: "
                     "20000, or budget / n if smaller)")
-    ap.add_argument("--budget", type=float, default=None, help="node-steps per case (default 5e7; "
+    ap.add_argument("--budget", type=float, default=None, help="node-steps per case (default 5e8; "
                     "at least 100 steps are run)")
+    ap.add_argument("--full-run", action="store_true", help="also run n = 1e6 for all 20000 steps "
+                    "(each method, default mode, one call; ~2 + 6 min here)")
     ap.add_argument("--stream-mb", type=int, default=256, help="array size of the bandwidth test")
     ap.add_argument("--repeats", type=int, default=None, help="timed simulate calls per case, best "
                     "kept (default 2; 1 with --quick)")
@@ -438,7 +459,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     t_start = time.perf_counter()
     max_n = int(args.max_n) if args.max_n else NS[-1]
-    budget = args.budget or (2e7 if args.quick else 5e7)
+    budget = args.budget or (2e7 if args.quick else 5e8)
     full = int(round(T_END / DT))
     ns = [n for n in NS if n <= max_n]
 
@@ -481,6 +502,20 @@ def main(argv: list[str] | None = None) -> dict:
             cases.append(c)
             print(f"  ran n={ns[-1]:<8} {method:<5} steps={steps:<6} d = {delay:g} (memory row)",
                   flush=True)
+    # the whole workload at the largest n: 20 000 steps must finish on this machine
+    full_cases = []
+    if args.full_run:
+        for method in METHODS:
+            c = spawn_case(ns[-1], method, full, 1, args.parallel, timeout=3600, kernel=args.kernel)
+            c["default_mode"] = False
+            c["full_run"] = True
+            if "error" not in c:
+                add_memory_ratios(c, ns[-1], method, DELAY)
+            full_cases.append(c)
+            print(f"  ran n={ns[-1]:<8} {method:<5} steps={full:<6} (full run) "
+                  + (f"{c['wall_time_s']:.1f} s, {c['ns_per_node_step']:.1f} ns/node-step, "
+                     f"{c['status']}" if "error" not in c else c["error"]), flush=True)
+    cases += full_cases
     mach_after = spawn_machine(args.stream_mb)
     bw = max(mach_before["bandwidth_GBps"], mach_after["bandwidth_GBps"])
     fr = max(mach_before["numba_fma_GFlops"], mach_after["numba_fma_GFlops"])
@@ -501,7 +536,7 @@ def main(argv: list[str] | None = None) -> dict:
     targets, headline = [], []
     big = max(ns)
     for c in cases:
-        if "error" in c or c.get("memory_row"):
+        if "error" in c or c.get("memory_row") or c.get("full_run"):
             continue
         tag = (f"n={c['n']:g} {c['method']} {c.get('kernel', '')} {c.get('parallel_mode', '')} "
                f"({c.get('threads', 1)} thr)")
@@ -524,13 +559,17 @@ def main(argv: list[str] | None = None) -> dict:
                         "value": c["rss_above_baseline_ratio"], "threshold": TARGET_RSS,
                         "pass": bool(c["rss_above_baseline_ratio"] <= TARGET_RSS),
                         "raw_process_peak_ratio": c["rss_ratio"]})
+    for c in full_cases:
+        targets.append({"name": f"n={ns[-1]:g} {c['method']}: {full} steps finish",
+                        "value": c.get("wall_time_s", float("nan")), "threshold": None,
+                        "pass": bool("error" not in c and c["success"])})
     # parallel: the default (node-parallel) run against the same kernel on one thread
     for c in cases:
         if c["n"] != 10**6 or "error" in c or not c.get("default_mode", True) or c.get("threads", 1) < 2:
             continue
         one = [d for d in cases if "error" not in d and d["n"] == c["n"] and d["method"] == c["method"]
                and d.get("kernel") == c.get("kernel") and d.get("threads", 1) == 1
-               and not d.get("memory_row")]
+               and not d.get("memory_row") and not d.get("full_run")]
         if one:
             sp = one[0]["ns_per_node_step"] / c["ns_per_node_step"]
             c["speedup_vs_1_thread"] = sp
@@ -565,7 +604,7 @@ def main(argv: list[str] | None = None) -> dict:
               f"-> {mod['bound_ns']:.1f} ns per node-step (1 thread); all threads "
               f"{mod['bound_ns_all_threads']:.1f} ns")
     hdr = (f"  {'n':>8} {'method':<6} {'steps':>6} {'kernel':<7} {'mode':<8} {'thr':>3} {'ns/node-step':>12} {'x bound':>8} {'kernel':>9} "
-           f"{'build':>7} {'peak RSS':>9} {'estimate':>9} {'ratio':>6} {'>base':>6} {'sidt est':>9}")
+           f"{'1 step':>7} {'marginal':>8} {'build':>7} {'peak RSS':>9} {'estimate':>9} {'ratio':>6} {'>base':>6} {'sidt est':>9}")
     print(hdr)
     for c in cases:
         if "error" in c:
@@ -583,18 +622,23 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"  {c['n']:>8} {c['method']:<6} {c['steps']:>6} {str(c.get('kernel', ''))[:7]:<7} "
               f"{c.get('parallel_mode', '')[:8]:<8} "
               f"{c.get('threads', 1):>3} {c['ns_per_node_step']:>12.1f} "
-              f"{c['bound_ratio']:>8.1f} {c['wall_time_s']:>8.2f}s {c['build_s']:>6.2f}s "
+              f"{c['bound_ratio']:>8.1f} {c['wall_time_s']:>8.2f}s {c.get('setup_s', float('nan')):>6.3f}s "
+              f"{c.get('marginal_ns_per_node_step', float('nan')):>8.1f} {c['build_s']:>6.2f}s "
               f"{c['rss_peak_bytes'] / 2**20:>7.0f}Mi {c['buffer_estimate_bytes'] / 2**20:>7.0f}Mi "
               f"{c['rss_ratio']:>6.2f} {c['rss_above_baseline_ratio']:>6.3f} "
               + (f"{c['sidt_memory_estimate_bytes'] / 2**20:>7.0f}Mi" if c.get("sidt_memory_estimate_bytes")
                  else f"{'-':>9}")
-              + ("" if c["success"] else f"  status {c['status']}"))
+              + ("" if c["success"] else f"  status {c['status']}")
+              + ("  (full run)" if c.get("full_run") else ""))
+    print("  (1 step = the same call for one step: the fixed cost; marginal = (kernel - 1 step) / "
+          "(n (steps - 1)) in ns)")
     print("  (ratio = peak RSS / estimate; >base = (peak RSS - RSS after import and warm-up) / estimate; "
           "sidt est = sidt.simulate.memory_estimate total)")
     for t in targets:
         raw = (f"; raw process peak / estimate {t['raw_process_peak_ratio']:.3g}"
                if "raw_process_peak_ratio" in t else "")
-        print(f"  {'PASS' if t['pass'] else 'FAIL'}  {t['name']}  (measured {t['value']:.4g}{raw})")
+        unit = " s" if t["threshold"] is None else ""
+        print(f"  {'PASS' if t['pass'] else 'FAIL'}  {t['name']}  (measured {t['value']:.4g}{unit}{raw})")
     if big < 10**6:
         print("  (targets are at n = 1e6; not run with this --max-n)")
     print(f"  total {res['elapsed_s']:.1f} s")
