@@ -44,10 +44,11 @@ far larger than the 32 MB L3; best of 5):
   array; FMA = 2 flops.
 * the same triad and FMA loops with ``prange`` on all numba threads.
 
-Threads: each case runs ``sidt.simulate`` with its default ``parallel`` mode (or
-``--parallel``); where that runs node loops on several threads (``nodes``: sidt's default
-for a single problem of >= 20 000 nodes, if this sidt has the option) the bound uses the
-all-thread bandwidth and flop rate, otherwise the single-thread ones.  At the largest n such
+Threads: each case runs ``sidt.simulate`` with the benchmark's default ``parallel`` mode
+(or ``--parallel``): ``"nodes"`` (node blocks on all numba threads, opt-in in sidt) for
+n >= 20 000, ``"members"`` (one thread for a single problem; sidt's ``auto``) below.  Where
+node loops run on several threads the bound uses the all-thread bandwidth and flop rate,
+otherwise the single-thread ones.  At the largest n such
 cases are run a second time with ``parallel="serial"`` for comparison.  The targets are
 judged on the default mode.
 
@@ -127,6 +128,7 @@ SEED = 0
 TARGET_BOUND = 1.5
 TARGET_RSS = 1.5
 TARGET_PAR = 1.6   # the 2-core run at n = 1e6 against the 1-core run
+NODES_MIN = 20_000  # from this n on the default cases run parallel="nodes"
 
 # ---------------------------------------------------------------- cost model (see docstring)
 DEG = 2
@@ -316,8 +318,8 @@ def parallel_mode(sidt, n: int, requested: str | None) -> tuple[dict, str, int]:
         return {}, "serial (no parallel option)", 1
     mode = requested or "auto"
     if mode == "auto":
-        limit = getattr(sys.modules[sidt.simulate.__module__], "NODE_PARALLEL_MIN", 20_000)
-        mode = "nodes" if n >= limit else "members"
+        # the benchmark's choice: sidt's own auto keeps one problem on one thread
+        mode = "nodes" if n >= NODES_MIN else "members"
     threads = numba.get_num_threads() if mode == "nodes" else 1   # members: B = 1, one thread
     return {"parallel": mode}, mode, threads
 
