@@ -55,7 +55,15 @@ lowering read them one step stale.  The two most common steps have their own blo
 without the per-point dispatch (:func:`_block_grid`: Euler and Heun with the delay on the
 grid; :func:`_block_hg`: RK4 with the delay on the grid, points carried / Hermite / grid),
 bitwise the same as :func:`_block`; every other step (the first steps, the switch of the
-zero history input, off-grid delays) goes through :func:`_block`.
+zero history input, off-grid delays) goes through :func:`_block`.  These blocks (and
+:func:`_block_locate_hg`) are unswitched on the model family codes: the node loop
+(``_grid_nodes``, ``_hg_nodes``, ``_locate_hg_nodes``) takes a tuple whose length is part
+of its type, and for the paper's plant with quadratic costs (codes 0, 0) the block calls a
+copy compiled with the codes as constants, so the per-node branches of the plant and cost
+hooks are gone (bitwise the same arithmetic; at 10^6 nodes on one thread Euler 10.5-10.7
+against 12.2-13.2 ns per node-step, RK4 25.4-25.5 against 31.7-33.3 ns, interleaved).  A
+numba IR inline of the loop with constant arguments failed to compile ("closure with
+*args"), hence the tuple.
 
 Bitwise agreement with the general kernel
 -----------------------------------------
@@ -413,9 +421,9 @@ def _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
+def _grid_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
                 stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights,
-                pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat):  # pragma: no cover
+                pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, fam):  # pragma: no cover
     """:func:`_block` for a step whose only evaluation of the law is at a grid time (point
     ``pg``, ring slot ``sa``; the other points carried or zero): Euler and Heun with the
     delay on the grid.  The same operations in the same order (bitwise the same results),
@@ -423,6 +431,9 @@ def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, n
     16-18 ns per node-step against 23-26 ns through :func:`_block` (interleaved runs).  The
     law and the node's update are written out here as in :func:`_block` on purpose: a
     helper taking the ring arrays costs reference counting per node (module docstring)."""
+    if len(fam) == 1:  # a compile-time constant (the tuple's type): the codes as constants
+        pcode = 0.0
+        ccode = 0.0
     lo = blk * bsz
     hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
@@ -489,9 +500,28 @@ def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, n
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
+def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
+                stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights,
+                pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat):  # pragma: no cover
+    """The node loop of one block, :func:`_grid_nodes`, unswitched on the model family
+    codes: for the paper's plant with quadratic costs (codes 0 and 0) it runs a copy
+    with the codes as constants, so the compiler drops their branches (the same
+    arithmetic: bitwise the same results); any other codes run the general copy."""
+    if pcode == 0.0 and ccode == 0.0:
+        return _grid_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts,
+                           pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
+                           indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+                           use_sat, (0,))
+    return _grid_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts,
+                       pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
+                       indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+                       use_sat, ())
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
               stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp,
-              ccode, theta, eps, k0, sigma, use_sat):  # pragma: no cover - compiled
+              ccode, theta, eps, k0, sigma, use_sat, fam):  # pragma: no cover - compiled
     """:func:`_block` for RK4's usual step with the delay on the grid: point 0 (c = 0)
     carried, point 1 (c = 1/2) by cubic Hermite from the ring (slots ``ha``, ``hb``, weights
     ``w0..w3``), point 2 (c = 1) at a grid time (slot ``sg``), whose value is the next
@@ -499,6 +529,9 @@ def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, 
     same results), without its per-point dispatch; written out for the reason given in
     :func:`_block_grid`.  At 10^6 nodes on one thread 38-42 ns per node-step against
     58-62 ns through :func:`_block` (interleaved runs)."""
+    if len(fam) == 1:  # a compile-time constant (the tuple's type): the codes as constants
+        pcode = 0.0
+        ccode = 0.0
     lo = blk * bsz
     hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
@@ -566,6 +599,23 @@ def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, 
         if spec_now:
             dx_spec[i] = _f_val(pcode, ci, acc)
     return e0, e1, e2, nbad
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
+              stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp,
+              ccode, theta, eps, k0, sigma, use_sat):  # pragma: no cover - compiled
+    """The node loop of one block, :func:`_hg_nodes`, unswitched on the model family
+    codes: for the paper's plant with quadratic costs (codes 0 and 0) it runs a copy
+    with the codes as constants, so the compiler drops their branches (the same
+    arithmetic: bitwise the same results); any other codes run the general copy."""
+    if pcode == 0.0 and ccode == 0.0:
+        return _hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1,
+                         w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
+                         weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, (0,))
+    return _hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2,
+                     w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
+                     weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, ())
 
 
 # ------------------------------------------------------------- located corners, per node
@@ -1118,10 +1168,10 @@ def _block_locate(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, 
     return e0, e1, e2, nbad, ext
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha, hb, w0,
+def _locate_hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha, hb, w0,
                      w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
                      weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, sv0, R,
-                     kspec, cs, ecode, ocode, scratch):  # pragma: no cover - compiled
+                     kspec, cs, ecode, ocode, scratch, fam):  # pragma: no cover - compiled
     """:func:`_block_locate` for RK4's usual step with the delay on the grid (the points of
     :func:`_block_hg`: carried, Hermite at the midpoint of the delayed interval, grid at its
     end), without the per-point dispatch: the same operations in the same order (bitwise
@@ -1130,6 +1180,9 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
     :func:`_block_grid`: on a ring where ~6 % of the nodes split their step, most node-steps
     are plain ones and pay :func:`_block_locate`'s dispatch.  Returns ``(e0, e1, e2, nbad,
     effort of the split nodes)``."""
+    if len(fam) == 1:  # a compile-time constant (the tuple's type): the codes as constants
+        pcode = 0.0
+        ccode = 0.0
     lo = blk * bsz
     hi = min(n, lo + bsz)
     th = scratch[blk]
@@ -1233,6 +1286,26 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
             dx_spec[i] = _f_val(pcode, ci, acc)
     return e0, e1, e2, nbad, ext
 
+
+@nb.njit(cache=True, error_model="numpy")
+def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha, hb, w0,
+                     w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
+                     weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, sv0, R,
+                     kspec, cs, ecode, ocode, scratch):  # pragma: no cover - compiled
+    """The node loop of one block, :func:`_locate_hg_nodes`, unswitched on the model family
+    codes: for the paper's plant with quadratic costs (codes 0 and 0) it runs a copy
+    with the codes as constants, so the compiler drops their branches (the same
+    arithmetic: bitwise the same results); any other codes run the general copy."""
+    if pcode == 0.0 and ccode == 0.0:
+        return _locate_hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1,
+                                ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup,
+                                spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
+                                eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode,
+                                scratch, (0,))
+    return _locate_hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha,
+                            hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now,
+                            indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
+                            sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, ())
 
 
 @nb.njit(cache=True, error_model="numpy")
