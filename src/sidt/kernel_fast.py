@@ -56,14 +56,16 @@ without the per-point dispatch (:func:`_block_grid`: Euler and Heun with the del
 grid; :func:`_block_hg`: RK4 with the delay on the grid, points carried / Hermite / grid),
 bitwise the same as :func:`_block`; every other step (the first steps, the switch of the
 zero history input, off-grid delays) goes through :func:`_block`.  These blocks (and
-:func:`_block_locate_hg`) are unswitched on the model family codes: the node loop
-(``_grid_nodes``, ``_hg_nodes``, ``_locate_hg_nodes``) takes a tuple whose length is part
-of its type, and for the paper's plant with quadratic costs (codes 0, 0) the block calls a
-copy compiled with the codes as constants, so the per-node branches of the plant and cost
-hooks are gone (bitwise the same arithmetic; at 10^6 nodes on one thread Euler 10.5-10.7
-against 12.2-13.2 ns per node-step, RK4 25.4-25.5 against 31.7-33.3 ns, interleaved).  A
-numba IR inline of the loop with constant arguments failed to compile ("closure with
-*args"), hence the tuple.
+:func:`_block_locate_hg`) are unswitched on the model family codes: each takes a last
+argument ``fam``, a tuple whose length is part of its type, and for the paper's plant with
+quadratic costs (codes 0, 0) the member loop calls the copy compiled for ``(0,)``, in which
+the codes are constants, so the per-node branches of the plant and cost hooks are gone
+(bitwise the same arithmetic; at 10^6 nodes on one thread Euler 10.5-10.7 against
+12.2-13.2 ns per node-step, RK4 25.4-25.5 against 31.7-33.3 ns, interleaved); ``()`` is
+the general copy.  A numba IR inline of the loop with constant arguments failed to compile
+("closure with *args"), hence the tuple; and the choice is made in the member loop, not in
+a wrapper block: a wrapper's extra call per block and step made the 5-node paper example
+10-20 % slower.
 
 Bitwise agreement with the general kernel
 -----------------------------------------
@@ -421,7 +423,7 @@ def _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _grid_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
+def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
                 stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights,
                 pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, fam):  # pragma: no cover
     """:func:`_block` for a step whose only evaluation of the law is at a grid time (point
@@ -431,7 +433,8 @@ def _grid_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, n
     16-18 ns per node-step against 23-26 ns through :func:`_block` (interleaved runs).  The
     law and the node's update are written out here as in :func:`_block` on purpose: a
     helper taking the ring arrays costs reference counting per node (module docstring)."""
-    if len(fam) == 1:  # a compile-time constant (the tuple's type): the codes as constants
+    if len(fam) == 1:  # fam = (0,): the caller's codes are 0, 0, and len(fam) is known at
+        # compile time, so this copy has them as constants (module docstring)
         pcode = 0.0
         ccode = 0.0
     lo = blk * bsz
@@ -500,26 +503,7 @@ def _grid_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, n
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
-                stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights,
-                pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat):  # pragma: no cover
-    """The node loop of one block, :func:`_grid_nodes`, unswitched on the model family
-    codes: for the paper's plant with quadratic costs (codes 0 and 0) it runs a copy
-    with the codes as constants, so the compiler drops their branches (the same
-    arithmetic: bitwise the same results); any other codes run the general copy."""
-    if pcode == 0.0 and ccode == 0.0:
-        return _grid_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts,
-                           pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
-                           indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
-                           use_sat, (0,))
-    return _grid_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts,
-                       pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
-                       indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
-                       use_sat, ())
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
+def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
               stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp,
               ccode, theta, eps, k0, sigma, use_sat, fam):  # pragma: no cover - compiled
     """:func:`_block` for RK4's usual step with the delay on the grid: point 0 (c = 0)
@@ -529,7 +513,8 @@ def _hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, 
     same results), without its per-point dispatch; written out for the reason given in
     :func:`_block_grid`.  At 10^6 nodes on one thread 38-42 ns per node-step against
     58-62 ns through :func:`_block` (interleaved runs)."""
-    if len(fam) == 1:  # a compile-time constant (the tuple's type): the codes as constants
+    if len(fam) == 1:  # fam = (0,): the caller's codes are 0, 0, and len(fam) is known at
+        # compile time, so this copy has them as constants (module docstring)
         pcode = 0.0
         ccode = 0.0
     lo = blk * bsz
@@ -599,23 +584,6 @@ def _hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, 
         if spec_now:
             dx_spec[i] = _f_val(pcode, ci, acc)
     return e0, e1, e2, nbad
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
-              stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp,
-              ccode, theta, eps, k0, sigma, use_sat):  # pragma: no cover - compiled
-    """The node loop of one block, :func:`_hg_nodes`, unswitched on the model family
-    codes: for the paper's plant with quadratic costs (codes 0 and 0) it runs a copy
-    with the codes as constants, so the compiler drops their branches (the same
-    arithmetic: bitwise the same results); any other codes run the general copy."""
-    if pcode == 0.0 and ccode == 0.0:
-        return _hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1,
-                         w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
-                         weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, (0,))
-    return _hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2,
-                     w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
-                     weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, ())
 
 
 # ------------------------------------------------------------- located corners, per node
@@ -1168,7 +1136,7 @@ def _block_locate(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, 
     return e0, e1, e2, nbad, ext
 
 @nb.njit(cache=True, error_model="numpy")
-def _locate_hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha, hb, w0,
+def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha, hb, w0,
                      w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
                      weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, sv0, R,
                      kspec, cs, ecode, ocode, scratch, fam):  # pragma: no cover - compiled
@@ -1180,7 +1148,8 @@ def _locate_hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
     :func:`_block_grid`: on a ring where ~6 % of the nodes split their step, most node-steps
     are plain ones and pay :func:`_block_locate`'s dispatch.  Returns ``(e0, e1, e2, nbad,
     effort of the split nodes)``."""
-    if len(fam) == 1:  # a compile-time constant (the tuple's type): the codes as constants
+    if len(fam) == 1:  # fam = (0,): the caller's codes are 0, 0, and len(fam) is known at
+        # compile time, so this copy has them as constants (module docstring)
         pcode = 0.0
         ccode = 0.0
     lo = blk * bsz
@@ -1288,27 +1257,6 @@ def _locate_hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha, hb, w0,
-                     w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
-                     weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, sv0, R,
-                     kspec, cs, ecode, ocode, scratch):  # pragma: no cover - compiled
-    """The node loop of one block, :func:`_locate_hg_nodes`, unswitched on the model family
-    codes: for the paper's plant with quadratic costs (codes 0 and 0) it runs a copy
-    with the codes as constants, so the compiler drops their branches (the same
-    arithmetic: bitwise the same results); any other codes run the general copy."""
-    if pcode == 0.0 and ccode == 0.0:
-        return _locate_hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1,
-                                ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup,
-                                spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
-                                eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode,
-                                scratch, (0,))
-    return _locate_hg_nodes(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha,
-                            hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now,
-                            indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
-                            sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, ())
-
-
-@nb.njit(cache=True, error_model="numpy")
 def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pragma: no cover
     """All nodes' states at a point's delayed time into ``out`` (the singular-gain record)."""
     for i in range(out.shape[0]):
@@ -1347,6 +1295,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
     k0 = ctrl[3]
     sigma = ctrl[4]
     use_sat = ctrl[5] > 0.5
+    fam00 = pcode == 0.0 and ccode == 0.0  # the paper's plant, quadratic costs
     ring_x = np.empty((R, n))
     ring_dx = np.empty((R if hermite else 1, n))
     # (prange: in the node-parallel loop the threads share the first touch of the ring's
@@ -1501,26 +1450,49 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
         for blk in nb.prange(nblk):
             # the results are stored in the loop body itself: numba's parfor analysis then
             # sees the writes to ``part`` (stored by the callee, they were read stale)
-            if grid1 and not loc_now:
+            # (each dispatch-free block twice: the copy with the family codes as constants
+            # for the paper's plant with quadratic costs, and the general one; see the
+            # module docstring)
+            if grid1 and not loc_now and fam00:
                 r0, r1, r2, r3 = _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                              hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
                                              ns, A, bw, h, blowup, spec_now, indptr, indices,
                                              weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                             sigma, use_sat)
+                                             sigma, use_sat, (0,))
+                r4 = 0.0
+            elif grid1 and not loc_now:
+                r0, r1, r2, r3 = _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                             hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
+                                             ns, A, bw, h, blowup, spec_now, indptr, indices,
+                                             weights, pp, pcode, cp, ccode, theta, eps, k0,
+                                             sigma, use_sat, ())
+                r4 = 0.0
+            elif hg and not loc_now and fam00:
+                r0, r1, r2, r3 = _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                           psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
+                                           pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
+                                           spec_now, indptr, indices, weights, pp, pcode, cp,
+                                           ccode, theta, eps, k0, sigma, use_sat, (0,))
                 r4 = 0.0
             elif hg and not loc_now:
                 r0, r1, r2, r3 = _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                            psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
                                            pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
                                            spec_now, indptr, indices, weights, pp, pcode, cp,
-                                           ccode, theta, eps, k0, sigma, use_sat)
+                                           ccode, theta, eps, k0, sigma, use_sat, ())
                 r4 = 0.0
+            elif hg_loc and fam00:
+                r0, r1, r2, r3, r4 = _block_locate_hg(
+                    blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
+                    psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
+                    h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
+                    eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, (0,))
             elif hg_loc:
                 r0, r1, r2, r3, r4 = _block_locate_hg(
                     blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
                     psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
                     h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
-                    eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch)
+                    eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, ())
             elif loc_now:
                 r0, r1, r2, r3, r4 = _block_locate(
                     blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,

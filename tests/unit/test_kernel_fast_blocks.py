@@ -5,7 +5,9 @@ carried / Hermite / grid) written out without the per-point dispatch.  Located r
 the general kernel's (per-node against global splits), so the fused-vs-general equality
 tests cannot see a slip in it; here both blocks run on the same ring-buffer contents, kink
 codes and carry, and every output (states, derivatives, carry, kink codes, effort sums)
-must be bitwise equal.  The contents are random near a consensus value, so that some nodes
+must be bitwise equal; for the paper's plant with quadratic costs so must the located
+block's copy compiled with the family codes as constants (``fam = (0,)``), the one the
+member loop runs there.  The contents are random near a consensus value, so that some nodes
 split their step at located corners and the others take the plain step.  A second test
 goes through the member loop: on a run without corners the located step must give the
 plain step's bits (a 1e-15 perturbation of the located block fails it).
@@ -61,13 +63,16 @@ def _case(seed: int, sat: bool, costs_family: str, linear_plant: bool):
     return common, law, rk, stage_pt, (sa, sb, sc, w, sv0, R, kspec, dx_spec, dx_end)
 
 
-def _run_both(common, law, rk, stage_pt, where):
+def _run_blocks(common, law, rk, stage_pt, where):
     sa, sb, sc, w, sv0, R, kspec, dx_spec, dx_end = where
     A, bw, cs = rk
     s0, s1 = STEP % R, (STEP + 1) % R
     bsz = N // 3  # three blocks, each with its own scratch row, as on threads
     outs = []
-    for variant in ("general", "hg"):
+    # "hg": the located block's general copy; "hg00": its copy with the family codes as
+    # constants, which the member loop runs for the paper's plant with quadratic costs
+    variants = ["general", "hg"] + (["hg00"] if law[4] == 0.0 and law[6] == 0.0 else [])
+    for variant in variants:
         arr = {k: v.copy() for k, v in common.items()}
         scratch = np.zeros((3, KF.SCRATCH))
         rets = []
@@ -89,7 +94,7 @@ def _run_both(common, law, rk, stage_pt, where):
                                           arr["carry"], dx_spec.copy(), dx_end, s0, s1, sa, sb,
                                           w[0], w[1], w[2], w[3], sb, stage_pt, 4, A, bw, H, 1e6,
                                           False, *law, sv0, R, kspec, cs, arr["ecode"],
-                                          arr["ocode"], scratch)
+                                          arr["ocode"], scratch, (0,) if variant == "hg00" else ())
             rets.append(ret)
         outs.append((rets, arr))
     return outs
@@ -101,10 +106,13 @@ def _run_both(common, law, rk, stage_pt, where):
 def test_dispatch_free_located_block_equals_the_general_block(seed, sat, costs_family,
                                                               linear_plant):
     common, law, rk, stage_pt, where = _case(seed, sat, costs_family, linear_plant)
-    (ret_g, arr_g), (ret_h, arr_h) = _run_both(common, law, rk, stage_pt, where)
-    assert ret_g == ret_h  # per block: effort sums (plain, by stage; split nodes), blow-ups
-    for key in arr_g:
-        np.testing.assert_array_equal(arr_g[key], arr_h[key], err_msg=key)
+    outs = _run_blocks(common, law, rk, stage_pt, where)
+    assert len(outs) == (3 if seed == 0 else 2)  # seed 0: paper plant, quadratic costs
+    (ret_g, arr_g) = outs[0]
+    for ret_h, arr_h in outs[1:]:
+        assert ret_g == ret_h  # per block: effort sums (plain, by stage; split nodes), blow-ups
+        for key in arr_g:
+            np.testing.assert_array_equal(arr_g[key], arr_h[key], err_msg=key)
     # both paths ran: nodes of every block split at located corners (their effort is the
     # fifth return), and other nodes took the plain step (the first three; with the sign
     # switch every node of a block may split)
