@@ -158,8 +158,10 @@ def _accumulate_lanes(ring_x, s, n, W, alive, b0, cp, ccode, xstar, win_min, win
 def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cost_p, ctrl_p, A,
            bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
            zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min, win_max,
-           win_mean_sum, stats):  # pragma: no cover - compiled
-    """Members ``b0 .. b0 + W - 1`` in lock step, every step; outputs written in place."""
+           win_mean_sum, stats, fam):  # pragma: no cover - compiled
+    """Members ``b0 .. b0 + W - 1`` in lock step, every step; outputs written in place.
+    ``fam = (0,)``: the paper's plant with quadratic costs, compiled with the family codes
+    as constants (``len(fam)`` is part of its type; as in sidt.kernel_fast); ``()``: any."""
     n = hist_x.shape[2]
     H = hist_x.shape[1]
     ns = cs.shape[0]
@@ -167,6 +169,9 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
     R = K + 3
     pcode = pp[0, 0]
     ccode = cost_p[0, 0, 0]
+    if len(fam) == 1:
+        pcode = 0.0
+        ccode = 0.0
     use_sat = ctrl_p[b0, 5] > 0.5
     plin = pcode == 2.0
     # per-member parameters, member axis innermost
@@ -410,13 +415,20 @@ def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, 
     Each chunk writes only its members' slices: results do not depend on the threads."""
     B = hist_x.shape[0]
     nch = (B + chunk - 1) // chunk
+    fam00 = pp[0, 0] == 0.0 and cost_p[0, 0, 0] == 0.0  # the paper's plant, quadratic costs
     for c in nb.prange(nch):
         b0 = c * chunk
         W = min(chunk, B - b0)
-        _chunk(b0, W, hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, A,
-               bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
-               zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
-               win_max, win_mean_sum, stats)
+        if fam00:
+            _chunk(b0, W, hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p,
+                   A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K,
+                   frac, zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x,
+                   win_min, win_max, win_mean_sum, stats, (0,))
+        else:
+            _chunk(b0, W, hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p,
+                   A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K,
+                   frac, zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x,
+                   win_min, win_max, win_mean_sum, stats, ())
 
 
 # ------------------------------------------------------------- Python side
