@@ -223,6 +223,9 @@ def quadratic(n: int, Q: Any, b: Any = 0.0, c: Any = 0.0, dim: int | None = None
     c : array_like, scalar or (n,)
     """
     Q_ = np.asarray(Q, dtype=float)
+    if Q_.ndim not in (2, 3):
+        raise ConfigError(f"costs.Q must have shape (m, m) or (n, m, m), got {Q_.shape} "
+                          "(for m = 1 write [[q]])")
     m = Q_.shape[-1] if dim is None else dim
     if Q_.ndim == 2:
         Q_ = np.broadcast_to(Q_, (n, m, m))

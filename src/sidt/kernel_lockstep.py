@@ -446,6 +446,8 @@ def supports(problems: Sequence[Any], splits: Sequence[tuple[int, float]], ctrl_
         return "the members' delays differ (each step would read other ring slots)"
     if np.any(ctrl_p[:, 5] != ctrl_p[0, 5]):
         return "the members' switches differ"
+    if len({float(p.costs.params[0, 0]) for p in problems}) != 1:
+        return "the members' cost families differ (a chunk runs one family)"
     first = problems[0]
     g = first.plant.params[:, 2] if float(first.plant.params[0, 0]) == 2.0 else np.ones(1)
     if np.any(~(np.abs(g) > first.plant.g_min)):

@@ -156,8 +156,10 @@ def _check_batch(problems: Sequence[Problem]) -> None:
                 p.plant.builtin and first.plant.builtin
                 and np.array_equal(p.plant.params, first.plant.params)):
             raise ConfigError(f"problems[{b}] has another plant; a batch shares one plant")
+        # (the built-in families share one hook, so the family is told by name: quadratic
+        # with m = 1 has the rows' shape of quadratic-scalar)
         if (p.costs.value is not first.costs.value or p.costs.params.shape != first.costs.params.shape
-                or p.costs.builtin != first.costs.builtin):
+                or p.costs.builtin != first.costs.builtin or p.costs.name != first.costs.name):
             raise ConfigError(f"problems[{b}] has costs of another family or shape; a batch may "
                               "differ in cost parameters only")
         for key in ("t_end", "final_window", "history_input"):

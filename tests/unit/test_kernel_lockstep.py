@@ -94,5 +94,12 @@ def test_scope():
             assert_same(x, y)
     with pytest.raises(sidt.ConfigError, match="locate"):
         sidt.simulate_batch([p] * KL.MIN_BATCH, kernel="lockstep", kinks="locate")
+    # members of two cost families (simulate_batch rejects such a batch before; the kernel's
+    # own scope says so too, since a chunk runs one family)
+    q = p.with_(costs=sidt.costs.quadratic(5, [[2.0]], np.arange(1.0, 6.0).reshape(5, 1)))
+    fams = [p] * KL.MIN_BATCH + [q]
+    ctrl = np.stack([m.controller.params() for m in fams])
+    assert "cost families differ" in KL.supports(fams, [(20, 0.0)] * len(fams), ctrl, False)
+    assert KL.supports([p] * KL.MIN_BATCH, [(20, 0.0)] * KL.MIN_BATCH, ctrl[:-1], False) is None
     with pytest.raises(sidt.ConfigError, match="d >= 2 dt"):
         sidt.simulate_batch([paper(delay=0.0)] * KL.MIN_BATCH, kernel="lockstep")

@@ -58,6 +58,13 @@ def test_batch_validation():
         sidt.simulate(a, parallel="gpu")
     with pytest.raises(sidt.ConfigError, match="costs of another family or shape"):
         sidt.simulate_batch([a, b])
+    # quadratic with m = 1 has quadratic-scalar's row shape and the same hook: told by name
+    # (the lock-step kernel runs one family per chunk and gave such a member wrong states)
+    q = sidt.costs.quadratic(5, [[2.0]], np.arange(1.0, 6.0).reshape(5, 1))
+    with pytest.raises(sidt.ConfigError, match="costs of another family or shape"):
+        sidt.simulate_batch([a] * 8 + [a.with_(costs=q)])
+    with pytest.raises(sidt.ConfigError, match="costs.Q must have shape"):
+        sidt.costs.quadratic(5, 2.0)
     # same family, other parameters: allowed, each member against its own optimum
     short = a.with_(t_end=20.0, final_window=1.0)
     other = short.with_(costs=sidt.costs.quadratic_scalar(5, 2.0, [1, 2, 3, 4, 5]))
