@@ -15,9 +15,10 @@ calls per case (2): the shared machine's noise is large (the same case has measu
 and last states are saved and the final window is 10 steps, so saving and metrics cost
 nothing measurable.  Cost per node-step = kernel ``Result.wall_time / (n * steps)``.
 
-The kernel call has a fixed cost besides its steps: at n = 10^6 about 0.15-0.25 s, mostly
-the first touch of the ring buffer's pages (53 slots x 8 MB, ~1.7 us per 4 KiB page fault on
-this VM).  Each case measures it with a one-step call of the same problem (``setup_s``,
+The kernel call has a fixed cost besides its steps: at n = 10^6 (fused kernel) about
+0.15-0.25 s for Euler and 0.3-0.5 s for RK4 (2 threads / 1 thread), mostly the first touch
+of the ring buffer's pages (53 slots x 8 MB, twice that for RK4's derivatives; ~1.7 us per
+4 KiB page fault on this VM).  Each case measures it with a one-step call of the same problem (``setup_s``,
 best of 2) and also prints the marginal cost ``(wall - setup) / (n (steps - 1))``.  With the
 old budget (100 steps at 10^6) the fixed cost was ~25 % of the serial Euler call and ~30 %
 of the 2-thread one, and, since the first touch ran on one thread, it pulled the thread
@@ -432,14 +433,14 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--budget", type=float, default=None, help="node-steps per case (default 5e8; "
                     "at least 100 steps are run)")
     ap.add_argument("--full-run", action="store_true", help="also run n = 1e6 for all 20000 steps "
-                    "(each method, default mode, one call; ~2 + 6 min here)")
+                    "(each method, default mode, one call; ~2 + 4.5 min here)")
     ap.add_argument("--stream-mb", type=int, default=256, help="array size of the bandwidth test")
     ap.add_argument("--repeats", type=int, default=None, help="timed simulate calls per case, best "
                     "kept (default 2; 1 with --quick)")
     ap.add_argument("--quick", action="store_true", help="budget 2e7 node-steps per case, 1 repeat, "
                     "no serial comparison")
     ap.add_argument("--parallel", default=None, help="sidt.simulate(parallel=...) for every case "
-                    "(default: sidt's own default, auto)")
+                    "(default: nodes for n >= 20000, else sidt's auto)")
     ap.add_argument("--kernel", default="auto", help="sidt.simulate(kernel=...) for every case "
                     "(default auto: the fused kernel; at the largest n the general kernel is run "
                     "too, for comparison)")

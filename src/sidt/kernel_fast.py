@@ -60,8 +60,8 @@ zero history input, off-grid delays) goes through :func:`_block`.  These blocks 
 argument ``fam``, a tuple whose length is part of its type, and for the paper's plant with
 quadratic costs (codes 0, 0) the member loop calls the copy compiled for ``(0,)``, in which
 the codes are constants, so the per-node branches of the plant and cost hooks are gone
-(bitwise the same arithmetic; at 10^6 nodes on one thread Euler 10.5-10.7 against
-12.2-13.2 ns per node-step, RK4 25.4-25.5 against 31.7-33.3 ns, interleaved); ``()`` is
+(bitwise the same arithmetic; at 10^6 nodes on one thread Euler 10.5-10.8 against
+12.2-13.2 ns per node-step, RK4 25.4-25.8 against 31.1-33.3 ns, interleaved); ``()`` is
 the general copy.  A numba IR inline of the loop with constant arguments failed to compile
 ("closure with *args"), hence the tuple; and the choice is made in the member loop, not in
 a wrapper block: a wrapper's extra call per block and step made the 5-node paper example
