@@ -1296,6 +1296,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
     sigma = ctrl[4]
     use_sat = ctrl[5] > 0.5
     fam00 = pcode == 0.0 and ccode == 0.0  # the paper's plant, quadratic costs
+    # (0,) built from a run-time zero: a literal (0,) is typed Literal[int] in the serial
+    # loop and int64 inside the parallel loop's body, which compiled each block once more
+    fam1 = (n - n,)
     ring_x = np.empty((R, n))
     ring_dx = np.empty((R if hermite else 1, n))
     # (prange: in the node-parallel loop the threads share the first touch of the ring's
@@ -1458,7 +1461,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
                                              hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
                                              ns, A, bw, h, blowup, spec_now, indptr, indices,
                                              weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                             sigma, use_sat, (0,))
+                                             sigma, use_sat, fam1)
                 r4 = 0.0
             elif grid1 and not loc_now:
                 r0, r1, r2, r3 = _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
@@ -1472,7 +1475,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
                                            psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
                                            pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
                                            spec_now, indptr, indices, weights, pp, pcode, cp,
-                                           ccode, theta, eps, k0, sigma, use_sat, (0,))
+                                           ccode, theta, eps, k0, sigma, use_sat, fam1)
                 r4 = 0.0
             elif hg and not loc_now:
                 r0, r1, r2, r3 = _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
@@ -1486,7 +1489,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
                     blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
                     psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
                     h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
-                    eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, (0,))
+                    eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, fam1)
             elif hg_loc:
                 r0, r1, r2, r3, r4 = _block_locate_hg(
                     blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],

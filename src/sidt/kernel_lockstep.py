@@ -416,6 +416,9 @@ def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, 
     B = hist_x.shape[0]
     nch = (B + chunk - 1) // chunk
     fam00 = pp[0, 0] == 0.0 and cost_p[0, 0, 0] == 0.0  # the paper's plant, quadratic costs
+    # (0,) built from a run-time zero: a literal (0,) is typed Literal[int] at the call and
+    # int64 inside the parallel loop's body, which compiled _chunk once more
+    fam1 = (B - B,)
     for c in nb.prange(nch):
         b0 = c * chunk
         W = min(chunk, B - b0)
@@ -423,7 +426,7 @@ def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, 
             _chunk(b0, W, hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p,
                    A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K,
                    frac, zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x,
-                   win_min, win_max, win_mean_sum, stats, (0,))
+                   win_min, win_max, win_mean_sum, stats, fam1)
         else:
             _chunk(b0, W, hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p,
                    A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K,
