@@ -162,6 +162,17 @@ def block_size(n):  # pragma: no cover - compiled (also callable from Python)
 
 
 @nb.njit(**_J)
+def _fam_codes(fam, pcode, ccode):  # pragma: no cover - compiled
+    """The plant and cost family codes a node loop runs with: ``fam = (0,)`` (the caller
+    checked that they are 0 and 0: the paper's plant, quadratic costs) gives the constants,
+    since ``len(fam)`` is part of the tuple's type, so that copy of the loop is compiled
+    without the hooks' per-node branches; ``fam = ()`` passes the run-time codes on."""
+    if len(fam) == 1:
+        return 0.0, 0.0
+    return pcode, ccode
+
+
+@nb.njit(**_J)
 def _f_val(pcode, c, y):  # pragma: no cover - compiled
     """Drift of a built-in plant (m = 1) with coefficient ``c``, as ``plant_f``."""
     if pcode == 0.0:
@@ -433,10 +444,7 @@ def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, n
     16-18 ns per node-step against 23-26 ns through :func:`_block` (interleaved runs).  The
     law and the node's update are written out here as in :func:`_block` on purpose: a
     helper taking the ring arrays costs reference counting per node (module docstring)."""
-    if len(fam) == 1:  # fam = (0,): the caller's codes are 0, 0, and len(fam) is known at
-        # compile time, so this copy has them as constants (module docstring)
-        pcode = 0.0
-        ccode = 0.0
+    pcode, ccode = _fam_codes(fam, pcode, ccode)
     lo = blk * bsz
     hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
@@ -513,10 +521,7 @@ def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, 
     same results), without its per-point dispatch; written out for the reason given in
     :func:`_block_grid`.  At 10^6 nodes on one thread 38-42 ns per node-step against
     58-62 ns through :func:`_block` (interleaved runs)."""
-    if len(fam) == 1:  # fam = (0,): the caller's codes are 0, 0, and len(fam) is known at
-        # compile time, so this copy has them as constants (module docstring)
-        pcode = 0.0
-        ccode = 0.0
+    pcode, ccode = _fam_codes(fam, pcode, ccode)
     lo = blk * bsz
     hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
@@ -1148,10 +1153,7 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
     :func:`_block_grid`: on a ring where ~6 % of the nodes split their step, most node-steps
     are plain ones and pay :func:`_block_locate`'s dispatch.  Returns ``(e0, e1, e2, nbad,
     effort of the split nodes)``."""
-    if len(fam) == 1:  # fam = (0,): the caller's codes are 0, 0, and len(fam) is known at
-        # compile time, so this copy has them as constants (module docstring)
-        pcode = 0.0
-        ccode = 0.0
+    pcode, ccode = _fam_codes(fam, pcode, ccode)
     lo = blk * bsz
     hi = min(n, lo + bsz)
     th = scratch[blk]

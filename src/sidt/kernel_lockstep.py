@@ -34,7 +34,7 @@ from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
 from .kernel_fast import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO, _f_val,
-                          _grad_val, _rk_combine, _stage_coeffs, method_points, point_kind)
+                          _fam_codes, _grad_val, _rk_combine, _stage_coeffs, method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
 
@@ -169,9 +169,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
     R = K + 3
     pcode = pp[0, 0]
     ccode = cost_p[0, 0, 0]
-    if len(fam) == 1:
-        pcode = 0.0
-        ccode = 0.0
+    pcode, ccode = _fam_codes(fam, pcode, ccode)
     use_sat = ctrl_p[b0, 5] > 0.5
     plin = pcode == 2.0
     # per-member parameters, member axis innermost
