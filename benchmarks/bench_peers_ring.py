@@ -28,6 +28,14 @@ t in [0, ``--t-end``] (default 20).
   tol 1e-7 it was OOM-killed at 23 GB on this 24 GB machine).
 * **Matching**: each solve-dde run is matched with the fastest sidt run whose error is equal
   or smaller; the target (issue 4) is >= 10x at every matched tolerance.
+* **Plateau** (reported, never matched): plain Heun and RK4 at dt = d / K for K near 20
+  (one call each).  Their errors (0.58-0.77 at n = 10^4) are the chattering's phase, not a
+  truncation error: they jump up and down with the step, as do the peer's at tol 1e-3 and
+  1e-4 (0.66, 0.59).  Matching against a dense sample of such a plateau would pick a lucky
+  step, so the matched rows are the fixed set above.
+* **Reference check**: the reference's own error (against twice its step) must be below 1/4
+  of every error that decides a match (the peers' and their matched sidt runs'); sidt rows
+  more accurate than 4x the check are flagged as at the reference's resolution.
 
 ``--quick``: n = 1000 and two tolerances.
 """
@@ -44,6 +52,9 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 DEFAULT_JSON = HERE / "out" / "bench_peers_ring.json"
 D, SIGMA, THETA, EPS, K0 = 0.05, 0.05, 0.1, 11.0, 0.1
+# the plain-step plateau rows: dt = D / K (t = 0.5 k on every grid)
+PLATEAU_K_HEUN = (18, 19, 20, 21, 22, 24, 26)
+PLATEAU_K_RK4 = (18, 19, 20, 21, 22, 24)
 
 
 def make_problem(n: int, t_end: float):
@@ -186,6 +197,17 @@ def main(argv: list[str] | None = None) -> dict:
         rows.append({"solver": "sidt", "setting": name + (f" ({nthr} thr)" if threads > 1 else ""),
                      "parallel": par, "threads": nthr, "error": err, "seconds": best,
                      "ns_per_node_step": best / (n * round(t_end / dt)) * 1e9})
+    # the error plateau of the plain steps: dt = d / K near the loose tolerances' matches,
+    # reported and never matched (a match picked from a dense sample of a plateau whose
+    # errors jump with the step would be chance, not accuracy)
+    plateau = []
+    for method, ks in (("heun", PLATEAU_K_HEUN), ("rk4", PLATEAU_K_RK4)):
+        for k in ks:
+            dt = D / k
+            r, w = run(dt, "step", method, args.parallel)
+            plateau.append({"solver": "sidt", "setting": f"{method} dt d/{k} = {dt:.4g}",
+                            "method": method, "dt": dt,
+                            "error": float(np.abs(r.states - ref.states).max()), "seconds": w})
     peers = []
     if have_peer:
         import sys
@@ -207,9 +229,25 @@ def main(argv: list[str] | None = None) -> dict:
             err = float(np.abs(states[:, :, None] - ref.states).max())
             peers.append({"solver": "solve-dde", "setting": f"RK23 tol {tol:g}", "error": err,
                           "seconds": wall, "steps": nt, "finished": True})
+    # errors below 4x the reference check are at the reference's resolution: reported, and
+    # left out of the check (they judge no match unless a peer is as accurate)
+    resolution = 4.0 * ref_check
+    for row in rows:
+        row["below_reference_resolution"] = bool(row["error"] < resolution)
     print(f"{'solver':10s} {'setting':30s} {'error':>9s} {'runtime':>9s}")
     for row in rows + [pr for pr in peers if pr.get("finished", True)]:
-        print(f"{row['solver']:10s} {row['setting']:30s} {row['error']:9.2e} {row['seconds']:8.2f}s")
+        flag = " (< reference resolution)" if row.get("below_reference_resolution") else ""
+        print(f"{row['solver']:10s} {row['setting']:30s} {row['error']:9.2e} "
+              f"{row['seconds']:8.2f}s{flag}")
+    for method in ("heun", "rk4"):
+        errs = [q["error"] for q in plateau if q["method"] == method]
+        if errs:
+            dts = [q["dt"] for q in plateau if q["method"] == method]
+            mono = all(a >= b for a, b in zip(errs, errs[1:]))
+            print(f"plateau, plain {method} at dt {min(dts):.3g} ... {max(dts):.3g} (never "
+                  f"matched): errors {min(errs):.3f} ... {max(errs):.3f}, "
+                  f"{'monotone' if mono else 'not monotone'} in dt: "
+                  + " ".join(f"{e:.3f}" for e in errs))
     def match(pool, label):
         """Each finished peer run against the fastest run of ``pool`` at equal or smaller
         error."""
@@ -234,14 +272,19 @@ def main(argv: list[str] | None = None) -> dict:
     matches_serial = match(serial_rows, "sidt on one thread") if len(serial_rows) < len(rows) \
         else matches
     ratios = [m["ratio"] for m in matches if m["ratio"] is not None]
+    by_setting = {r["setting"]: r for r in rows}
+    judged = ([pr["error"] for pr in peers if pr.get("finished", True)]
+              + [by_setting[m["sidt"]]["error"] for m in matches + matches_serial if m["sidt"]])
     worst = min(ratios) if ratios else None
     out = {
         "headline": [["n", n, ""], ["smallest matched ratio vs solve-dde", worst, "x"]],
         "targets": ([{"name": f"n = {n} ring: >= 10x faster than solve-dde at matched accuracy",
                       "value": worst, "pass": worst >= 10.0}] if worst is not None else [])
-        + [{"name": "reference check below 1/4 of the smallest error", "value": ref_check,
-            "pass": ref_check < 0.25 * min(r["error"] for r in rows + peers if r["error"] is not None)}],
+        + [{"name": "reference check below 1/4 of every error that decides a match "
+                    "(the peers' and their matched sidt runs')", "value": ref_check,
+            "pass": ref_check < 0.25 * min(judged) if judged else None}],
         "n": n, "t_end": t_end, "reference_check": ref_check, "sidt": rows, "peers": peers,
+        "plateau": plateau,
         "matches": matches, "matches_one_thread": matches_serial, "threads": threads,
     }
     args.json.parent.mkdir(parents=True, exist_ok=True)
