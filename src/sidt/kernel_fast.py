@@ -99,6 +99,40 @@ combination instead of sharing them through a flag: a detection branch inside
 pass it as a literal, so calls from Python do not re-dispatch): with the
 locate path present in the plain loop, the 5-node Euler step was ~20-40% slower.
 
+Stencil runs
+------------
+On a ring, a 2k-regular ring with k = 2, or a 2-D grid, most nodes' CSR rows are
+``i + offs`` for one offset pattern (:func:`stencil_runs` finds the runs of such nodes,
+block by block).  For the paper's plant with quadratic costs (uniform plant coefficient and
+quadratic weight; only the linear terms vary per node) those runs take stencil copies of the
+two dispatch-free blocks, :func:`_block_grid_st` and :func:`_block_hg_st`, through
+:func:`_grid_runs` / :func:`_hg_runs` (the nodes between runs take the CSR blocks, in node
+order, the effort sums carried from piece to piece).  The copies perform the CSR blocks'
+operations in the same order (bitwise the same results), arranged so that LLVM vectorises
+the node loop:
+
+* the neighbours are ``i + offs[s]`` and the D-slot loop (D = ``len(offs)``, 2 or 4, a
+  compile-time constant) is unrolled;
+* the law's gradient terms of every node the run reads are computed once, into a scratch
+  row (the CSR blocks recompute a neighbour's term per reading edge);
+* the effort terms are stored and summed after the loop, in node order (a running
+  floating-point sum keeps a loop scalar);
+* the scratch is indexed unsigned, like the ring (numba's negative-index fix kept the loop
+  scalar);
+* the plant coefficient and the quadratic weight are scalars and the linear terms a compact
+  copy (``cb``, n floats): reading them from the parameter rows, the strided reads became
+  gathers, and at 10^6 nodes the copy was then *slower* than the CSR block (9.9-11 against
+  8.2-9.0 ns per node-step);
+* the step's shape (Euler, Heun, RK4; sat or sign) is passed as literal constants, one
+  call site each in the member loop: with the shape as run-time values the vectorised loop
+  was ~2.5x slower (9 against 3.3 ns at 10^5 nodes, one thread), its branches not removed.
+
+At 10^6 nodes: Euler 4.9 ns per node-step on one thread and 2.6 ns on two, RK4 10.3 and
+5.5 ns (the CSR blocks: 10.7 / 5.9 and 24.0 / 12.4 ns).  The price: the compact copy of
+the linear terms (8 bytes per node), four more compiled blocks per offset count, and a
+third copy of the law's loop (guarded by tests/unit/test_kernel_stencil.py against the
+general kernel, which is written independently).
+
 Scope
 -----
 See :func:`supports`: built-in plant and cost families, the SIDT law (controller code 0,
@@ -118,8 +152,9 @@ from .hetero import _slot, hermite_weights, split_time
 from .kernel import (N_STATS, _renamed, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
                      STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, _accumulate)
 
-__all__ = ["BLOCK", "ONE_BLOCK_MAX", "block_size", "FAST_METHODS", "supports", "method_points",
-           "point_kind", "run", "run_batch_fast", "run_batch_fast_nodes"]
+__all__ = ["BLOCK", "ONE_BLOCK_MAX", "block_size", "FAST_METHODS", "STENCIL_DEGREES",
+           "STENCIL_MIN_RUN", "supports", "method_points", "point_kind", "run", "run_batch_fast",
+           "run_batch_fast_nodes", "stencil_runs"]
 
 #: networks of at most this many nodes are one block: their control effort is summed node
 #: by node, the general kernel's sum exactly (and the lock-step kernel's, which takes only
@@ -434,28 +469,28 @@ def _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
+def _block_grid(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
                 stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights,
-                pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, fam):  # pragma: no cover
+                pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, fam, e0, e1,
+                e2):  # pragma: no cover
     """:func:`_block` for a step whose only evaluation of the law is at a grid time (point
     ``pg``, ring slot ``sa``; the other points carried or zero): Euler and Heun with the
     delay on the grid.  The same operations in the same order (bitwise the same results),
     without the per-point dispatch and interpolation: Euler at 10^6 nodes, one thread,
     16-18 ns per node-step against 23-26 ns through :func:`_block` (interleaved runs).  The
     law and the node's update are written out here as in :func:`_block` on purpose: a
-    helper taking the ring arrays costs reference counting per node (module docstring)."""
+    helper taking the ring arrays costs reference counting per node (module docstring).
+
+    Nodes ``lo .. hi - 1``; the control-effort sums of the step's points continue from
+    ``e0, e1, e2`` node by node, so that a block taken in pieces (:func:`_grid_runs`) sums
+    in the same order as in one piece."""
     pcode, ccode = _fam_codes(fam, pcode, ccode)
-    lo = blk * bsz
-    hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
     kind0 = pkind[0]  # (the kinds of the other points: carried or zero)
     kind1 = pkind[1] if npts > 1 else _ZERO
     kind2 = pkind[2] if npts > 2 else _ZERO
     plin = pcode == 2.0
-    e0 = 0.0
-    e1 = 0.0
-    e2 = 0.0
     nbad = 0.0
     for ii in range(lo, hi):
         i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
@@ -511,25 +546,22 @@ def _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, n
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
+def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
               stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp,
-              ccode, theta, eps, k0, sigma, use_sat, fam):  # pragma: no cover - compiled
+              ccode, theta, eps, k0, sigma, use_sat, fam, e0, e1,
+              e2):  # pragma: no cover - compiled
     """:func:`_block` for RK4's usual step with the delay on the grid: point 0 (c = 0)
     carried, point 1 (c = 1/2) by cubic Hermite from the ring (slots ``ha``, ``hb``, weights
     ``w0..w3``), point 2 (c = 1) at a grid time (slot ``sg``), whose value is the next
     step's carry.  The same operations in the same order as :func:`_block` (bitwise the
     same results), without its per-point dispatch; written out for the reason given in
     :func:`_block_grid`.  At 10^6 nodes on one thread 38-42 ns per node-step against
-    58-62 ns through :func:`_block` (interleaved runs)."""
+    58-62 ns through :func:`_block` (interleaved runs).  Nodes ``lo .. hi - 1``, the sums
+    continued from ``e0, e1, e2`` (as in :func:`_block_grid`)."""
     pcode, ccode = _fam_codes(fam, pcode, ccode)
-    lo = blk * bsz
-    hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
     plin = pcode == 2.0
-    e0 = 0.0
-    e1 = 0.0
-    e2 = 0.0
     nbad = 0.0
     for ii in range(lo, hi):
         i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
@@ -589,6 +621,376 @@ def _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, 
         if spec_now:
             dx_spec[i] = _f_val(pcode, ci, acc)
     return e0, e1, e2, nbad
+
+
+# ------------------------------------------------------------- stencil runs (vectorised)
+#: node degrees with a stencil copy of the dispatch-free blocks (a ring, a 2k-regular ring
+#: with k = 2, the inside of a 2-D grid); each is one more compiled copy of each block
+STENCIL_DEGREES = (2, 4)
+
+#: runs of stencil nodes shorter than this take the CSR blocks (a stencil piece allocates
+#: its scratch and has a vector prologue and epilogue)
+STENCIL_MIN_RUN = 64
+
+# the row widths of the paper's plant and of quadratic costs (the stencil copies' families)
+_ST_PW = 2
+_ST_CW = 4
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg,
+                   sa, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, weights, pc,
+                   ca, cb, theta, eps, k0, sigma, use_sat, e0, e1, e2,
+                   offs):  # pragma: no cover - compiled
+    """:func:`_block_grid` for a run of *stencil nodes* ``lo .. hi - 1``: node i's CSR row is
+    ``i + offs[0], ..., i + offs[D - 1]`` (D = ``len(offs)``, a compile-time constant), so
+    every node of the run has D edge slots, numbered on from ``indptr[lo]``.  The same
+    operations in the same order on every node (bitwise the same results), arranged so that
+    LLVM vectorises the node loop (see "Stencil runs" in the module docstring): the
+    neighbours are ``i + offs[s]`` (no index loads), the D-slot loop is unrolled, the law's
+    gradient term ``-k0 grad phi_k(y_k)`` of every node the run reads is computed once into
+    a scratch row (instead of once per reading edge), and the effort terms are stored and
+    summed after the loop, in node order (a running floating-point sum would keep the loop
+    scalar).  The paper's plant with coefficient ``pc`` and quadratic costs with weight
+    ``ca`` (both uniform) and linear terms ``cb`` (n,)."""
+    pcode = 0.0  # the paper's plant, quadratic costs (only)
+    ccode = 0.0
+    D = len(offs)
+    omin = 0
+    omax = 0
+    for s in range(D):
+        omin = min(omin, offs[s])
+        omax = max(omax, offs[s])
+    base = lo + omin
+    nv = hi + omax - base
+    m = hi - lo
+    vg = np.empty(nv)  # -k0 grad phi_k(y_k), k = base .. hi + omax - 1
+    ev = np.empty((3, m))  # the effort terms of the run's nodes, per point
+    a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
+        A, bw, stage_pt, ns, h)
+    kind0 = pkind[0]  # (the kinds of the other points: carried or zero)
+    kind1 = pkind[1] if npts > 1 else _ZERO
+    kind2 = pkind[2] if npts > 2 else _ZERO
+    for kk in range(nv):
+        k = nb.uint64(base + kk)
+        vg[nb.uint64(kk)] = -k0 * _grad_val(ccode, ring_x[sa, k], ca, 0.0, cb[k])
+    eb = indptr[lo]
+    nbad = 0
+    for ii in range(lo, hi):
+        i = nb.uint64(ii)
+        r = ii - base  # (the scratch is indexed unsigned too: see the module docstring)
+        gi = 1.0
+        ci = pc
+        yi = ring_x[sa, i]
+        vi = vg[nb.uint64(r)]
+        ni = abs(vi)
+        out = vi
+        e = eb + D * (ii - lo)
+        for s in range(D):
+            yj = ring_x[sa, nb.uint64(ii + offs[s])]
+            nj = abs(vg[nb.uint64(r + offs[s])])
+            ta = theta * weights[nb.uint64(e + s)]
+            wp = eps * (ni + nj)
+            dk = yj - yi
+            if use_sat:
+                nrm = abs(dk)
+                c = wp / (sigma if nrm < sigma else nrm)
+                out += ta * dk + c * dk
+            else:
+                t = ta * dk
+                vp = out + (t + wp)
+                vm = out + (t - wp)
+                out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
+        v = out - _f_val(pcode, ci, yi)
+        if gi != 1.0:
+            v = v / gi
+        cv = carry[i] if carry_pt >= 0 else 0.0
+        xi0 = v if pg == 0 else (cv if kind0 == _CARRY else 0.0)
+        q0 = nb.uint64(ii - lo)
+        ev[0, q0] = xi0 * xi0
+        xi1 = 0.0
+        xi2 = 0.0
+        if npts > 1:
+            xi1 = v if pg == 1 else (cv if kind1 == _CARRY else 0.0)
+            ev[1, q0] = xi1 * xi1
+        if npts > 2:
+            xi2 = v if pg == 2 else (cv if kind2 == _CARRY else 0.0)
+            ev[2, q0] = xi2 * xi2
+        x = ring_x[s0, i]
+        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+                               a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
+        if hermite:
+            ring_dx[s0, i] = k_0
+        ring_x[s1, i] = acc
+        nbad += 0 if abs(acc) <= blowup else 1
+        if carry_pt >= 0:
+            carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
+        if spec_now:
+            dx_spec[i] = _f_val(pcode, ci, acc)
+    for q in range(m):
+        e0 += ev[0, nb.uint64(q)]
+    if npts > 1:
+        for q in range(m):
+            e1 += ev[1, nb.uint64(q)]
+    if npts > 2:
+        for q in range(m):
+            e2 += ev[2, nb.uint64(q)]
+    return e0, e1, e2, float(nbad)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
+                 stage_pt, ns, A, bw, h, blowup, spec_now, indptr, weights, pc, ca, cb, theta, eps,
+                 k0, sigma, use_sat, e0, e1, e2, offs):  # pragma: no cover - compiled
+    """:func:`_block_hg` for a run of stencil nodes, arranged as :func:`_block_grid_st`
+    (bitwise the same results): the delayed states at the two evaluated points (the cubic
+    Hermite one and the grid one) and the law's gradient terms of every node the run reads
+    are computed once into scratch rows, then the law, the stages and the combination run
+    in a vectorised node loop."""
+    pcode = 0.0  # the paper's plant, quadratic costs (only)
+    ccode = 0.0
+    D = len(offs)
+    omin = 0
+    omax = 0
+    for s in range(D):
+        omin = min(omin, offs[s])
+        omax = max(omax, offs[s])
+    base = lo + omin
+    nv = hi + omax - base
+    m = hi - lo
+    yv = np.empty((2, nv))  # y_k at point 1 (Hermite) and point 2 (grid)
+    vg = np.empty((2, nv))  # -k0 grad phi_k(y_k) there
+    ev = np.empty((3, m))
+    a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
+        A, bw, stage_pt, ns, h)
+    for kk in range(nv):
+        k = nb.uint64(base + kk)
+        y = (w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k]
+             + w3 * ring_dx[hb, k])
+        yv[0, nb.uint64(kk)] = y
+        vg[0, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
+        y = ring_x[sg, k]
+        yv[1, nb.uint64(kk)] = y
+        vg[1, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
+    eb = indptr[lo]
+    nbad = 0
+    for ii in range(lo, hi):
+        i = nb.uint64(ii)
+        r = ii - base  # (the scratch is indexed unsigned too: see the module docstring)
+        gi = 1.0
+        ci = pc
+        xi0 = carry[i]
+        q0 = nb.uint64(ii - lo)
+        ev[0, q0] = xi0 * xi0
+        xi1 = 0.0
+        xi2 = 0.0
+        e = eb + D * (ii - lo)
+        for q in range(2):
+            # q = 0: point 1, the past by cubic Hermite; q = 1: point 2, at a grid time
+            yi = yv[q, nb.uint64(r)]
+            vi = vg[q, nb.uint64(r)]
+            ni = abs(vi)
+            out = vi
+            for s in range(D):
+                yj = yv[q, nb.uint64(r + offs[s])]
+                nj = abs(vg[q, nb.uint64(r + offs[s])])
+                ta = theta * weights[nb.uint64(e + s)]
+                wp = eps * (ni + nj)
+                dk = yj - yi
+                if use_sat:
+                    nrm = abs(dk)
+                    c = wp / (sigma if nrm < sigma else nrm)
+                    out += ta * dk + c * dk
+                else:
+                    t = ta * dk
+                    vp = out + (t + wp)
+                    vm = out + (t - wp)
+                    out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
+            v = out - _f_val(pcode, ci, yi)
+            if gi != 1.0:
+                v = v / gi
+            if q == 0:
+                xi1 = v
+            else:
+                xi2 = v
+            ev[q + 1, q0] = v * v
+        x = ring_x[s0, i]
+        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+                               a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
+        ring_dx[s0, i] = k_0
+        ring_x[s1, i] = acc
+        nbad += 0 if abs(acc) <= blowup else 1
+        carry[i] = xi2
+        if spec_now:
+            dx_spec[i] = _f_val(pcode, ci, acc)
+    for q in range(m):
+        e0 += ev[0, nb.uint64(q)]
+    for q in range(m):
+        e1 += ev[1, nb.uint64(q)]
+    for q in range(m):
+        e2 += ev[2, nb.uint64(q)]
+    return e0, e1, e2, float(nbad)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring_dx, carry, dx_spec, s0,
+               s1, hermite, npts, pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h, blowup,
+               spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+               use_sat, fam):  # pragma: no cover - compiled
+    """Block ``blk`` of a :func:`_block_grid` step taken in pieces: its stencil runs
+    (``st_lo[r] .. st_hi[r] - 1`` for ``r`` in ``st_ptr[blk] .. st_ptr[blk + 1] - 1``) by
+    :func:`_block_grid_st`, the nodes between them by :func:`_block_grid`, in node order,
+    the effort sums carried from piece to piece (bitwise the block in one piece)."""
+    lo = blk * bsz
+    hi = min(n, lo + bsz)
+    D = st_off.shape[0]
+
+    e0 = 0.0
+    e1 = 0.0
+    e2 = 0.0
+    nbad = 0.0
+    a = lo
+    for r in range(st_ptr[blk], st_ptr[blk + 1]):
+        ra = st_lo[r]
+        if ra > a:
+            e0, e1, e2, nb_ = _block_grid(a, ra, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite,
+                                          npts, pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h,
+                                          blowup, spec_now, indptr, indices, weights, pp, pcode,
+                                          cp, ccode, theta, eps, k0, sigma, use_sat, fam, e0,
+                                          e1, e2)
+            nbad += nb_
+        if D == 2:
+            e0, e1, e2, nb_ = _block_grid_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0,
+                                             s1, hermite, npts, pkind, pg, sa, stage_pt,
+                                             carry_pt, ns, A, bw, h, blowup, spec_now, indptr,
+                                             weights, pc, ca, cb, theta, eps, k0, sigma, use_sat,
+                                             e0, e1, e2,
+                                             (st_off[0], st_off[1]))
+        else:
+            e0, e1, e2, nb_ = _block_grid_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0,
+                                             s1, hermite, npts, pkind, pg, sa, stage_pt,
+                                             carry_pt, ns, A, bw, h, blowup, spec_now, indptr,
+                                             weights, pc, ca, cb, theta, eps, k0, sigma, use_sat,
+                                             e0, e1, e2,
+                                             (st_off[0], st_off[1], st_off[2], st_off[3]))
+        nbad += nb_
+        a = st_hi[r]
+    if a < hi:
+        e0, e1, e2, nb_ = _block_grid(a, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite,
+                                      npts, pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h,
+                                      blowup, spec_now, indptr, indices, weights, pp, pcode, cp,
+                                      ccode, theta, eps, k0, sigma, use_sat, fam, e0, e1, e2)
+        nbad += nb_
+    return e0, e1, e2, nbad
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring_dx, carry, dx_spec, s0, s1,
+             ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
+             indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat,
+             fam):  # pragma: no cover - compiled
+    """:func:`_grid_runs` for :func:`_block_hg` / :func:`_block_hg_st`."""
+    lo = blk * bsz
+    hi = min(n, lo + bsz)
+    D = st_off.shape[0]
+
+    e0 = 0.0
+    e1 = 0.0
+    e2 = 0.0
+    nbad = 0.0
+    a = lo
+    for r in range(st_ptr[blk], st_ptr[blk + 1]):
+        ra = st_lo[r]
+        if ra > a:
+            e0, e1, e2, nb_ = _block_hg(a, ra, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0,
+                                        w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now,
+                                        indptr, indices, weights, pp, pcode, cp, ccode, theta,
+                                        eps, k0, sigma, use_sat, fam, e0, e1, e2)
+            nbad += nb_
+        if D == 2:
+            e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                           ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h,
+                                           blowup, spec_now, indptr, weights, pc, ca, cb, theta,
+                                           eps, k0, sigma, use_sat, e0, e1, e2,
+                                           (st_off[0], st_off[1]))
+        else:
+            e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                           ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h,
+                                           blowup, spec_now, indptr, weights, pc, ca, cb, theta,
+                                           eps, k0, sigma, use_sat, e0, e1, e2,
+                                           (st_off[0], st_off[1], st_off[2], st_off[3]))
+        nbad += nb_
+        a = st_hi[r]
+    if a < hi:
+        e0, e1, e2, nb_ = _block_hg(a, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1,
+                                    w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
+                                    indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
+                                    use_sat, fam, e0, e1, e2)
+        nbad += nb_
+    return e0, e1, e2, nbad
+
+
+def stencil_runs(indptr: np.ndarray, indices: np.ndarray,
+                 bsz: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The stencil runs of a network for the fused blocks, per block of ``bsz`` nodes.
+
+    A *stencil node* i has the CSR row ``i + off[0], ..., i + off[D - 1]`` (in CSR order)
+    for one offset pattern ``off`` of the network, with D in :data:`STENCIL_DEGREES`: the
+    interior of a ring (``off = (-1, 1)``), of a 2k-regular ring with k = 2, of a row-major
+    2-D grid (``(-W, -1, 1, W)``).  The pattern is read from the first of a few nodes in
+    the middle of the network whose degree is in :data:`STENCIL_DEGREES`.  Runs of
+    consecutive stencil nodes are cut at the block boundaries; pieces shorter than
+    :data:`STENCIL_MIN_RUN` are left to the CSR blocks.  O(n) time and memory.
+
+    Returns
+    -------
+    off : numpy.ndarray of int64, shape (D,)
+        The offsets (empty: no stencil runs).
+    ptr : numpy.ndarray of int64, shape (nblk + 1,)
+        The runs of block b are ``ptr[b] .. ptr[b + 1] - 1``.
+    lo, hi : numpy.ndarray of int64
+        Run r covers nodes ``lo[r] .. hi[r] - 1``.
+    """
+    n = indptr.size - 1
+    nblk = (n + bsz - 1) // bsz
+    none = (np.zeros(0, np.int64), np.zeros(nblk + 1, np.int64), np.zeros(0, np.int64),
+            np.zeros(0, np.int64))
+    if n < STENCIL_MIN_RUN:
+        return none
+    deg = np.diff(indptr)
+    for cand in (n // 2, n // 2 + 1, n // 3, (2 * n) // 3):
+        if deg[cand] in STENCIL_DEGREES:
+            break
+    else:
+        return none
+    D = int(deg[cand])
+    off = (indices[indptr[cand]:indptr[cand + 1]] - cand).astype(np.int64)
+    node = np.arange(n, dtype=np.int64)
+    ok = deg == D
+    start = np.minimum(indptr[:-1], max(indices.size - D, 0))
+    for s in range(D):
+        ok &= indices[start + s] == node + off[s]
+    edges = np.diff(np.concatenate(([0], ok.view(np.int8), [0])))
+    r_lo = np.flatnonzero(edges == 1)
+    r_hi = np.flatnonzero(edges == -1)
+    keep = r_hi - r_lo >= STENCIL_MIN_RUN
+    lo_l: list[int] = []
+    hi_l: list[int] = []
+    counts = np.zeros(nblk, np.int64)
+    for a, b in zip(r_lo[keep].tolist(), r_hi[keep].tolist()):
+        while a < b:
+            blk = a // bsz
+            c = min(b, (blk + 1) * bsz)
+            if c - a >= STENCIL_MIN_RUN:
+                lo_l.append(a)
+                hi_l.append(c)
+                counts[blk] += 1
+            a = c
+    if not lo_l:
+        return none
+    ptr = np.zeros(nblk + 1, np.int64)
+    np.cumsum(counts, out=ptr[1:])
+    return off, ptr, np.array(lo_l, np.int64), np.array(hi_l, np.int64)
 
 
 # ------------------------------------------------------------- located corners, per node
@@ -1277,14 +1679,15 @@ def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pra
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl, g_min, A, bw,
-                 cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
-                 zero_hist, locate, pdet, save_steps, win_start, blowup, xstar, out_x, last_x,
-                 win_min, win_max, win_mean_sum, stats):  # pragma: no cover - compiled
+def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_ptr, st_lo, st_hi,
+                 pp, cp, ctrl, g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
+                 nsteps, K, frac, zero_hist, locate, pdet, save_steps, win_start, blowup, xstar,
+                 out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover - compiled
     """One member (m = 1); the arrays are the member's, with the unit dimension dropped
     where noted: ``hist_x, hist_dx`` (H, n), ``dx_end`` (n,), ``out_x`` (S, n), ``last_x``
     (n,); ``win_min, win_max`` (n, 1) and ``xstar, win_mean_sum`` (1,) as in the general
-    kernel (its ``_accumulate`` is reused)."""
+    kernel (its ``_accumulate`` is reused); ``st_off, st_ptr, st_lo, st_hi`` the network's
+    stencil runs (:func:`stencil_runs`)."""
     n = hist_x.shape[1]
     ns = cs.shape[0]
     npts = pt_c.shape[0]
@@ -1301,6 +1704,22 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
     # (0,) built from a run-time zero: a literal (0,) is typed Literal[int] in the serial
     # loop and int64 inside the parallel loop's body, which compiled each block once more
     fam1 = (n - n,)
+    # stencil runs (the paper's plant with quadratic costs only: see "Stencil runs")
+    st_on = (fam00 and st_off.shape[0] > 0 and st_ptr[st_ptr.shape[0] - 1] > 0
+             and pp.shape[1] == _ST_PW and cp.shape[1] == _ST_CW)
+    # the stencil blocks read the plant coefficient and the costs' quadratic weight as
+    # scalars (so these must be uniform) and the linear terms from a compact copy
+    pc_u = pp[0, 1]
+    ca_u = cp[0, 1]
+    if st_on:
+        for i in range(n):
+            if pp[i, 1] != pc_u or cp[i, 1] != ca_u:
+                st_on = False
+                break
+    cb = np.empty(n if st_on else 1)
+    if st_on:
+        for i in nb.prange(n):
+            cb[i] = cp[i, 3]
     ring_x = np.empty((R, n))
     ring_dx = np.empty((R if hermite else 1, n))
     # (prange: in the node-parallel loop the threads share the first touch of the ring's
@@ -1452,39 +1871,102 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cp, ctrl
         hg = (npts == 3 and pkind[0] == _CARRY and pkind[1] == _HRING and pkind[2] == _GRID
               and carry_pt == 2)
         hg_loc = hg and loc_now and pdet == 2 and pmid == 1
+        # the stencil copies are called with the step's shape as literal constants (Euler,
+        # Heun, RK4; the switch): with these as run-time values their node loop stayed
+        # ~2.5x slower (see "Stencil runs")
+        st_shape = 0
+        if st_on and not loc_now and not spec_now and not hermite:
+            if grid1 and npts == 1 and pg == 0 and carry_pt == -1 and ns == 1:
+                st_shape = 1
+            elif grid1 and npts == 2 and pg == 1 and carry_pt == 1 and ns == 2:
+                st_shape = 2
+        elif st_on and not loc_now and not spec_now and hg and ns == 4:
+            st_shape = 4
         for blk in nb.prange(nblk):
             # the results are stored in the loop body itself: numba's parfor analysis then
             # sees the writes to ``part`` (stored by the callee, they were read stale)
             # (each dispatch-free block twice: the copy with the family codes as constants
             # for the paper's plant with quadratic costs, and the general one; see the
             # module docstring)
-            if grid1 and not loc_now and fam00:
-                r0, r1, r2, r3 = _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
+            blo = blk * bsz
+            bhi = min(n, blo + bsz)
+            if st_shape == 1 and use_sat:
+                r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
+                                            cb, ring_x,
+                                            ring_dx, carry, dx_spec, s0, s1, False, 1, pkind,
+                                            0, sag, stage_pt, -1, 1, A, bw, h, blowup,
+                                            False, indptr, indices, weights, pp, pcode, cp,
+                                            ccode, theta, eps, k0, sigma, True, fam1)
+                r4 = 0.0
+            elif st_shape == 1:
+                r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
+                                            cb, ring_x,
+                                            ring_dx, carry, dx_spec, s0, s1, False, 1, pkind,
+                                            0, sag, stage_pt, -1, 1, A, bw, h, blowup,
+                                            False, indptr, indices, weights, pp, pcode, cp,
+                                            ccode, theta, eps, k0, sigma, False, fam1)
+                r4 = 0.0
+            elif st_shape == 2 and use_sat:
+                r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
+                                            cb, ring_x,
+                                            ring_dx, carry, dx_spec, s0, s1, False, 2, pkind,
+                                            1, sag, stage_pt, 1, 2, A, bw, h, blowup,
+                                            False, indptr, indices, weights, pp, pcode, cp,
+                                            ccode, theta, eps, k0, sigma, True, fam1)
+                r4 = 0.0
+            elif st_shape == 2:
+                r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
+                                            cb, ring_x,
+                                            ring_dx, carry, dx_spec, s0, s1, False, 2, pkind,
+                                            1, sag, stage_pt, 1, 2, A, bw, h, blowup,
+                                            False, indptr, indices, weights, pp, pcode, cp,
+                                            ccode, theta, eps, k0, sigma, False, fam1)
+                r4 = 0.0
+            elif grid1 and not loc_now and fam00:
+                r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                              hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
                                              ns, A, bw, h, blowup, spec_now, indptr, indices,
                                              weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                             sigma, use_sat, fam1)
+                                             sigma, use_sat, fam1, 0.0, 0.0, 0.0)
                 r4 = 0.0
             elif grid1 and not loc_now:
-                r0, r1, r2, r3 = _block_grid(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                              hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
                                              ns, A, bw, h, blowup, spec_now, indptr, indices,
                                              weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                             sigma, use_sat, ())
+                                             sigma, use_sat, (), 0.0, 0.0, 0.0)
+                r4 = 0.0
+            elif st_shape == 4 and use_sat:
+                r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb,
+                                          ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1], psb[1],
+                                          pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2],
+                                          stage_pt, 4, A, bw, h, blowup, False, indptr,
+                                          indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
+                                          sigma, True, fam1)
+                r4 = 0.0
+            elif st_shape == 4:
+                r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb,
+                                          ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1], psb[1],
+                                          pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2],
+                                          stage_pt, 4, A, bw, h, blowup, False, indptr,
+                                          indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
+                                          sigma, False, fam1)
                 r4 = 0.0
             elif hg and not loc_now and fam00:
-                r0, r1, r2, r3 = _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                            psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
                                            pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
                                            spec_now, indptr, indices, weights, pp, pcode, cp,
-                                           ccode, theta, eps, k0, sigma, use_sat, fam1)
+                                           ccode, theta, eps, k0, sigma, use_sat, fam1, 0.0, 0.0,
+                                           0.0)
                 r4 = 0.0
             elif hg and not loc_now:
-                r0, r1, r2, r3 = _block_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                            psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
                                            pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
                                            spec_now, indptr, indices, weights, pp, pcode, cp,
-                                           ccode, theta, eps, k0, sigma, use_sat, ())
+                                           ccode, theta, eps, k0, sigma, use_sat, (), 0.0, 0.0,
+                                           0.0)
                 r4 = 0.0
             elif hg_loc and fam00:
                 r0, r1, r2, r3, r4 = _block_locate_hg(
@@ -1564,7 +2046,8 @@ _member_fast_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
 
 
 @nb.njit(cache=True, error_model="numpy", parallel=True)
-def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, g_min,
+def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_ptr, st_lo, st_hi,
+                   pp, cost_p, ctrl_p, g_min,
                    A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
                    zero_hist, locate, pdet, save_steps, win_start, blowup, xstar, out_x, last_x,
                    win_min, win_max, win_mean_sum, stats):  # pragma: no cover - compiled
@@ -1579,14 +2062,16 @@ def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p
     # ``numba.literally`` here instead would re-dispatch every call from Python (~3-10 ms)
     if locate:
         for b in nb.prange(hist_x.shape[0]):
-            _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
+            _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off,
+                         st_ptr, st_lo, st_hi, pp,
                          cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
                          carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, True, pdet,
                          save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
                          win_min[b], win_max[b], win_mean_sum[b], stats[b])
     else:
         for b in nb.prange(hist_x.shape[0]):
-            _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
+            _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off,
+                         st_ptr, st_lo, st_hi, pp,
                          cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
                          carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, False, pdet,
                          save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
@@ -1594,7 +2079,8 @@ def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p
 
 
 @nb.njit(cache=True, error_model="numpy")
-def run_batch_fast_nodes(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p,
+def run_batch_fast_nodes(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_ptr, st_lo,
+                         st_hi, pp, cost_p, ctrl_p,
                          g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
                          nsteps, K, frac, zero_hist, locate, pdet, save_steps, win_start, blowup,
                          xstar, out_x, last_x, win_min, win_max, win_mean_sum,
@@ -1602,13 +2088,15 @@ def run_batch_fast_nodes(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, 
     """Like :func:`run_batch_fast`, members one after the other, node blocks in parallel."""
     for b in range(hist_x.shape[0]):  # (locate as a literal: see run_batch_fast)
         if locate:
-            _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
+            _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights,
+                               st_off, st_ptr, st_lo, st_hi, pp,
                                cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
                                carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, True,
                                pdet, save_steps, win_start, blowup, xstar[b], out_x[:, b],
                                last_x[b], win_min[b], win_max[b], win_mean_sum[b], stats[b])
         else:
-            _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, pp,
+            _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights,
+                               st_off, st_ptr, st_lo, st_hi, pp,
                                cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
                                carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, False,
                                pdet, save_steps, win_start, blowup, xstar[b], out_x[:, b],
@@ -1713,8 +2201,10 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
     if len(pt_c) > 3 or np.asarray(method.c).size > 4:
         raise ValueError("the fused step has at most 4 stages and 3 distinct delayed times")
     fn = run_batch_fast_nodes if entry == "nodes" else run_batch_fast
+    st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
+                                                int(block_size(network.n)))
     fn(hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0], network.indptr, network.indices,
-       network.weights, plant_p, cost_p, ctrl_p, float(g_min),
+       network.weights, st_off, st_ptr, st_lo, st_hi, plant_p, cost_p, ctrl_p, float(g_min),
        np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
        np.asarray(method.c, float), pt_c, pt_first, stage_pt, int(carry_stage),
        bool(method.hermite()), float(h), int(nsteps), np.asarray(K, np.int64),

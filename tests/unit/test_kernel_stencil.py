@@ -1,0 +1,89 @@
+"""The fused kernel's stencil copies (``sidt.kernel_fast``, "Stencil runs").
+
+Nodes whose CSR row is ``i + off`` (the inside of a ring, a 2k-regular ring, a 2-D grid)
+run in vectorised copies of the dispatch-free blocks.  The copies perform the CSR blocks'
+operations in the same order, so every run must stay *equal* to the general kernel's
+(states, metrics and, for networks of at most ``ONE_BLOCK_MAX`` nodes, the control effort:
+the stencil copies store the effort terms and add them after the loop, in node order).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import sidt
+from sidt import kernel_fast as KF
+
+from .test_kernel_fast import assert_same
+
+
+def _runs(net: sidt.Network):
+    return KF.stencil_runs(net.indptr, net.indices, int(KF.block_size(net.n)))
+
+
+def test_stencil_runs_of_rings_grids_and_other_graphs():
+    off, ptr, lo, hi = _runs(sidt.topologies.ring(1000))
+    assert off.tolist() == [-1, 1] and ptr.tolist() == [0, 1]
+    assert (lo.tolist(), hi.tolist()) == ([1], [999])  # nodes 0 and 999 wrap around
+    # a 2k-ring (k = 2) of several blocks: the runs are cut at the block boundaries
+    n = 5000
+    off, ptr, lo, hi = _runs(sidt.topologies.ring(n, k=2))
+    bsz = KF.block_size(n)
+    assert off.tolist() == [-2, -1, 1, 2] and ptr.tolist() == [0, 1, 2, 3, 4, 5]
+    assert lo.tolist() == [2, bsz, 2 * bsz, 3 * bsz, 4 * bsz]
+    assert hi.tolist() == [bsz, 2 * bsz, 3 * bsz, 4 * bsz, n - 2]
+    # a grid's interior, row by row (the border nodes have degree 3 and take the CSR block)
+    off, ptr, lo, hi = _runs(sidt.topologies.grid2d(12, 80))
+    assert off.tolist() == [-80, -1, 1, 80]
+    assert lo.tolist() == [r * 80 + 1 for r in range(1, 11)]
+    assert hi.tolist() == [r * 80 + 79 for r in range(1, 11)]
+    # a chord splits the ring's run; runs shorter than STENCIL_MIN_RUN are left out
+    ring = sidt.topologies.ring(600)
+    adj = ring.adjacency().tolil()
+    adj[0, 300] = adj[300, 0] = 1.0
+    adj[100, 100 + KF.STENCIL_MIN_RUN // 2] = adj[100 + KF.STENCIL_MIN_RUN // 2, 100] = 1.0
+    off, ptr, lo, hi = _runs(sidt.Network.from_adjacency(adj.tocsr()))
+    assert off.tolist() == [-1, 1]
+    assert lo.tolist() == [1, 100 + KF.STENCIL_MIN_RUN // 2 + 1, 301]
+    assert hi.tolist() == [100, 300, 599]
+    # no pattern: a random graph, a small network
+    for net in (sidt.topologies.erdos_renyi(500, 0.02, seed=1), sidt.topologies.ring(40)):
+        off, ptr, lo, hi = _runs(net)
+        assert off.size == 0 and lo.size == 0 and not ptr.any()
+
+
+def _problem(net, method, switch, a=1.0, coefficient=1.0):
+    n = net.n
+    rng = np.random.default_rng(7)
+    x0 = np.resize(np.array([-5.0, -2.5, 0.0, 2.5, 5.0]), n) + rng.uniform(-0.1, 0.1, n)
+    law = sidt.SIDT(eps=4.0, switch=switch, sigma=0.3)
+    return sidt.Problem(net, sidt.plants.paper(n, coefficient),
+                        sidt.costs.quadratic_scalar(n, a, rng.uniform(1, 5, n)), law,
+                        delay=0.01, history=x0, t_end=0.08, final_window=0.02,
+                        solver=sidt.SolverOptions(method, 1e-3, 0.08))
+
+
+@pytest.mark.parametrize("method", ["euler", "heun", "rk4"])
+@pytest.mark.parametrize("switch", ["sign", "sat"])
+def test_stencil_runs_equal_the_general_kernel(method, switch):
+    nets = [sidt.topologies.ring(300), sidt.topologies.ring(300, k=2, weight=0.7),
+            sidt.topologies.grid2d(12, 80)]
+    for net in nets:
+        assert _runs(net)[2].size > 0  # the stencil path is taken
+        p = _problem(net, method, switch)
+        gen = sidt.simulate(p, kernel="general", save_every=5)
+        fast = sidt.simulate(p, kernel="fast", save_every=5)
+        assert_same(gen, fast)  # n <= ONE_BLOCK_MAX: the effort too, bit for bit
+        assert sidt.simulate(p, kernel="fast", parallel="nodes", save_every=5).states.tobytes() \
+            == fast.states.tobytes()
+
+
+def test_stencil_needs_uniform_weight_and_coefficient():
+    """The stencil copies read the cost's quadratic weight and the plant's coefficient as
+    scalars: with either varying per node the run takes the CSR blocks, with equal results."""
+    net = sidt.topologies.ring(300)
+    a = np.random.default_rng(2).uniform(0.5, 2.0, 300)
+    for p in (_problem(net, "rk4", "sat", a=a), _problem(net, "euler", "sign", a=a)):
+        assert_same(sidt.simulate(p, kernel="general", save_every=5),
+                    sidt.simulate(p, kernel="fast", save_every=5))
