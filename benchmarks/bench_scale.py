@@ -75,6 +75,13 @@ nothing is reused from cache between steps).  Counting, for m = 1, degree deg = 
   two ends): ring x and x' at both ends 32 B, current state 8 B, new state 8 B, x' of the
   step (kept for later interpolation) 8 B: total 144 B (the feedback at t - d can be
   recomputed from data the pass already reads, so no carried array is counted);
+* the same steps in sidt's *stencil copies* (``layout = "stencil"``: nodes whose CSR row
+  is i + offsets, here every node but the two where the ring wraps, with the paper's plant
+  and quadratic costs of uniform coefficient and quadratic weight): no indptr or indices
+  and no parameter rows are read, only the edge weights 16 B and one linear cost term 8 B
+  per node: Euler 48 B, RK4 80 B.  Each case records the layout it ran
+  (``data_layout``), and its bound is that layout's; a bound for the CSR layout would be
+  no bound for these runs (they are faster than it);
 * flops (+ - * / each 1; abs, sign, compares 0): one feedback evaluation 21 (gradient 3,
   per edge 7, subtract f(y) and divide by g 4); Euler 27 (feedback, drift 4, update 2);
   RK4 79 (2 feedback evaluations, the third reused from the previous step, Hermite 7,
@@ -135,8 +142,12 @@ NODES_MIN = 20_000  # from this n on the default cases run parallel="nodes"
 DEG = 2
 
 
-def model(method: str, deg: int = DEG) -> dict:
-    """Bytes and flops per node-step of an ideal fused step (m = 1; see the docstring)."""
+def model(method: str, deg: int = DEG, layout: str = "csr") -> dict:
+    """Bytes and flops per node-step of an ideal fused step (m = 1; see the docstring) for
+    the data the run reads: ``"csr"`` (CSR rows, the per-node parameter rows) or
+    ``"stencil"`` (sidt's stencil copies: neighbours by offset, the edge weights, one
+    linear cost term per node, the uniform quadratic weight and plant coefficient as
+    scalars)."""
     fb = 3 + 7 * deg + 4                   # one feedback evaluation
     if method == "euler":
         state = {"delayed x (ring)": 8, "x read": 8, "x_new write (ring)": 8}
@@ -145,9 +156,32 @@ def model(method: str, deg: int = DEG) -> dict:
         state = {"ring x at ka, ka+1": 16, "ring x' at ka, ka+1": 16, "x read": 8,
                  "x_new write (ring)": 8, "x' write (ring)": 8}
         flops, evals = 2 * fb + 7 + 22 + 8, 2
-    items = {"CSR indptr + indices + weights": 8 + 16 * deg, "cost row + plant row": 32 + 16, **state}
+    if layout == "stencil":
+        items = {"edge weights": 8 * deg, "linear cost term": 8, **state}
+    else:
+        items = {"CSR indptr + indices + weights": 8 + 16 * deg, "cost row + plant row": 32 + 16,
+                 **state}
     return {"bytes": sum(items.values()), "bytes_items": items, "flops": flops,
-            "feedback_evaluations": evals}
+            "feedback_evaluations": evals, "layout": layout}
+
+
+def data_layout(sidt, p, kernel: str) -> str:
+    """``"stencil"`` when the fused kernel runs (nearly) every node of ``p`` in its stencil
+    copies (``sidt.kernel_fast.stencil_runs``; the paper's plant and quadratic costs with
+    uniform coefficient and quadratic weight), else ``"csr"``."""
+    try:
+        from sidt import kernel_fast as KF
+        runs = KF.stencil_runs
+    except (ImportError, AttributeError):
+        return "csr"
+    if kernel == "general" or p.plant.params[0, 0] != 0 or p.costs.params[0, 0] != 0:
+        return "csr"
+    pp, cp = p.plant.params, p.costs.params
+    if np.any(pp[:, 1] != pp[0, 1]) or np.any(cp[:, 1] != cp[0, 1]):
+        return "csr"
+    net = p.network
+    _, _, lo, hi = runs(net.indptr, net.indices, int(KF.block_size(net.n)))
+    return "stencil" if int((hi - lo).sum()) >= 0.99 * net.n else "csr"
 
 
 def buffer_estimate(n: int, method: str, m: int = 1, delay: float = DELAY) -> float:
@@ -344,6 +378,7 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
     t0 = time.perf_counter()
     p, c = build_problem(sidt, n, method, steps, delay)
     build_s = time.perf_counter() - t0
+    layout = data_layout(sidt, p, kernel)
     t0 = time.perf_counter()
     if n <= 10**4 and method == "euler":
         _ = p.optimum
@@ -380,7 +415,7 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
         sidt_est = None
     return {
         "n": n, "method": method, "steps": steps, "delay": delay, "success": success,
-        "kernel": kernel,
+        "kernel": kernel, "layout": layout,
         "parallel_mode": mode, "threads": threads,
         "status": status, "wall_time_s": wall, "simulate_s": min(totals),
         "setup_s": setup, "marginal_ns_per_node_step": marginal,
@@ -524,7 +559,7 @@ def main(argv: list[str] | None = None) -> dict:
     fr = max(mach_before["numba_fma_GFlops"], mach_after["numba_fma_GFlops"])
     bw_p = max(bw, mach_before["parallel_triad_GBps"], mach_after["parallel_triad_GBps"])
     fr_p = max(fr, mach_before["parallel_fma_GFlops"], mach_after["parallel_fma_GFlops"])
-    models = {m: model(m) for m in METHODS}
+    models = {f"{m}/{lay}": model(m, layout=lay) for m in METHODS for lay in ("csr", "stencil")}
     for m, mod in models.items():
         mod["bytes_bound_ns"] = mod["bytes"] / bw
         mod["flops_bound_ns"] = mod["flops"] / fr
@@ -533,7 +568,7 @@ def main(argv: list[str] | None = None) -> dict:
     for c in cases:
         if "error" not in c:
             key = "bound_ns" if c.get("threads", 1) == 1 else "bound_ns_all_threads"
-            c["bound_ns"] = models[c["method"]][key]
+            c["bound_ns"] = models[f"{c['method']}/{c.get('layout', 'csr')}"][key]
             c["bound_ratio"] = c["ns_per_node_step"] / c["bound_ns"]
 
     targets, headline = [], []
@@ -602,7 +637,7 @@ def main(argv: list[str] | None = None) -> dict:
               f"numba FMA {mf['numba_fma_GFlops']:.1f} GFlop/s (1 thread); {mf['threads']} threads: "
               f"triad {mf['parallel_triad_GBps']:.1f} GB/s, FMA {mf['parallel_fma_GFlops']:.1f} GFlop/s")
     for m, mod in models.items():
-        print(f"  bound {m:<5}: {mod['bytes']} B / {bw:.1f} GB/s = {mod['bytes_bound_ns']:.1f} ns, "
+        print(f"  bound {m:<13}: {mod['bytes']} B / {bw:.1f} GB/s = {mod['bytes_bound_ns']:.1f} ns, "
               f"{mod['flops']} flop / {fr:.1f} GFlop/s = {mod['flops_bound_ns']:.2f} ns "
               f"-> {mod['bound_ns']:.1f} ns per node-step (1 thread); all threads "
               f"{mod['bound_ns_all_threads']:.1f} ns")
@@ -622,7 +657,7 @@ def main(argv: list[str] | None = None) -> dict:
                   + (f"{c['sidt_memory_estimate_bytes'] / 2**20:>7.0f}Mi"
                      if c.get("sidt_memory_estimate_bytes") else f"{'-':>9}"))
             continue
-        print(f"  {c['n']:>8} {c['method']:<6} {c['steps']:>6} {str(c.get('kernel', ''))[:7]:<7} "
+        print(f"  {c['n']:>8} {c['method']:<6} {c['steps']:>6} {(str(c.get('kernel', ''))[:4] + ('/st' if c.get('layout') == 'stencil' else ''))[:7]:<7} "
               f"{c.get('parallel_mode', '')[:8]:<8} "
               f"{c.get('threads', 1):>3} {c['ns_per_node_step']:>12.1f} "
               f"{c['bound_ratio']:>8.1f} {c['wall_time_s']:>8.2f}s {c.get('setup_s', float('nan')):>6.3f}s "
