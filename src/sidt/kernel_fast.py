@@ -937,8 +937,9 @@ def stencil_runs(indptr: np.ndarray, indices: np.ndarray,
     A *stencil node* i has the CSR row ``i + off[0], ..., i + off[D - 1]`` (in CSR order)
     for one offset pattern ``off`` of the network, with D in :data:`STENCIL_DEGREES`: the
     interior of a ring (``off = (-1, 1)``), of a 2k-regular ring with k = 2, of a row-major
-    2-D grid (``(-W, -1, 1, W)``).  The pattern is read from the first of a few nodes in
-    the middle of the network whose degree is in :data:`STENCIL_DEGREES`.  Runs of
+    2-D grid (``(-W, -1, 1, W)``; its runs end at the border columns, so a grid needs more
+    than ``STENCIL_MIN_RUN + 1`` columns).  The pattern is that of the one of a few nodes in
+    the middle of the network (degree in :data:`STENCIL_DEGREES`) that fits most nodes.  Runs of
     consecutive stencil nodes are cut at the block boundaries; pieces shorter than
     :data:`STENCIL_MIN_RUN` are left to the CSR blocks.  O(n) time and memory.
 
@@ -958,18 +959,24 @@ def stencil_runs(indptr: np.ndarray, indices: np.ndarray,
     if n < STENCIL_MIN_RUN:
         return none
     deg = np.diff(indptr)
-    for cand in (n // 2, n // 2 + 1, n // 3, (2 * n) // 3):
-        if deg[cand] in STENCIL_DEGREES:
-            break
-    else:
-        return none
-    D = int(deg[cand])
-    off = (indices[indptr[cand]:indptr[cand + 1]] - cand).astype(np.int64)
     node = np.arange(n, dtype=np.int64)
-    ok = deg == D
-    start = np.minimum(indptr[:-1], max(indices.size - D, 0))
-    for s in range(D):
-        ok &= indices[start + s] == node + off[s]
+    # the pattern of the candidate that covers the most nodes (one candidate can sit on a
+    # border or a wrap-around, e.g. column 0 of a torus with an even number of rows)
+    best_ok, off = None, None
+    for cand in (n // 2, n // 2 + 1, n // 3, (2 * n) // 3 + 1):
+        D = int(deg[cand])
+        if D not in STENCIL_DEGREES:
+            continue
+        c_off = (indices[indptr[cand]:indptr[cand + 1]] - cand).astype(np.int64)
+        ok = deg == D
+        start = np.minimum(indptr[:-1], max(indices.size - D, 0))
+        for s in range(D):
+            ok &= indices[start + s] == node + c_off[s]
+        if best_ok is None or ok.sum() > best_ok.sum():
+            best_ok, off = ok, c_off
+    if best_ok is None:
+        return none
+    ok = best_ok
     edges = np.diff(np.concatenate(([0], ok.view(np.int8), [0])))
     r_lo = np.flatnonzero(edges == 1)
     r_hi = np.flatnonzero(edges == -1)
@@ -1709,8 +1716,8 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
              and pp.shape[1] == _ST_PW and cp.shape[1] == _ST_CW)
     # the stencil blocks read the plant coefficient and the costs' quadratic weight as
     # scalars (so these must be uniform) and the linear terms from a compact copy
-    pc_u = pp[0, 1]
-    ca_u = cp[0, 1]
+    pc_u = pp[0, 1] if st_on else 0.0  # (st_on: the rows have these columns)
+    ca_u = cp[0, 1] if st_on else 0.0
     if st_on:
         for i in range(n):
             if pp[i, 1] != pc_u or cp[i, 1] != ca_u:

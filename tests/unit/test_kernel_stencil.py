@@ -38,6 +38,12 @@ def test_stencil_runs_of_rings_grids_and_other_graphs():
     assert off.tolist() == [-80, -1, 1, 80]
     assert lo.tolist() == [r * 80 + 1 for r in range(1, 11)]
     assert hi.tolist() == [r * 80 + 79 for r in range(1, 11)]
+    # a torus with an even number of rows: node n // 2 sits in the wrapping column 0, so the
+    # pattern is the candidate's that fits most nodes (rows 1 .. 4 but their wrapping ends)
+    off, ptr, lo, hi = _runs(sidt.topologies.grid2d(6, 70, periodic=True))
+    assert off.tolist() == [-70, -1, 1, 70]
+    assert lo.tolist() == [r * 70 + 1 for r in range(1, 5)]
+    assert hi.tolist() == [r * 70 + 69 for r in range(1, 5)]
     # a chord splits the ring's run; runs shorter than STENCIL_MIN_RUN are left out
     ring = sidt.topologies.ring(600)
     adj = ring.adjacency().tolil()
