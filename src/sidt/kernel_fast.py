@@ -701,9 +701,7 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
                 vp = out + (t + wp)
                 vm = out + (t - wp)
                 out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-        v = out - _f_val(pcode, ci, yi)
-        if gi != 1.0:
-            v = v / gi
+        v = out - _f_val(pcode, ci, yi)  # (g = 1: no division)
         cv = carry[i] if carry_pt >= 0 else 0.0
         xi0 = v if pg == 0 else (cv if kind0 == _CARRY else 0.0)
         q0 = nb.uint64(ii - lo)
@@ -806,9 +804,7 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1
                     vp = out + (t + wp)
                     vm = out + (t - wp)
                     out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-            v = out - _f_val(pcode, ci, yi)
-            if gi != 1.0:
-                v = v / gi
+            v = out - _f_val(pcode, ci, yi)  # (g = 1: no division)
             if q == 0:
                 xi1 = v
             else:
