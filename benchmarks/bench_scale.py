@@ -6,9 +6,11 @@ weights) with n = 10^3, 10^4, 10^5, 10^6 (``--max-n``); plant f = x^2, g = 1
 (``sidt.plants.paper``); costs phi_i = x^2 + c_i x with c_i ~ U[1, 5] (seed 0); initial
 history constant, the pattern [-5, -2.5, 0, 2.5, 5] repeated around the ring; SIDT gains of
 the paper (theta 0.1, eps 11, k0 0.1), sign switch; d = 0.05; dt = 1e-3; t in [0, 20]
-(20 000 steps) unless that exceeds ``--budget`` node-steps (default 5e8: n = 10^3 and 10^4
-run all 20 000 steps, 10^5 5000, 10^6 500), in which case fewer steps are run (at least
-100; ``--steps`` forces a count for every n); Euler and RK4.  ``--full-run`` adds the issue's
+(20 000 steps) unless that exceeds ``--budget`` node-steps (default 3e9: n = 10^3 ... 10^5
+run all 20 000 steps, 10^6 3000), in which case fewer steps are run (at least 100;
+``--steps`` forces a count for every n); the general kernel's comparison cases at the
+largest n take at most 5e8 (``GENERAL_BUDGET``: 500 steps at 10^6, 17-113 ns per
+node-step); Euler and RK4.  ``--full-run`` adds the issue's
 whole workload at n = 10^6 (20 000 steps, each method, default mode, one call).  Best of ``--repeats`` simulate
 calls per case (2): the shared machine's noise is large (the same case has measured 24 and
 256 ns per node-step in two runs a minute apart).  Only the first
@@ -16,13 +18,15 @@ and last states are saved and the final window is 10 steps, so saving and metric
 nothing measurable.  Cost per node-step = kernel ``Result.wall_time / (n * steps)``.
 
 The kernel call has a fixed cost besides its steps: at n = 10^6 (fused kernel) about
-0.15-0.25 s for Euler and 0.3-0.5 s for RK4 (2 threads / 1 thread), mostly the first touch
+0.25-0.3 s for Euler and 0.45-0.5 s for RK4 (2 threads / 1 thread), mostly the first touch
 of the ring buffer's pages (53 slots x 8 MB, twice that for RK4's derivatives; ~1.7 us per
 4 KiB page fault on this VM).  Each case measures it with a one-step call of the same problem (``setup_s``,
-best of 2) and also prints the marginal cost ``(wall - setup) / (n (steps - 1))``.  With the
-old budget (100 steps at 10^6) the fixed cost was ~25 % of the serial Euler call and ~30 %
-of the 2-thread one, and, since the first touch ran on one thread, it pulled the thread
-ratio down; at 500 steps it is ~5 %.  The targets are judged on the whole call.
+best of 2) and also prints the marginal cost ``(wall - setup) / (n (steps - 1))``.  The
+targets are judged on the whole call, so its length must represent the issue's workload
+(20 000 steps, where the fixed cost is ~1 %): with 100 steps at 10^6 the fixed cost was
+~25-30 % of the call; with 500 steps it was ~5 % while the step cost 5-12 ns, and ~20 %
+once the stencil copies and their effort lanes brought Euler to ~1.7 ns on two threads,
+hence 3000 steps (~5 % again).
 
 Each (n, method) case runs in its own subprocess, so its peak RSS is its own: the child
 records ``resource.getrusage(RUSAGE_SELF).ru_maxrss`` and ``VmHWM`` of /proc/self/status
@@ -137,6 +141,8 @@ TARGET_BOUND = 1.5
 TARGET_RSS = 1.5
 TARGET_PAR = 1.6   # the 2-core run at n = 1e6 against the 1-core run
 NODES_MIN = 20_000  # from this n on the default cases run parallel="nodes"
+BUDGET = 3e9          # node-steps per case (the largest n: 3000 steps)
+GENERAL_BUDGET = 5e8  # ... for the general kernel's comparison cases (17-113 ns per node-step)
 
 # ---------------------------------------------------------------- cost model (see docstring)
 DEG = 2
@@ -465,7 +471,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--max-n", type=float, default=None, help="largest n (default 1e6)")
     ap.add_argument("--steps", type=int, default=None, help="steps for every case (default: "
                     "20000, or budget / n if smaller)")
-    ap.add_argument("--budget", type=float, default=None, help="node-steps per case (default 5e8; "
+    ap.add_argument("--budget", type=float, default=None, help="node-steps per case (default 3e9; "
                     "at least 100 steps are run)")
     ap.add_argument("--full-run", action="store_true", help="also run n = 1e6 for all 20000 steps "
                     "(each method, default mode, one call; ~2 + 4.5 min here)")
@@ -497,7 +503,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     t_start = time.perf_counter()
     max_n = int(args.max_n) if args.max_n else NS[-1]
-    budget = args.budget or (2e7 if args.quick else 5e8)
+    budget = args.budget or (2e7 if args.quick else BUDGET)
     full = int(round(T_END / DT))
     ns = [n for n in NS if n <= max_n]
 
@@ -510,7 +516,10 @@ def main(argv: list[str] | None = None) -> dict:
             todo = [(args.parallel, args.kernel)]
             while todo:
                 par, kern = todo.pop(0)
-                c = spawn_case(n, method, steps, reps, par, timeout=900, kernel=kern)
+                st = steps
+                if kern == "general" and not args.steps:
+                    st = max(100, min(steps, int(GENERAL_BUDGET // n)))
+                c = spawn_case(n, method, st, reps, par, timeout=900, kernel=kern)
                 c["default_mode"] = par is None and kern == args.kernel
                 if "error" not in c:
                     add_memory_ratios(c, n, method, DELAY)
@@ -522,7 +531,7 @@ def main(argv: list[str] | None = None) -> dict:
                             if c.get("threads", 1) > 1:
                                 todo.append(("serial", "general"))
                 cases.append(c)
-                print(f"  ran n={n:<8} {method:<5} steps={steps:<6} {kern:<7} "
+                print(f"  ran n={n:<8} {method:<5} steps={st:<6} {kern:<7} "
                       + (f"{c.get('parallel_mode')}, {c['ns_per_node_step']:.1f} ns/node-step"
                          if "error" not in c else c["error"]), flush=True)
     # memory rows: the largest n with a longer delay, so the buffer outweighs the process's

@@ -113,10 +113,15 @@ the node loop:
 
 * the neighbours are ``i + offs[s]`` and the D-slot loop (D = ``len(offs)``, 2 or 4, a
   compile-time constant) is unrolled;
-* the law's gradient terms of every node the run reads are computed once, into a scratch
-  row (the CSR blocks recompute a neighbour's term per reading edge);
-* the effort terms are stored and summed after the loop, in node order (a running
-  floating-point sum keeps a loop scalar);
+* RK4: the delayed states at the Hermite point and the law's gradient terms of every node
+  the run reads are computed once, into scratch rows (the CSR blocks recompute a
+  neighbour's per reading edge); Euler and Heun recompute the gradient terms where they
+  are read (same operations, same bits: one pass over the block fewer, 3.6 against
+  4.2 ns per node-step at 10^6 nodes on one thread);
+* the effort terms are stored and summed after the loop (a running floating-point sum
+  keeps a loop scalar) by :func:`_sum_efforts`: in node order for a network of one block,
+  in eight interleaved lanes for larger networks (one chain of dependent additions cost
+  ~0.8 ns per node, a third of an Euler node-step in cache);
 * the scratch is indexed unsigned, like the ring (numba's negative-index fix kept the loop
   scalar);
 * the plant coefficient and the quadratic weight are scalars and the linear terms a compact
@@ -158,7 +163,8 @@ __all__ = ["BLOCK", "ONE_BLOCK_MAX", "block_size", "FAST_METHODS", "STENCIL_DEGR
 
 #: networks of at most this many nodes are one block: their control effort is summed node
 #: by node, the general kernel's sum exactly (and the lock-step kernel's, which takes only
-#: networks this small)
+#: networks this small); larger networks' is summed block by block, and in the stencil runs
+#: in interleaved lanes (:func:`_sum_efforts`), close to the general kernel's (1e-12)
 ONE_BLOCK_MAX = 4096
 
 #: nodes per block in larger networks: the unit of work of a thread and of the
@@ -637,58 +643,114 @@ _ST_PW = 2
 _ST_CW = 4
 
 
+#: interleaved partial sums of a stencil run's effort terms (networks of several blocks;
+#: :func:`_lane_sum` is written out for this count)
+EFFORT_LANES = 8
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _lane_sum(ev, p, m):  # pragma: no cover - compiled
+    """``ev[p, 0] + ... + ev[p, m - 1]`` in :data:`EFFORT_LANES` interleaved partial sums
+    (lane l takes the terms q = l mod 8, the last ``m mod 8`` terms go to lane 0), combined
+    pairwise: eight independent chains of additions instead of one."""
+    m8 = m - m % EFFORT_LANES
+    l0 = 0.0
+    l1 = 0.0
+    l2 = 0.0
+    l3 = 0.0
+    l4 = 0.0
+    l5 = 0.0
+    l6 = 0.0
+    l7 = 0.0
+    for q in range(0, m8, EFFORT_LANES):
+        l0 += ev[p, nb.uint64(q)]
+        l1 += ev[p, nb.uint64(q + 1)]
+        l2 += ev[p, nb.uint64(q + 2)]
+        l3 += ev[p, nb.uint64(q + 3)]
+        l4 += ev[p, nb.uint64(q + 4)]
+        l5 += ev[p, nb.uint64(q + 5)]
+        l6 += ev[p, nb.uint64(q + 6)]
+        l7 += ev[p, nb.uint64(q + 7)]
+    for q in range(m8, m):
+        l0 += ev[p, nb.uint64(q)]
+    return ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _sum_efforts(ev, m, npts, lanes, e0, e1, e2):  # pragma: no cover - compiled
+    """Add a stencil run's stored effort terms ``ev[p, :m]`` (p < ``npts``) to the running
+    sums ``e0, e1, e2``.
+
+    ``lanes`` False (a network of one block, :data:`ONE_BLOCK_MAX` nodes at most): term by
+    term in node order, the general kernel's sum exactly; the sums of the points advance
+    together (independent chains: one loop of three sums took a third of three loops).
+    ``lanes`` True (several blocks, whose effort is the fused kernel's own sum, block by
+    block): the run's terms by :func:`_lane_sum`, its total added to the running sum.  A
+    single chain of dependent additions cost ~0.8 ns per node, a third of an Euler
+    node-step in cache.  Either way the order depends on the network alone, so every
+    number of threads gives the same bits."""
+    if lanes:
+        e0 += _lane_sum(ev, 0, m)
+        if npts > 1:
+            e1 += _lane_sum(ev, 1, m)
+        if npts > 2:
+            e2 += _lane_sum(ev, 2, m)
+    elif npts == 1:
+        for q in range(m):
+            e0 += ev[0, nb.uint64(q)]
+    elif npts == 2:
+        for q in range(m):
+            e0 += ev[0, nb.uint64(q)]
+            e1 += ev[1, nb.uint64(q)]
+    else:
+        for q in range(m):
+            e0 += ev[0, nb.uint64(q)]
+            e1 += ev[1, nb.uint64(q)]
+            e2 += ev[2, nb.uint64(q)]
+    return e0, e1, e2
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg,
                    sa, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, weights, pc,
-                   ca, cb, theta, eps, k0, sigma, use_sat, e0, e1, e2,
+                   ca, cb, theta, eps, k0, sigma, use_sat, e0, e1, e2, lanes,
                    offs):  # pragma: no cover - compiled
     """:func:`_block_grid` for a run of *stencil nodes* ``lo .. hi - 1``: node i's CSR row is
     ``i + offs[0], ..., i + offs[D - 1]`` (D = ``len(offs)``, a compile-time constant), so
     every node of the run has D edge slots, numbered on from ``indptr[lo]``.  The same
     operations in the same order on every node (bitwise the same results), arranged so that
     LLVM vectorises the node loop (see "Stencil runs" in the module docstring): the
-    neighbours are ``i + offs[s]`` (no index loads), the D-slot loop is unrolled, the law's
-    gradient term ``-k0 grad phi_k(y_k)`` of every node the run reads is computed once into
-    a scratch row (instead of once per reading edge), and the effort terms are stored and
-    summed after the loop, in node order (a running floating-point sum would keep the loop
-    scalar).  The paper's plant with coefficient ``pc`` and quadratic costs with weight
+    neighbours are ``i + offs[s]`` (no index loads), the D-slot loop is unrolled, and the
+    effort terms are stored and summed after the loop (:func:`_sum_efforts`; ``lanes``:
+    in interleaved lanes, for networks of several blocks).  The paper's plant with coefficient ``pc`` and quadratic costs with weight
     ``ca`` (both uniform) and linear terms ``cb`` (n,)."""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
     ccode = 0.0
     D = len(offs)
-    omin = 0
-    omax = 0
-    for s in range(D):
-        omin = min(omin, offs[s])
-        omax = max(omax, offs[s])
-    base = lo + omin
-    nv = hi + omax - base
     m = hi - lo
-    vg = np.empty(nv)  # -k0 grad phi_k(y_k), k = base .. hi + omax - 1
     ev = np.empty((3, m))  # the effort terms of the run's nodes, per point
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
     kind0 = pkind[0]  # (the kinds of the other points: carried or zero)
     kind1 = pkind[1] if npts > 1 else _ZERO
     kind2 = pkind[2] if npts > 2 else _ZERO
-    for kk in range(nv):
-        k = nb.uint64(base + kk)
-        vg[nb.uint64(kk)] = -k0 * _grad_val(ccode, ring_x[sa, k], ca, 0.0, cb[k])
     eb = indptr[lo]
     nbad = 0
     for ii in range(lo, hi):
         i = nb.uint64(ii)
-        r = ii - base  # (the scratch is indexed unsigned too: see the module docstring)
         gi = 1.0
         ci = pc
         yi = ring_x[sa, i]
-        vi = vg[nb.uint64(r)]
+        # the gradient terms -k0 grad phi_k(y_k) recomputed where they are read (the
+        # same operations: bitwise the values a scratch row would hold, one pass fewer)
+        vi = -k0 * _grad_val(ccode, yi, ca, 0.0, cb[i])
         ni = abs(vi)
         out = vi
         e = eb + D * (ii - lo)
         for s in range(D):
-            yj = ring_x[sa, nb.uint64(ii + offs[s])]
-            nj = abs(vg[nb.uint64(r + offs[s])])
+            j = nb.uint64(ii + offs[s])
+            yj = ring_x[sa, j]
+            nj = abs(-k0 * _grad_val(ccode, yj, ca, 0.0, cb[j]))
             ta = theta * weights[nb.uint64(e + s)]
             wp = eps * (ni + nj)
             dk = yj - yi
@@ -725,26 +787,20 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
             carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
         if spec_now:
             dx_spec[i] = _f_val(pcode, ci, acc)
-    for q in range(m):
-        e0 += ev[0, nb.uint64(q)]
-    if npts > 1:
-        for q in range(m):
-            e1 += ev[1, nb.uint64(q)]
-    if npts > 2:
-        for q in range(m):
-            e2 += ev[2, nb.uint64(q)]
+    e0, e1, e2 = _sum_efforts(ev, m, npts, lanes, e0, e1, e2)
     return e0, e1, e2, float(nbad)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
                  stage_pt, ns, A, bw, h, blowup, spec_now, indptr, weights, pc, ca, cb, theta, eps,
-                 k0, sigma, use_sat, e0, e1, e2, offs):  # pragma: no cover - compiled
+                 k0, sigma, use_sat, e0, e1, e2, lanes, offs):  # pragma: no cover - compiled
     """:func:`_block_hg` for a run of stencil nodes, arranged as :func:`_block_grid_st`
-    (bitwise the same results): the delayed states at the two evaluated points (the cubic
-    Hermite one and the grid one) and the law's gradient terms of every node the run reads
-    are computed once into scratch rows, then the law, the stages and the combination run
-    in a vectorised node loop."""
+    (bitwise the same results): the delayed states at the cubic Hermite point and the law's
+    gradient terms at both evaluated points (the Hermite one and the grid one, whose states
+    are read from the ring in place) of every node the run reads are computed once into
+    scratch rows, then the law, the stages and the combination run in a vectorised node
+    loop."""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
     ccode = 0.0
     D = len(offs)
@@ -756,7 +812,7 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1
     base = lo + omin
     nv = hi + omax - base
     m = hi - lo
-    yv = np.empty((2, nv))  # y_k at point 1 (Hermite) and point 2 (grid)
+    yv = np.empty(nv)  # y_k at point 1 (Hermite; at point 2, a grid time, the ring's)
     vg = np.empty((2, nv))  # -k0 grad phi_k(y_k) there
     ev = np.empty((3, m))
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
@@ -765,10 +821,9 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1
         k = nb.uint64(base + kk)
         y = (w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k]
              + w3 * ring_dx[hb, k])
-        yv[0, nb.uint64(kk)] = y
+        yv[nb.uint64(kk)] = y
         vg[0, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
         y = ring_x[sg, k]
-        yv[1, nb.uint64(kk)] = y
         vg[1, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
     eb = indptr[lo]
     nbad = 0
@@ -785,12 +840,13 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1
         e = eb + D * (ii - lo)
         for q in range(2):
             # q = 0: point 1, the past by cubic Hermite; q = 1: point 2, at a grid time
-            yi = yv[q, nb.uint64(r)]
+            yi = yv[nb.uint64(r)] if q == 0 else ring_x[sg, i]
             vi = vg[q, nb.uint64(r)]
             ni = abs(vi)
             out = vi
             for s in range(D):
-                yj = yv[q, nb.uint64(r + offs[s])]
+                yj = (yv[nb.uint64(r + offs[s])] if q == 0
+                      else ring_x[sg, nb.uint64(ii + offs[s])])
                 nj = abs(vg[q, nb.uint64(r + offs[s])])
                 ta = theta * weights[nb.uint64(e + s)]
                 wp = eps * (ni + nj)
@@ -819,12 +875,7 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1
         carry[i] = xi2
         if spec_now:
             dx_spec[i] = _f_val(pcode, ci, acc)
-    for q in range(m):
-        e0 += ev[0, nb.uint64(q)]
-    for q in range(m):
-        e1 += ev[1, nb.uint64(q)]
-    for q in range(m):
-        e2 += ev[2, nb.uint64(q)]
+    e0, e1, e2 = _sum_efforts(ev, m, 3, lanes, e0, e1, e2)
     return e0, e1, e2, float(nbad)
 
 
@@ -840,6 +891,7 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
     lo = blk * bsz
     hi = min(n, lo + bsz)
     D = st_off.shape[0]
+    lanes = bsz < n  # several blocks: the runs' effort terms are summed in lanes
 
     e0 = 0.0
     e1 = 0.0
@@ -860,14 +912,14 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
                                              s1, hermite, npts, pkind, pg, sa, stage_pt,
                                              carry_pt, ns, A, bw, h, blowup, spec_now, indptr,
                                              weights, pc, ca, cb, theta, eps, k0, sigma, use_sat,
-                                             e0, e1, e2,
+                                             e0, e1, e2, lanes,
                                              (st_off[0], st_off[1]))
         else:
             e0, e1, e2, nb_ = _block_grid_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0,
                                              s1, hermite, npts, pkind, pg, sa, stage_pt,
                                              carry_pt, ns, A, bw, h, blowup, spec_now, indptr,
                                              weights, pc, ca, cb, theta, eps, k0, sigma, use_sat,
-                                             e0, e1, e2,
+                                             e0, e1, e2, lanes,
                                              (st_off[0], st_off[1], st_off[2], st_off[3]))
         nbad += nb_
         a = st_hi[r]
@@ -889,6 +941,7 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
     lo = blk * bsz
     hi = min(n, lo + bsz)
     D = st_off.shape[0]
+    lanes = bsz < n  # several blocks: the runs' effort terms are summed in lanes
 
     e0 = 0.0
     e1 = 0.0
@@ -907,13 +960,13 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
             e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
                                            ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h,
                                            blowup, spec_now, indptr, weights, pc, ca, cb, theta,
-                                           eps, k0, sigma, use_sat, e0, e1, e2,
+                                           eps, k0, sigma, use_sat, e0, e1, e2, lanes,
                                            (st_off[0], st_off[1]))
         else:
             e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
                                            ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h,
                                            blowup, spec_now, indptr, weights, pc, ca, cb, theta,
-                                           eps, k0, sigma, use_sat, e0, e1, e2,
+                                           eps, k0, sigma, use_sat, e0, e1, e2, lanes,
                                            (st_off[0], st_off[1], st_off[2], st_off[3]))
         nbad += nb_
         a = st_hi[r]

@@ -125,7 +125,8 @@ def test_located_rk4_without_corners_equals_the_plain_step_bitwise():
     """End to end through the member loop: with every pair inside a wide boundary layer
     and every gradient of one sign, no kink function changes sign, so ``kinks="locate"``
     (which runs ``_block_locate_hg`` for RK4 with the delay on the grid) must give the
-    plain step's bits (``_block_hg``).  A slip in the dispatch or in the slots, weights
+    plain step's bits (``_block_hg``; its stencil copy, whose effort terms are summed in
+    another order).  A slip in the dispatch or in the slots, weights
     or carry passed to the located block shows here."""
     n = KF.ONE_BLOCK_MAX + KF.BLOCK + 37  # several blocks
     rng = np.random.default_rng(7)
@@ -141,6 +142,10 @@ def test_located_rk4_without_corners_equals_the_plain_step_bitwise():
                             parallel=parallel, save_every=10)
         assert step.success and loc.success
         np.testing.assert_array_equal(step.states, loc.states)
-        assert step.metrics == loc.metrics
+        # the effort's sum order differs (the plain step's stencil runs add their terms
+        # in lanes on networks of several blocks; the located block node by node)
+        ms, ml = dict(step.metrics), dict(loc.metrics)
+        assert ms.pop("control_effort") == pytest.approx(ml.pop("control_effort"), rel=1e-12)
+        assert ms == ml
         # the states stay where the gradients 2 x + c_i keep their sign
         assert np.all(loc.states > 0.0)

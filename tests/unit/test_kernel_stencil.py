@@ -93,3 +93,45 @@ def test_stencil_needs_uniform_weight_and_coefficient():
     for p in (_problem(net, "rk4", "sat", a=a), _problem(net, "euler", "sign", a=a)):
         assert_same(sidt.simulate(p, kernel="general", save_every=5),
                     sidt.simulate(p, kernel="fast", save_every=5))
+
+
+def _lane_reference(v: np.ndarray) -> float:
+    """The lane sum as documented (lane l takes q = l mod 8, the tail goes to lane 0,
+    lanes combined pairwise), written out in Python floats."""
+    m = v.size
+    m8 = m - m % 8
+    lanes = [0.0] * 8
+    for q in range(m8):
+        lanes[q % 8] += float(v[q])
+    for q in range(m8, m):
+        lanes[0] += float(v[q])
+    l0, l1, l2, l3, l4, l5, l6, l7 = lanes
+    return ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))
+
+
+@pytest.mark.parametrize("m", [64, 1021, 1024])
+def test_effort_sums_in_node_order_or_lanes(m):
+    """A stencil run's effort terms: in node order for a network of one block (the general
+    kernel's sum, bit for bit), in eight interleaved lanes for networks of several blocks
+    (the fused kernel's own order, documented; close to the exact sum)."""
+    import math
+
+    rng = np.random.default_rng(m)
+    ev = np.exp(rng.uniform(-20, 20, (3, m)))  # magnitudes far apart: the order shows
+    start = (0.25, 1.5, -3.0)
+    for npts in (1, 2, 3):
+        got = KF._sum_efforts(ev, m, npts, False, *start)
+        lanes = KF._sum_efforts(ev, m, npts, True, *start)
+        for p in range(3):
+            if p >= npts:
+                assert got[p] == start[p] and lanes[p] == start[p]
+                continue
+            ordered = start[p]
+            for q in range(m):
+                ordered += float(ev[p, q])
+            assert got[p] == ordered
+            assert lanes[p] == start[p] + _lane_reference(ev[p])
+            assert lanes[p] == pytest.approx(math.fsum([start[p], *ev[p]]), rel=1e-14)
+    # the two orders do differ on such data (so the checks above can tell them apart)
+    assert KF._sum_efforts(ev, m, 3, False, 0.0, 0.0, 0.0) != \
+        KF._sum_efforts(ev, m, 3, True, 0.0, 0.0, 0.0)
