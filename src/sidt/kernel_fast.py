@@ -30,7 +30,8 @@ Layout
 State dimension ``m = 1`` only: the ring is ``(K + 3, n)`` (states) plus, for RK4, the same
 for derivatives, and the carry is ``(n,)``.  Those are the only arrays of size n the kernel
 allocates.  Nodes are processed in blocks (:func:`block_size`: the whole network up to
-:data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each); a parallel run
+:data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each, :data:`BIG_BLOCK` from
+:data:`BIG_BLOCK_MIN` nodes on); a parallel run
 (``run_batch_fast_nodes``) hands blocks to numba's threads, one parallel region per step.
 
 One kernel serves batches and large networks: ``run_batch_fast`` runs members in parallel
@@ -157,8 +158,8 @@ from .hetero import _slot, hermite_weights, split_time
 from .kernel import (N_STATS, _renamed, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
                      STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, _accumulate)
 
-__all__ = ["BLOCK", "ONE_BLOCK_MAX", "block_size", "FAST_METHODS", "STENCIL_DEGREES",
-           "STENCIL_MIN_RUN", "supports", "method_points", "point_kind", "run", "run_batch_fast",
+__all__ = ["BIG_BLOCK", "BIG_BLOCK_MIN", "BLOCK", "ONE_BLOCK_MAX", "block_size", "FAST_METHODS",
+           "STENCIL_DEGREES", "STENCIL_MIN_RUN", "supports", "method_points", "point_kind", "run", "run_batch_fast",
            "run_batch_fast_nodes", "stencil_runs"]
 
 #: networks of at most this many nodes are one block: their control effort is summed node
@@ -172,6 +173,14 @@ ONE_BLOCK_MAX = 4096
 #: spreads evenly over the threads (10^4 nodes: 10 blocks; with 4096-node blocks it was 3,
 #: so 2 threads could be at most 1.22x faster than one)
 BLOCK = 1024
+
+#: nodes per block in networks of at least :data:`BIG_BLOCK_MIN` nodes.  A block costs
+#: ~1 us besides its nodes (its scratch rows' allocation, the set-up and remainder of its
+#: vector loops), a quarter of an Euler step on 1024 nodes at 10^6 nodes: one thread, 3.0
+#: ns per node-step with 1024-node blocks, 2.25 with 4096, 2.1 with 8192 (RK4 6.8, 5.8,
+#: 5.7); such networks still have at least 16 blocks for the threads
+BIG_BLOCK = 8192
+BIG_BLOCK_MIN = 16 * BIG_BLOCK
 
 #: the Runge-Kutta methods the fused step implements (at most 4 stages, c in {0, 1/2, 1})
 FAST_METHODS = ("euler", "heun", "rk4")
@@ -197,9 +206,12 @@ _J = dict(cache=True, error_model="numpy", inline="always")
 
 @nb.njit(**_J)
 def block_size(n):  # pragma: no cover - compiled (also callable from Python)
-    """Nodes per block of an n-node network: n itself up to :data:`ONE_BLOCK_MAX`, else
-    :data:`BLOCK`.  It depends on n only, so every number of threads sums the same blocks."""
-    return n if n <= ONE_BLOCK_MAX else BLOCK
+    """Nodes per block of an n-node network: n itself up to :data:`ONE_BLOCK_MAX`,
+    :data:`BIG_BLOCK` from :data:`BIG_BLOCK_MIN` on, else :data:`BLOCK`.  It depends on n
+    only, so every number of threads sums the same blocks."""
+    if n <= ONE_BLOCK_MAX:
+        return n
+    return BIG_BLOCK if n >= BIG_BLOCK_MIN else BLOCK
 
 
 @nb.njit(**_J)

@@ -213,3 +213,18 @@ def test_entries_take_locate_at_run_time_without_literal_dispatch():
         assert entry.signatures
         for sig in entry.signatures:
             assert not any(isinstance(t, nb.types.Literal) for t in sig), sig
+
+
+@pytest.mark.parametrize("method", ["euler", "rk4"])
+def test_big_blocks_threads_equal_serial(method):
+    """Networks of at least BIG_BLOCK_MIN nodes take BIG_BLOCK-node blocks (a block's fixed
+    cost is amortised over more nodes): the threads still give the serial bits, and the
+    general kernel's states (its effort to rounding)."""
+    n = KF.BIG_BLOCK_MIN + 11
+    assert KF.block_size(n) == KF.BIG_BLOCK and KF.block_size(n - 12) == KF.BLOCK
+    p = ring_problem(n, t_end=0.05)
+    serial = sidt.simulate(p, method=method, kernel="fast", parallel="serial", save_every=10)
+    assert_same(serial, sidt.simulate(p, method=method, kernel="fast", parallel="nodes",
+                                      save_every=10))
+    gen = sidt.simulate(p, method=method, kernel="general", parallel="nodes", save_every=10)
+    assert_same(gen, serial, effort_rtol=1e-12)
