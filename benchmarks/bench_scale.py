@@ -91,6 +91,16 @@ nothing is reused from cache between steps).  Counting, for m = 1, degree deg = 
   RK4 79 (2 feedback evaluations, the third reused from the previous step, Hermite 7,
   stages 22, combination 8).
 
+This streaming bound (the issue's: every byte of a step moved once) assumes nothing stays in
+cache between steps.  At 10^6 nodes that is not quite so: a step's stencil data is 48 MB
+(Euler) and the machine's L3 32 MB, so part of the current state, the weights and the
+linear terms can be reused, and a run can come out *below* the bound (Euler did in
+session 9: 0.84x).  The *strict* bound is also printed: only the bytes no cache can keep
+(``dram_min_bytes``: the delayed state read and the new state written, 16 B for Euler;
+x and x' each read and written once, 32 B for RK4) against the same bandwidth, or the
+flops.  The target is judged on the streaming bound, as the issue states it; the strict
+ratio says how far the run is from what the hardware could allow.
+
 Memory estimate (the issue's): the delay buffer sidt allocates, (d/dt + 3) n m 8 bytes of
 states (sidt's ring has d/dt + 3 slots), times 2 for RK4, which also stores derivatives.
 Two ratios are printed: the raw process peak / estimate (interpreter, numpy, scipy, numba
@@ -167,8 +177,12 @@ def model(method: str, deg: int = DEG, layout: str = "csr") -> dict:
     else:
         items = {"CSR indptr + indices + weights": 8 + 16 * deg, "cost row + plant row": 32 + 16,
                  **state}
+    # the bytes no cache can keep between steps: a value is read d / dt steps after it was
+    # written, and the ring ((d/dt + 3) n 8 B, 400+ MB at 10^6) fits in no cache; the rest
+    # (current state, weights, linear terms: 32 B, 32 MB at 10^6) may partly stay in L3
+    dram_min = 16 if method == "euler" else 32
     return {"bytes": sum(items.values()), "bytes_items": items, "flops": flops,
-            "feedback_evaluations": evals, "layout": layout}
+            "feedback_evaluations": evals, "layout": layout, "dram_min_bytes": dram_min}
 
 
 def data_layout(sidt, p, kernel: str) -> str:
@@ -474,7 +488,7 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--budget", type=float, default=None, help="node-steps per case (default 3e9; "
                     "at least 100 steps are run)")
     ap.add_argument("--full-run", action="store_true", help="also run n = 1e6 for all 20000 steps "
-                    "(each method, default mode, one call; ~2 + 4.5 min here)")
+                    "(each method, default mode, one call; ~25 + 65 s here)")
     ap.add_argument("--stream-mb", type=int, default=256, help="array size of the bandwidth test")
     ap.add_argument("--repeats", type=int, default=None, help="timed simulate calls per case, best "
                     "kept (default 2; 1 with --quick)")
@@ -574,11 +588,16 @@ def main(argv: list[str] | None = None) -> dict:
         mod["flops_bound_ns"] = mod["flops"] / fr
         mod["bound_ns"] = max(mod["bytes_bound_ns"], mod["flops_bound_ns"])
         mod["bound_ns_all_threads"] = max(mod["bytes"] / bw_p, mod["flops"] / fr_p)
+        mod["strict_bound_ns"] = max(mod["dram_min_bytes"] / bw, mod["flops"] / fr)
+        mod["strict_bound_ns_all_threads"] = max(mod["dram_min_bytes"] / bw_p, mod["flops"] / fr_p)
     for c in cases:
         if "error" not in c:
             key = "bound_ns" if c.get("threads", 1) == 1 else "bound_ns_all_threads"
-            c["bound_ns"] = models[f"{c['method']}/{c.get('layout', 'csr')}"][key]
+            mod = models[f"{c['method']}/{c.get('layout', 'csr')}"]
+            c["bound_ns"] = mod[key]
             c["bound_ratio"] = c["ns_per_node_step"] / c["bound_ns"]
+            c["strict_bound_ns"] = mod["strict_" + key]
+            c["strict_bound_ratio"] = c["ns_per_node_step"] / c["strict_bound_ns"]
 
     targets, headline = [], []
     big = max(ns)
@@ -597,7 +616,8 @@ def main(argv: list[str] | None = None) -> dict:
             continue
         targets.append({"name": f"n=1e6 {c['method']}: per node-step within {TARGET_BOUND:g}x of the bound",
                         "value": c["bound_ratio"], "threshold": TARGET_BOUND,
-                        "pass": bool(c["bound_ratio"] <= TARGET_BOUND)})
+                        "pass": bool(c["bound_ratio"] <= TARGET_BOUND),
+                        "strict_bound_ratio": c["strict_bound_ratio"]})
         # judged on the run's own memory: the peak above the child's baseline (import sidt
         # and a 5-node warm-up: ~210 MiB here, the same for every n).  The raw process
         # peak is printed next to it; at d/dt = 50 the baseline alone is half the buffer.
@@ -649,7 +669,8 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"  bound {m:<13}: {mod['bytes']} B / {bw:.1f} GB/s = {mod['bytes_bound_ns']:.1f} ns, "
               f"{mod['flops']} flop / {fr:.1f} GFlop/s = {mod['flops_bound_ns']:.2f} ns "
               f"-> {mod['bound_ns']:.1f} ns per node-step (1 thread); all threads "
-              f"{mod['bound_ns_all_threads']:.1f} ns")
+              f"{mod['bound_ns_all_threads']:.1f} ns; strict ({mod['dram_min_bytes']} B from DRAM) "
+              f"{mod['strict_bound_ns']:.2f} / {mod['strict_bound_ns_all_threads']:.2f} ns")
     hdr = (f"  {'n':>8} {'method':<6} {'steps':>6} {'kernel':<7} {'mode':<8} {'thr':>3} {'ns/node-step':>12} {'x bound':>8} {'kernel':>9} "
            f"{'1 step':>7} {'marginal':>8} {'build':>7} {'peak RSS':>9} {'estimate':>9} {'ratio':>6} {'>base':>6} {'sidt est':>9}")
     print(hdr)
@@ -684,6 +705,10 @@ def main(argv: list[str] | None = None) -> dict:
     for t in targets:
         raw = (f"; raw process peak / estimate {t['raw_process_peak_ratio']:.3g}"
                if "raw_process_peak_ratio" in t else "")
+        if "strict_bound_ratio" in t:
+            raw += f"; {t['strict_bound_ratio']:.3g}x the strict bound"
+            if t["value"] < 1.0:
+                raw += " (below the bound: part of a step's data came from cache)"
         unit = " s" if t["threshold"] is None else ""
         print(f"  {'PASS' if t['pass'] else 'FAIL'}  {t['name']}  (measured {t['value']:.4g}{unit}{raw})")
     if big < 10**6:

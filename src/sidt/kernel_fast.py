@@ -133,8 +133,8 @@ the node loop:
   call site each in the member loop: with the shape as run-time values the vectorised loop
   was ~2.5x slower (9 against 3.3 ns at 10^5 nodes, one thread), its branches not removed.
 
-At 10^6 nodes: Euler 4.9 ns per node-step on one thread and 2.6 ns on two, RK4 10.3 and
-5.5 ns (the CSR blocks: 10.7 / 5.9 and 24.0 / 12.4 ns).  The price: the compact copy of
+At 10^6 nodes (8192-node blocks, effort lanes): Euler 2.3 ns per node-step on one thread
+and 1.1 ns on two, RK4 6.1 and 3.3 ns (the CSR blocks: 10.7 / 5.9 and 24.0 / 12.4 ns).  The price: the compact copy of
 the linear terms (8 bytes per node), four more compiled blocks per offset count, and a
 third copy of the law's loop (guarded by tests/unit/test_kernel_stencil.py against the
 general kernel, which is written independently).
