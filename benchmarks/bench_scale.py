@@ -18,7 +18,7 @@ and last states are saved and the final window is 10 steps, so saving and metric
 nothing measurable.  Cost per node-step = kernel ``Result.wall_time / (n * steps)``.
 
 The kernel call has a fixed cost besides its steps: at n = 10^6 (fused kernel) about
-0.25-0.3 s for Euler and 0.45-0.5 s for RK4 (2 threads / 1 thread), mostly the first touch
+0.2-0.3 s for Euler and 0.35-0.55 s for RK4 (2 threads / 1 thread), mostly the first touch
 of the ring buffer's pages (53 slots x 8 MB, twice that for RK4's derivatives; ~1.7 us per
 4 KiB page fault on this VM).  Each case measures it with a one-step call of the same problem (``setup_s``,
 best of 2) and also prints the marginal cost ``(wall - setup) / (n (steps - 1))``.  The
@@ -531,7 +531,7 @@ def main(argv: list[str] | None = None) -> dict:
             while todo:
                 par, kern = todo.pop(0)
                 st = steps
-                if kern == "general" and not args.steps:
+                if kern == "general" and kern != args.kernel and not args.steps:
                     st = max(100, min(steps, int(GENERAL_BUDGET // n)))
                 c = spawn_case(n, method, st, reps, par, timeout=900, kernel=kern)
                 c["default_mode"] = par is None and kern == args.kernel

@@ -74,9 +74,10 @@ The per-node arithmetic is the general kernel's, in the same order (no ``fastmat
 reassociation; division by a gain of exactly 1 is skipped, which is exact), so states,
 saved trajectories, status, failure times and every final-window metric are bitwise equal.
 One exception: the control-effort integral sums ``||u_i||^2`` over the nodes block by
-block (a partial sum per block, the blocks added in order), so that any number of threads
-gives the same bits.  For ``n <= ONE_BLOCK_MAX`` that is the general kernel's sum exactly; for
-larger n it differs from it by rounding only (relative ~1e-15).
+block (a partial sum per block, the blocks added in order; within a block's stencil runs in
+eight interleaved lanes, :func:`_sum_efforts`), so that any number of threads gives the
+same bits.  For ``n <= ONE_BLOCK_MAX`` that is the general kernel's sum exactly; for
+larger n it differs from it by rounding only (tested to 1e-12 relative; ~1e-15 seen).
 
 Located corners (``kinks="locate"``)
 -----------------------------------
@@ -109,7 +110,8 @@ quadratic weight; only the linear terms vary per node) those runs take stencil c
 two dispatch-free blocks, :func:`_block_grid_st` and :func:`_block_hg_st`, through
 :func:`_grid_runs` / :func:`_hg_runs` (the nodes between runs take the CSR blocks, in node
 order, the effort sums carried from piece to piece).  The copies perform the CSR blocks'
-operations in the same order (bitwise the same results), arranged so that LLVM vectorises
+operations in the same order (bitwise the same states; the effort too on networks of one
+block, see below), arranged so that LLVM vectorises
 the node loop:
 
 * the neighbours are ``i + offs[s]`` and the D-slot loop (D = ``len(offs)``, 2 or 4, a
@@ -178,7 +180,8 @@ BLOCK = 1024
 #: ~1 us besides its nodes (its scratch rows' allocation, the set-up and remainder of its
 #: vector loops), a quarter of an Euler step on 1024 nodes at 10^6 nodes: one thread, 3.0
 #: ns per node-step with 1024-node blocks, 2.25 with 4096, 2.1 with 8192 (RK4 6.8, 5.8,
-#: 5.7); such networks still have at least 16 blocks for the threads
+#: 5.7); such networks still have at least 16 blocks for the threads (tuned on 2 cores:
+#: with many threads a network just above the threshold balances less well)
 BIG_BLOCK = 8192
 BIG_BLOCK_MIN = 16 * BIG_BLOCK
 
@@ -663,7 +666,7 @@ EFFORT_LANES = 8
 @nb.njit(cache=True, error_model="numpy")
 def _lane_sum(ev, p, m):  # pragma: no cover - compiled
     """``ev[p, 0] + ... + ev[p, m - 1]`` in :data:`EFFORT_LANES` interleaved partial sums
-    (lane l takes the terms q = l mod 8, the last ``m mod 8`` terms go to lane 0), combined
+    (lane l takes the terms q with q mod 8 = l, the last ``m mod 8`` terms go to lane 0), combined
     pairwise: eight independent chains of additions instead of one."""
     m8 = m - m % EFFORT_LANES
     l0 = 0.0
@@ -899,7 +902,8 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
     """Block ``blk`` of a :func:`_block_grid` step taken in pieces: its stencil runs
     (``st_lo[r] .. st_hi[r] - 1`` for ``r`` in ``st_ptr[blk] .. st_ptr[blk + 1] - 1``) by
     :func:`_block_grid_st`, the nodes between them by :func:`_block_grid`, in node order,
-    the effort sums carried from piece to piece (bitwise the block in one piece)."""
+    the effort sums carried from piece to piece (bitwise the block in one piece for the
+    states; on networks of several blocks the runs add their effort terms in lanes)."""
     lo = blk * bsz
     hi = min(n, lo + bsz)
     D = st_off.shape[0]

@@ -4,7 +4,8 @@ Nodes whose CSR row is ``i + off`` (the inside of a ring, a 2k-regular ring, a 2
 run in vectorised copies of the dispatch-free blocks.  The copies perform the CSR blocks'
 operations in the same order, so every run must stay *equal* to the general kernel's
 (states, metrics and, for networks of at most ``ONE_BLOCK_MAX`` nodes, the control effort:
-the stencil copies store the effort terms and add them after the loop, in node order).
+the stencil copies store the effort terms and add them after the loop, in node order; on
+larger networks in eight interleaved lanes, so the effort agrees to rounding there).
 """
 
 from __future__ import annotations
@@ -96,7 +97,7 @@ def test_stencil_needs_uniform_weight_and_coefficient():
 
 
 def _lane_reference(v: np.ndarray) -> float:
-    """The lane sum as documented (lane l takes q = l mod 8, the tail goes to lane 0,
+    """The lane sum as documented (lane l takes the q with q mod 8 = l, the tail goes to lane 0,
     lanes combined pairwise), written out in Python floats."""
     m = v.size
     m8 = m - m % 8
@@ -109,7 +110,7 @@ def _lane_reference(v: np.ndarray) -> float:
     return ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))
 
 
-@pytest.mark.parametrize("m", [64, 1021, 1024])
+@pytest.mark.parametrize("m", [5, 64, 1021, 1024])
 def test_effort_sums_in_node_order_or_lanes(m):
     """A stencil run's effort terms: in node order for a network of one block (the general
     kernel's sum, bit for bit), in eight interleaved lanes for networks of several blocks
@@ -132,6 +133,26 @@ def test_effort_sums_in_node_order_or_lanes(m):
             assert got[p] == ordered
             assert lanes[p] == start[p] + _lane_reference(ev[p])
             assert lanes[p] == pytest.approx(math.fsum([start[p], *ev[p]]), rel=1e-14)
-    # the two orders do differ on such data (so the checks above can tell them apart)
-    assert KF._sum_efforts(ev, m, 3, False, 0.0, 0.0, 0.0) != \
-        KF._sum_efforts(ev, m, 3, True, 0.0, 0.0, 0.0)
+    # the two orders do differ on such data (so the checks above can tell them apart);
+    # below 8 terms every term goes to lane 0, node order again
+    if m >= 8:
+        assert KF._sum_efforts(ev, m, 3, False, 0.0, 0.0, 0.0) != \
+            KF._sum_efforts(ev, m, 3, True, 0.0, 0.0, 0.0)
+    else:
+        assert KF._sum_efforts(ev, m, 3, False, 0.0, 0.0, 0.0) == \
+            KF._sum_efforts(ev, m, 3, True, 0.0, 0.0, 0.0)
+
+
+@pytest.mark.parametrize("method", ["euler", "heun", "rk4"])
+def test_stencil_runs_of_several_blocks_agree_with_the_general_kernel(method):
+    """Networks of several blocks, where the runs are cut at the block boundaries and add
+    their effort terms in lanes: a 2k-ring (k = 2, D = 4) and a grid (runs row by row):
+    the general kernel's states bit for bit, its effort to rounding; threads = serial."""
+    for net in (sidt.topologies.ring(KF.ONE_BLOCK_MAX + 900, k=2, weight=0.7),
+                sidt.topologies.grid2d(70, 80)):
+        assert net.n > KF.ONE_BLOCK_MAX and _runs(net)[2].size > 0
+        p = _problem(net, method, "sat")
+        gen = sidt.simulate(p, kernel="general", save_every=5)
+        fast = sidt.simulate(p, kernel="fast", save_every=5)
+        assert_same(gen, fast, effort_rtol=1e-12)
+        assert_same(fast, sidt.simulate(p, kernel="fast", parallel="nodes", save_every=5))
