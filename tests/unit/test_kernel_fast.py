@@ -226,5 +226,6 @@ def test_big_blocks_threads_equal_serial(method):
     serial = sidt.simulate(p, method=method, kernel="fast", parallel="serial", save_every=10)
     assert_same(serial, sidt.simulate(p, method=method, kernel="fast", parallel="nodes",
                                       save_every=10))
-    gen = sidt.simulate(p, method=method, kernel="general", parallel="nodes", save_every=10)
+    # (the general kernel serial: its node-parallel copy would be compiled for this test alone)
+    gen = sidt.simulate(p, method=method, kernel="general", parallel="serial", save_every=10)
     assert_same(gen, serial, effort_rtol=1e-12)
