@@ -119,12 +119,11 @@ the node loop:
 * RK4: the delayed states at the Hermite point and the law's gradient terms of every node
   the run reads are computed once, into scratch rows (the CSR blocks recompute a
   neighbour's per reading edge); Euler and Heun recompute the gradient terms where they
-  are read (same operations, same bits: one pass over the block fewer, 3.6 against
-  4.2 ns per node-step at 10^6 nodes on one thread);
+  are read (same operations, same bits: one pass over the block fewer);
 * the effort terms are stored and summed after the loop (a running floating-point sum
   keeps a loop scalar) by :func:`_sum_efforts`: in node order for a network of one block,
-  in eight interleaved lanes for larger networks (one chain of dependent additions cost
-  ~0.8 ns per node, a third of an Euler node-step in cache);
+  in eight interleaved lanes for larger networks (one chain of dependent additions is
+  latency-bound: ~0.8 ns per node, measured by calling the block directly);
 * the scratch is indexed unsigned, like the ring (numba's negative-index fix kept the loop
   scalar);
 * the plant coefficient and the quadratic weight are scalars and the linear terms a compact
@@ -178,9 +177,9 @@ BLOCK = 1024
 
 #: nodes per block in networks of at least :data:`BIG_BLOCK_MIN` nodes.  A block costs
 #: ~1 us besides its nodes (its scratch rows' allocation, the set-up and remainder of its
-#: vector loops), a quarter of an Euler step on 1024 nodes at 10^6 nodes: one thread, 3.0
-#: ns per node-step with 1024-node blocks, 2.25 with 4096, 2.1 with 8192 (RK4 6.8, 5.8,
-#: 5.7); such networks still have at least 16 blocks for the threads (tuned on 2 cores:
+#: vector loops): benchmarks/bench_scale.py at 10^6 nodes measured 1.7 -> 1.1 ns per
+#: node-step for Euler and 3.8 -> 3.3 for RK4 (two threads) going from 1024- to
+#: 8192-node blocks (benchmarks/README.md, session 9); such networks still have at least 16 blocks for the threads (tuned on 2 cores:
 #: with many threads a network just above the threshold balances less well)
 BIG_BLOCK = 8192
 BIG_BLOCK_MIN = 16 * BIG_BLOCK
@@ -698,11 +697,10 @@ def _sum_efforts(ev, m, npts, lanes, e0, e1, e2):  # pragma: no cover - compiled
 
     ``lanes`` False (a network of one block, :data:`ONE_BLOCK_MAX` nodes at most): term by
     term in node order, the general kernel's sum exactly; the sums of the points advance
-    together (independent chains: one loop of three sums took a third of three loops).
+    together in one loop (independent chains, not one after the other).
     ``lanes`` True (several blocks, whose effort is the fused kernel's own sum, block by
-    block): the run's terms by :func:`_lane_sum`, its total added to the running sum.  A
-    single chain of dependent additions cost ~0.8 ns per node, a third of an Euler
-    node-step in cache.  Either way the order depends on the network alone, so every
+    block): the run's terms by :func:`_lane_sum`, its total added to the running sum (a
+    single chain of dependent additions is latency-bound).  Either way the order depends on the network alone, so every
     number of threads gives the same bits."""
     if lanes:
         e0 += _lane_sum(ev, 0, m)
