@@ -120,6 +120,12 @@ the node loop:
   the run reads are computed once, into scratch rows (the CSR blocks recompute a
   neighbour's per reading edge); Euler and Heun recompute the gradient terms where they
   are read (same operations, same bits: one pass over the block fewer);
+* two node loops instead of one: the law (at each point the step evaluates) into a scratch
+  row per point, then the stages and the combination.  In one loop, the RK4 copy for
+  D = 4 (2k-rings, grids) was not vectorised by LLVM (many more pointers the loop both
+  reads and writes to check at run time): 32-43 against 8.7-9.3 ns per node-step, one
+  thread, 10^4 nodes in cache, AVX2 (session 10's block harness); for D = 2 the split
+  gained ~20 % (RK4) and ~10 % (Euler);
 * the effort terms are stored and summed after the loop (a running floating-point sum
   keeps a loop scalar) by :func:`_sum_efforts`: in node order for a network of one block,
   in eight interleaved lanes for larger networks (one chain of dependent additions is
@@ -748,10 +754,11 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
     kind1 = pkind[1] if npts > 1 else _ZERO
     kind2 = pkind[2] if npts > 2 else _ZERO
     eb = indptr[lo]
-    nbad = 0
+    # two loops: the law at the grid point into ``uv``, then the stages and the combination
+    # (one loop of both ran ~10 % slower; see "Stencil runs")
+    uv = np.empty(m)
     for ii in range(lo, hi):
         i = nb.uint64(ii)
-        gi = 1.0
         ci = pc
         yi = ring_x[sa, i]
         # the gradient terms -k0 grad phi_k(y_k) recomputed where they are read (the
@@ -776,7 +783,13 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
                 vp = out + (t + wp)
                 vm = out + (t - wp)
                 out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-        v = out - _f_val(pcode, ci, yi)  # (g = 1: no division)
+        uv[nb.uint64(ii - lo)] = out - _f_val(pcode, ci, yi)  # (g = 1: no division)
+    nbad = 0
+    for ii in range(lo, hi):
+        i = nb.uint64(ii)
+        gi = 1.0
+        ci = pc
+        v = uv[nb.uint64(ii - lo)]
         cv = carry[i] if carry_pt >= 0 else 0.0
         xi0 = v if pg == 0 else (cv if kind0 == _CARRY else 0.0)
         q0 = nb.uint64(ii - lo)
@@ -839,17 +852,15 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1
         y = ring_x[sg, k]
         vg[1, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
     eb = indptr[lo]
-    nbad = 0
+    # two loops: the law at both points into ``uv``, then the stages and the combination
+    # (in one loop of both, LLVM did not vectorise the D = 4 copy: 4x slower; see
+    # "Stencil runs")
+    uv = np.empty((2, m))
     for ii in range(lo, hi):
         i = nb.uint64(ii)
         r = ii - base  # (the scratch is indexed unsigned too: see the module docstring)
-        gi = 1.0
         ci = pc
-        xi0 = carry[i]
         q0 = nb.uint64(ii - lo)
-        ev[0, q0] = xi0 * xi0
-        xi1 = 0.0
-        xi2 = 0.0
         e = eb + D * (ii - lo)
         for q in range(2):
             # q = 0: point 1, the past by cubic Hermite; q = 1: point 2, at a grid time
@@ -873,12 +884,19 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1
                     vp = out + (t + wp)
                     vm = out + (t - wp)
                     out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-            v = out - _f_val(pcode, ci, yi)  # (g = 1: no division)
-            if q == 0:
-                xi1 = v
-            else:
-                xi2 = v
-            ev[q + 1, q0] = v * v
+            uv[q, q0] = out - _f_val(pcode, ci, yi)  # (g = 1: no division)
+    nbad = 0
+    for ii in range(lo, hi):
+        i = nb.uint64(ii)
+        gi = 1.0
+        ci = pc
+        q0 = nb.uint64(ii - lo)
+        xi0 = carry[i]
+        xi1 = uv[0, q0]
+        xi2 = uv[1, q0]
+        ev[0, q0] = xi0 * xi0
+        ev[1, q0] = xi1 * xi1
+        ev[2, q0] = xi2 * xi2
         x = ring_x[s0, i]
         acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
                                a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
