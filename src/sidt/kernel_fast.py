@@ -117,8 +117,9 @@ the node loop:
 * the neighbours are ``i + offs[s]`` and the D-slot loop (D = ``len(offs)``, 2 or 4, a
   compile-time constant) is unrolled;
 * RK4: the delayed states at the Hermite point and the law's gradient terms of every node
-  the run reads are computed once, into scratch rows (the CSR blocks recompute a
-  neighbour's per reading edge); Euler and Heun recompute the gradient terms where they
+  the block's runs read are computed once, into scratch rows (:func:`_hg_scratch`; the CSR
+  blocks recompute a neighbour's per reading edge); per block, not per run: a grid's runs
+  are its rows, and per run the rows above and below were computed again; Euler and Heun recompute the gradient terms where they
   are read (same operations, same bits: one pass over the block fewer);
 * two node loops instead of one: the law (at each point the step evaluates) into a scratch
   row per point, then the stages and the combination.  In one loop, the RK4 copy for
@@ -818,39 +819,22 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
-                 stage_pt, ns, A, bw, h, blowup, spec_now, indptr, weights, pc, ca, cb, theta, eps,
-                 k0, sigma, use_sat, e0, e1, e2, lanes, offs):  # pragma: no cover - compiled
+def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, ns, A, bw, h,
+                 blowup, spec_now, indptr, weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
+                 lanes, offs, yv, vg, base):  # pragma: no cover - compiled
     """:func:`_block_hg` for a run of stencil nodes, arranged as :func:`_block_grid_st`
     (bitwise the same results): the delayed states at the cubic Hermite point and the law's
     gradient terms at both evaluated points (the Hermite one and the grid one, whose states
-    are read from the ring in place) of every node the run reads are computed once into
-    scratch rows, then the law, the stages and the combination run in a vectorised node
-    loop."""
+    are read from the ring in place) of every node the run reads are read from the scratch
+    rows ``yv`` (states) and ``vg`` (gradient terms) that :func:`_hg_scratch` filled for the
+    block's runs from node ``base`` on; the law, the stages and the combination run in
+    vectorised node loops."""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
-    ccode = 0.0
     D = len(offs)
-    omin = 0
-    omax = 0
-    for s in range(D):
-        omin = min(omin, offs[s])
-        omax = max(omax, offs[s])
-    base = lo + omin
-    nv = hi + omax - base
     m = hi - lo
-    yv = np.empty(nv)  # y_k at point 1 (Hermite; at point 2, a grid time, the ring's)
-    vg = np.empty((2, nv))  # -k0 grad phi_k(y_k) there
     ev = np.empty((3, m))
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    for kk in range(nv):
-        k = nb.uint64(base + kk)
-        y = (w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k]
-             + w3 * ring_dx[hb, k])
-        yv[nb.uint64(kk)] = y
-        vg[0, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
-        y = ring_x[sg, k]
-        vg[1, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
     eb = indptr[lo]
     # two loops: the law at both points into ``uv``, then the stages and the combination
     # (in one loop of both, LLVM did not vectorise the D = 4 copy: 4x slower; see
@@ -908,6 +892,25 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1
             dx_spec[i] = _f_val(pcode, ci, acc)
     e0, e1, e2 = _sum_efforts(ev, m, 3, lanes, e0, e1, e2)
     return e0, e1, e2, float(nbad)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _hg_scratch(base, nv, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, ca, cb, k0, yv,
+                vg):  # pragma: no cover - compiled
+    """The scratch rows of :func:`_block_hg_st` for nodes ``base .. base + nv - 1``: ``yv``
+    the delayed states at the Hermite point (point 1), ``vg[q]`` the gradient terms
+    ``-k0 grad phi_k(y_k)`` at point 1 (q = 0) and at point 2, a grid time (q = 1).
+    Computed once per block for all its runs: a grid's runs are its rows, and per run the
+    rows above and below were computed again (3x the run's nodes on a 300 x 300 grid)."""
+    ccode = 0.0  # quadratic costs (only)
+    for kk in range(nv):
+        k = nb.uint64(base + kk)
+        y = (w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k]
+             + w3 * ring_dx[hb, k])
+        yv[nb.uint64(kk)] = y
+        vg[0, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
+        y = ring_x[sg, k]
+        vg[1, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -975,12 +978,29 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
     D = st_off.shape[0]
     lanes = bsz < n  # several blocks: the runs' effort terms are summed in lanes
 
+    # the scratch rows of the block's runs (:func:`_hg_scratch`), from the first run's
+    # lowest neighbour to the last run's highest
+    rfirst = st_ptr[blk]
+    rend = st_ptr[blk + 1]
+    base = 0
+    nv = 0
+    if rend > rfirst:
+        omin = 0
+        omax = 0
+        for s in range(D):
+            omin = min(omin, st_off[s])
+            omax = max(omax, st_off[s])
+        base = st_lo[rfirst] + omin
+        nv = st_hi[rend - 1] + omax - base
+    yv = np.empty(nv)
+    vg = np.empty((2, nv))
+    _hg_scratch(base, nv, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, ca, cb, k0, yv, vg)
     e0 = 0.0
     e1 = 0.0
     e2 = 0.0
     nbad = 0.0
     a = lo
-    for r in range(st_ptr[blk], st_ptr[blk + 1]):
+    for r in range(rfirst, rend):
         ra = st_lo[r]
         if ra > a:
             e0, e1, e2, nb_ = _block_hg(a, ra, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0,
@@ -990,16 +1010,16 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
             nbad += nb_
         if D == 2:
             e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                           ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h,
-                                           blowup, spec_now, indptr, weights, pc, ca, cb, theta,
-                                           eps, k0, sigma, use_sat, e0, e1, e2, lanes,
-                                           (st_off[0], st_off[1]))
+                                           sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
+                                           weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
+                                           lanes, (st_off[0], st_off[1]), yv, vg,
+                                           base)
         else:
             e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                           ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h,
-                                           blowup, spec_now, indptr, weights, pc, ca, cb, theta,
-                                           eps, k0, sigma, use_sat, e0, e1, e2, lanes,
-                                           (st_off[0], st_off[1], st_off[2], st_off[3]))
+                                           sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
+                                           weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
+                                           lanes, (st_off[0], st_off[1], st_off[2], st_off[3]),
+                                           yv, vg, base)
         nbad += nb_
         a = st_hi[r]
     if a < hi:
