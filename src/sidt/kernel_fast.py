@@ -828,7 +828,10 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, 
     are read from the ring in place) of every node the run reads are read from the scratch
     rows ``yv`` (states) and ``vg`` (gradient terms) that :func:`_hg_scratch` filled for the
     block's runs from node ``base`` on; the law, the stages and the combination run in
-    vectorised node loops."""
+    vectorised node loops.  The combination is :func:`_rk_combine`'s for the classic RK4
+    tableau with its zeros and stage points written out (the member loop takes this copy
+    only for that tableau): with them as run-time values the vector loop kept their
+    selects (~12 % of the block, D = 2, in cache)."""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
     D = len(offs)
     m = hi - lo
@@ -882,8 +885,26 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, 
         ev[1, q0] = xi1 * xi1
         ev[2, q0] = xi2 * xi2
         x = ring_x[s0, i]
-        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
-                               a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
+        # (the classic RK4 tableau written out: a20 = a30 = a31 = 0, points 0, 1, 1, 2)
+        k_0 = _f_val(pcode, ci, x)
+        k_0 += gi * xi0
+        acc = x
+        acc += hb0 * k_0
+        ys = x
+        ys += h * a10 * k_0
+        k_1 = _f_val(pcode, ci, ys)
+        k_1 += gi * xi1
+        acc += hb1 * k_1
+        ys = x
+        ys += h * a21 * k_1
+        k_2 = _f_val(pcode, ci, ys)
+        k_2 += gi * xi1
+        acc += hb2 * k_2
+        ys = x
+        ys += h * a32 * k_2
+        k_3 = _f_val(pcode, ci, ys)
+        k_3 += gi * xi2
+        acc += hb3 * k_3
         ring_dx[s0, i] = k_0
         ring_x[s1, i] = acc
         nbad += 0 if abs(acc) <= blowup else 1
@@ -1824,6 +1845,11 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
             if pp[i, 1] != pc_u or cp[i, 1] != ca_u:
                 st_on = False
                 break
+    # the RK4 stencil copy has the classic tableau's zeros and points written out
+    rk4_classic = (ns == 4 and A[1, 0] != 0.0 and A[2, 0] == 0.0 and A[2, 1] != 0.0
+                   and A[3, 0] == 0.0 and A[3, 1] == 0.0 and A[3, 2] != 0.0
+                   and stage_pt[0] == 0 and stage_pt[1] == 1 and stage_pt[2] == 1
+                   and stage_pt[3] == 2)
     cb = np.empty(n if st_on else 1)
     if st_on:
         for i in nb.prange(n):
@@ -1988,7 +2014,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                 st_shape = 1
             elif grid1 and npts == 2 and pg == 1 and carry_pt == 1 and ns == 2:
                 st_shape = 2
-        elif st_on and not loc_now and not spec_now and hg and ns == 4:
+        elif st_on and not loc_now and not spec_now and hg and rk4_classic:
             st_shape = 4
         for blk in nb.prange(nblk):
             # the results are stored in the loop body itself: numba's parfor analysis then
