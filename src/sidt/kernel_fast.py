@@ -142,7 +142,9 @@ the node loop:
   was ~2.5x slower (9 against 3.3 ns at 10^5 nodes, one thread), its branches not removed.
 
 At 10^6 nodes (8192-node blocks, effort lanes): Euler 2.3 ns per node-step on one thread
-and 1.1 ns on two, RK4 6.1 and 3.3 ns (the CSR blocks: 10.7 / 5.9 and 24.0 / 12.4 ns).  The price: the compact copy of
+and 1.1 ns on two, RK4 6.1 and 3.3 ns (the CSR blocks: 10.7 / 5.9 and 24.0 / 12.4 ns), on
+a Zen 4 VM; on a Zen 3 VM (AVX2, half the flops) Euler 3.6 / 2.0 ns and RK4 10.1 / 5.9 ns
+(benchmarks/README.md, sessions 9 and 10).  The price: the compact copy of
 the linear terms (8 bytes per node), four more compiled blocks per offset count, and a
 third copy of the law's loop (guarded by tests/unit/test_kernel_stencil.py against the
 general kernel, which is written independently).
