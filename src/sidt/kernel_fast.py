@@ -117,10 +117,12 @@ the node loop:
 * the neighbours are ``i + offs[s]`` and the D-slot loop (D = ``len(offs)``, 2 or 4, a
   compile-time constant) is unrolled;
 * RK4: the delayed states at the Hermite point and the law's gradient terms of every node
-  the block's runs read are computed once, into scratch rows (:func:`_hg_scratch`; the CSR
-  blocks recompute a neighbour's per reading edge); per block, not per run: a grid's runs
-  are its rows, and per run the rows above and below were computed again; Euler and Heun recompute the gradient terms where they
-  are read (same operations, same bits: one pass over the block fewer);
+  from the block's first run's lowest neighbour to its last run's highest (the nodes
+  between runs included) are computed once, into scratch rows (:func:`_hg_scratch`; the
+  CSR blocks recompute a neighbour's per reading edge); per block, not per run: a grid's
+  runs are its rows, and per run the rows above and below were computed again; Euler and
+  Heun recompute the gradient terms where they are read (same operations, same bits: one
+  pass over the block fewer);
 * two node loops instead of one: the law (at each point the step evaluates) into a scratch
   row per point, then the stages and the combination.  In one loop, the RK4 copy for
   D = 4 (2k-rings, grids) was not vectorised by LLVM (many more pointers the loop both
@@ -145,7 +147,8 @@ At 10^6 nodes (8192-node blocks, effort lanes): Euler 2.3 ns per node-step on on
 and 1.1 ns on two, RK4 6.1 and 3.3 ns (the CSR blocks: 10.7 / 5.9 and 24.0 / 12.4 ns), on
 a Zen 4 VM; on a Zen 3 VM (AVX2, half the flops) Euler 3.6 / 2.0 ns and RK4 10.1 / 5.9 ns
 (benchmarks/README.md, sessions 9 and 10).  The price: the compact copy of
-the linear terms (8 bytes per node), four more compiled blocks per offset count, and a
+the linear terms (8 bytes per node), four more compiled blocks per offset count (and
+:func:`_hg_scratch`), and a
 third copy of the law's loop (guarded by tests/unit/test_kernel_stencil.py against the
 general kernel, which is written independently).
 
@@ -168,7 +171,8 @@ from .hetero import _slot, hermite_weights, split_time
 from .kernel import (N_STATS, _renamed, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
                      STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, _accumulate)
 
-__all__ = ["BIG_BLOCK", "BIG_BLOCK_MIN", "BLOCK", "ONE_BLOCK_MAX", "block_size", "FAST_METHODS",
+__all__ = ["BIG_BLOCK", "BIG_BLOCK_MIN", "BLOCK", "ONE_BLOCK_MAX", "block_size", "classic_rk4",
+           "FAST_METHODS",
            "STENCIL_DEGREES", "STENCIL_MIN_RUN", "supports", "method_points", "point_kind", "run", "run_batch_fast",
            "run_batch_fast_nodes", "stencil_runs"]
 
@@ -268,6 +272,17 @@ def _hess_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
     elif ccode == 1.0:
         return 2.0 + 2.0 * p1 * np.cos(2.0 * (y - p2))
     return p3
+
+
+@nb.njit(cache=True, error_model="numpy")
+def classic_rk4(ns, A, stage_pt):  # pragma: no cover - compiled (also callable from Python)
+    """Whether a 4-stage tableau ``A`` with stage points ``stage_pt`` (see
+    :func:`method_points`) has the classic RK4 pattern that :func:`_block_hg_st` writes
+    out: ``a10, a21, a32`` nonzero, ``a20 = a30 = a31 = 0``, points ``0, 1, 1, 2``."""
+    return (ns == 4 and A[1, 0] != 0.0 and A[2, 0] == 0.0 and A[2, 1] != 0.0
+            and A[3, 0] == 0.0 and A[3, 1] == 0.0 and A[3, 2] != 0.0
+            and stage_pt[0] == 0 and stage_pt[1] == 1 and stage_pt[2] == 1
+            and stage_pt[3] == 2)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -741,7 +756,8 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
     ``i + offs[0], ..., i + offs[D - 1]`` (D = ``len(offs)``, a compile-time constant), so
     every node of the run has D edge slots, numbered on from ``indptr[lo]``.  The same
     operations in the same order on every node (bitwise the same results), arranged so that
-    LLVM vectorises the node loop (see "Stencil runs" in the module docstring): the
+    LLVM vectorises the node loops (the law, then the stages; see "Stencil runs" in the
+    module docstring): the
     neighbours are ``i + offs[s]`` (no index loads), the D-slot loop is unrolled, and the
     effort terms are stored and summed after the loop (:func:`_sum_efforts`; ``lanes``:
     in interleaved lanes, for networks of several blocks).  The paper's plant with coefficient ``pc`` and quadratic costs with weight
@@ -1848,10 +1864,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                 st_on = False
                 break
     # the RK4 stencil copy has the classic tableau's zeros and points written out
-    rk4_classic = (ns == 4 and A[1, 0] != 0.0 and A[2, 0] == 0.0 and A[2, 1] != 0.0
-                   and A[3, 0] == 0.0 and A[3, 1] == 0.0 and A[3, 2] != 0.0
-                   and stage_pt[0] == 0 and stage_pt[1] == 1 and stage_pt[2] == 1
-                   and stage_pt[3] == 2)
+    rk4_classic = classic_rk4(ns, A, stage_pt)
     cb = np.empty(n if st_on else 1)
     if st_on:
         for i in nb.prange(n):

@@ -156,3 +156,29 @@ def test_stencil_runs_of_several_blocks_agree_with_the_general_kernel(method):
         fast = sidt.simulate(p, kernel="fast", save_every=5)
         assert_same(gen, fast, effort_rtol=1e-12)
         assert_same(fast, sidt.simulate(p, kernel="fast", parallel="nodes", save_every=5))
+
+
+def test_rk4_stencil_copy_is_taken_for_the_classic_tableau_only():
+    """The RK4 stencil copy writes out the classic tableau's zeros and stage points, so the
+    member loop takes it only when :func:`sidt.kernel_fast.classic_rk4` holds.  Its results
+    equal the CSR block's, so the equality tests alone could not tell if it were never
+    taken: RK4 must pass the check, and a changed tableau or stage point must not."""
+    from sidt.integrators import Euler, Heun, RK4
+
+    A = np.ascontiguousarray(RK4.A, float)
+    _, _, stage_pt, _ = KF.method_points(RK4)
+    assert KF.classic_rk4(4, A, stage_pt)
+    for i, j in ((2, 0), (3, 0), (3, 1)):
+        changed = A.copy()
+        changed[i, j] = 0.25
+        assert not KF.classic_rk4(4, changed, stage_pt), (i, j)
+    for i, j in ((1, 0), (2, 1), (3, 2)):
+        changed = A.copy()
+        changed[i, j] = 0.0
+        assert not KF.classic_rk4(4, changed, stage_pt), (i, j)
+    points = stage_pt.copy()
+    points[2] = 2
+    assert not KF.classic_rk4(4, A, points)
+    for method in (Euler, Heun):
+        _, _, sp, _ = KF.method_points(method)
+        assert not KF.classic_rk4(len(method.c), np.ascontiguousarray(method.A, float), sp)
