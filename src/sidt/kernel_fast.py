@@ -169,7 +169,8 @@ import numpy as np
 
 from .hetero import _slot, hermite_weights, split_time
 from .kernel import (N_STATS, _renamed, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
-                     STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, _accumulate)
+                     STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, S_MAX_CONS, S_MAX_UB,
+                     S_SUM_COST, S_WIN_COUNT)
 
 __all__ = ["BIG_BLOCK", "BIG_BLOCK_MIN", "BLOCK", "ONE_BLOCK_MAX", "block_size", "classic_rk4",
            "FAST_METHODS",
@@ -1808,6 +1809,62 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _window_pass(x, cp, ccode, xstar, win_min, win_max, win_mean_sum,
+                 stats):  # pragma: no cover - compiled
+    """One step's final-window statistics of the state ``x`` (n,): :func:`sidt.kernel._accumulate`
+    for m = 1, with the same values bit for bit, in one pass over the nodes.
+
+    The mean and the cost are summed in node order, as there (two chains of additions,
+    which bound the pass; the costs, as :func:`sidt._model_hooks.cost_values` computes them,
+    and the window minima and maxima fit in their latency).  The largest consensus and
+    ultimate-bound distances are taken at the smallest and largest state only: rounding is
+    monotone, so ``|fl(v - c)|`` and its correctly rounded square and root are largest at
+    one of the two, and the maximum over the nodes is the same number.  The general kernel's
+    pass computed both distances, with two square roots, at every node: 117 -> 54 us a
+    window step on a 10^4 ring (see benchmarks/README.md, session 11)."""
+    n = x.shape[0]
+    s = 0.0
+    cost = 0.0
+    vmin = np.inf
+    vmax = -np.inf
+    for i in range(n):
+        v = x[i]
+        s += v
+        if ccode == 0.0:
+            ci = cp[i, 2]
+            ci += cp[i, 1] * v * v + cp[i, 3] * v
+        elif ccode == 1.0:
+            e = v - cp[i, 2]
+            sn = np.sin(e)
+            ci = 0.0
+            ci += e * e + cp[i, 1] * sn * sn
+        else:
+            ci = cp[i, 1]
+            ci += cp[i, 2] * v
+            acc = 0.0
+            acc += cp[i, 3] * v
+            ci += 0.5 * v * acc
+        cost += ci
+        # (stored unconditionally: selects, no branches)
+        w = win_min[i, 0]
+        win_min[i, 0] = v if v < w else w
+        w = win_max[i, 0]
+        win_max[i, 0] = v if v > w else w
+        vmin = v if v < vmin else vmin
+        vmax = v if v > vmax else vmax
+    mean = s / n
+    win_mean_sum[0] += mean
+    for v in (vmin, vmax):
+        e = v - mean
+        u = v - xstar[0]
+        # (max(a, b) is a unless b > a: the general kernel's update)
+        stats[S_MAX_CONS] = max(stats[S_MAX_CONS], np.sqrt(0.0 + e * e))
+        stats[S_MAX_UB] = max(stats[S_MAX_UB], np.sqrt(0.0 + u * u))
+    stats[S_SUM_COST] += cost
+    stats[S_WIN_COUNT] += 1.0
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pragma: no cover
     """All nodes' states at a point's delayed time into ``out`` (the singular-gain record)."""
     for i in range(out.shape[0]):
@@ -1833,8 +1890,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     """One member (m = 1); the arrays are the member's, with the unit dimension dropped
     where noted: ``hist_x, hist_dx`` (H, n), ``dx_end`` (n,), ``out_x`` (S, n), ``last_x``
     (n,); ``win_min, win_max`` (n, 1) and ``xstar, win_mean_sum`` (1,) as in the general
-    kernel (its ``_accumulate`` is reused); ``st_off, st_ptr, st_lo, st_hi`` the network's
-    stencil runs (:func:`stencil_runs`)."""
+    kernel, whose ``_accumulate`` :func:`_window_pass` reproduces bit for bit;
+    ``st_off, st_ptr, st_lo, st_hi`` the network's stencil runs
+    (:func:`stencil_runs`)."""
     n = hist_x.shape[1]
     ns = cs.shape[0]
     npts = pt_c.shape[0]
@@ -1928,12 +1986,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
             out_x[ptr, i] = ring_x[s0, i]
         ptr += 1
     if win_start == 0:
-        _accumulate(ring_x[s0].reshape((n, 1)), cp, xstar, win_min, win_max, win_mean_sum,
-                    stats, np.empty(1), np.empty(n))
+        _window_pass(ring_x[s0], cp, ccode, xstar, win_min, win_max, win_mean_sum, stats)
     stats[S_STATUS] = STATUS_OK
     stats[S_LAST_STEP] = 0
-    mean_buf = np.empty(1)
-    cost_buf = np.empty(n)
 
     for step in range(nsteps):
         s0 = _slot(step, R)
@@ -2180,8 +2235,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                 out_x[ptr, i] = ring_x[s1, i]
             ptr += 1
         if step + 1 >= win_start:
-            _accumulate(ring_x[s1].reshape((n, 1)), cp, xstar, win_min, win_max,
-                        win_mean_sum, stats, mean_buf, cost_buf)
+            _window_pass(ring_x[s1], cp, ccode, xstar, win_min, win_max, win_mean_sum, stats)
     s1 = _slot(nsteps, R)
     for i in range(n):
         last_x[i] = ring_x[s1, i]

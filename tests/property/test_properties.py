@@ -119,3 +119,43 @@ def test_the_scalar_pair_norm_is_the_absolute_value_bit_for_bit(s, sigma):
     nrm = float(np.sqrt(np.float64(s) * np.float64(s)))  # the m > 1 formula
     expect = 0.0 + (ta * s + (wp / (sigma if nrm < sigma else nrm)) * s)
     assert out[0, 0] == expect
+
+
+@st.composite
+def window_states(draw):
+    """(x, cost params, code, xstar): states over many magnitudes, tiny ones included
+    (their squares are subnormal or zero), for the fused kernel's window pass."""
+    n = draw(st.integers(1, 40))
+    mags = st.one_of(st.floats(-1e3, 1e3, **finite), st.floats(-1e-150, 1e-150, **finite))
+    x = np.array(draw(st.lists(mags, min_size=n, max_size=n)))
+    code = draw(st.sampled_from([0.0, 1.0, 2.0]))
+    cp = np.array(draw(st.lists(st.floats(-5, 5, **finite), min_size=4 * n, max_size=4 * n)))
+    cp = cp.reshape(n, 4)
+    cp[:, 0] = code
+    xstar = np.array([draw(st.one_of(st.floats(-10, 10, **finite), st.just(0.0)))])
+    return x, cp, code, xstar
+
+
+@SETTINGS
+@given(window_states(), st.integers(0, 2))
+def test_fused_window_pass_equals_general_accumulate(case, calls):
+    """sidt.kernel_fast's final-window pass (one pass over the nodes, the sums in node
+    order, the largest distances taken at the smallest and largest state) gives the general
+    kernel's ``_accumulate`` statistics bit for bit, from running values."""
+    from sidt import kernel as KG
+    from sidt import kernel_fast as KF
+
+    x, cp, code, xstar = case
+    n = x.size
+    stats0 = np.zeros(KG.N_STATS)
+    stats0[KG.S_MAX_CONS] = 1e-3 * calls  # running maxima from earlier window steps
+    stats0[KG.S_MAX_UB] = 2e-3 * calls
+    stats0[KG.S_SUM_COST] = 0.25 * calls
+    ref = dict(stats=stats0, wmin=np.full((n, 1), 0.5 * calls - 0.5),
+               wmax=np.full((n, 1), 0.5 - 0.5 * calls), mean=np.full(1, 0.1 * calls))
+    got = {k: v.copy() for k, v in ref.items()}
+    KG._accumulate(x.reshape(n, 1), cp, xstar, ref["wmin"], ref["wmax"], ref["mean"],
+                   ref["stats"], np.empty(1), np.empty(n))
+    KF._window_pass(x, cp, code, xstar, got["wmin"], got["wmax"], got["mean"], got["stats"])
+    for key in ref:
+        np.testing.assert_array_equal(got[key], ref[key], err_msg=key)
