@@ -22,7 +22,10 @@ from .results import Result
 from .scenarios import load
 from .simulate import simulate
 
-__all__ = ["EXAMPLES", "DT_TOLERANCES", "reproduce"]
+__all__ = ["EXAMPLES", "DT_TOLERANCES", "KERNEL", "reproduce"]
+
+#: the compiled kernel every reproduction run uses (see :func:`reproduce`)
+KERNEL = "general"
 
 
 @dataclass(frozen=True)
@@ -77,6 +80,11 @@ def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt:
               progress: Any = print) -> dict[str, Any]:
     """Run both examples, write figures, ``REPORT.md`` and ``summary.json`` into ``out``.
 
+    Every run uses the :data:`KERNEL` kernel (``simulate(..., kernel=KERNEL)``): the runs
+    with d = 0 need the general kernel, and the fused one would give the same numbers, so
+    a fresh install compiles one kernel instead of two (a cold ``make reproduce`` measured
+    536 s with both, 274 s of them the general kernel's compile, on a 2-core Zen 3 VM).
+
     Returns the JSON-able summary (one entry per run).
     """
     outdir = Path(out)
@@ -89,11 +97,15 @@ def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt:
         results: list[Result] = []
         for d in ex.delays:
             prob = base.with_(delay=d, dt=step)
-            r = simulate(prob)
+            # one kernel for every run (KERNEL): the d = 0 runs need the general one, the
+            # fused kernel gives the same bits (tests/unit/test_kernel_fast.py), these
+            # 5-node runs take well under a second either way, and on a fresh install each
+            # kernel compiles for about 4-5 minutes (a Zen 3 VM): one halves the first wait
+            r = simulate(prob, kernel=KERNEL)
             s = r.summary()
             entry = {**s, "paper_x_star": ex.paper_x_star}
             if check_dt:
-                rf = simulate(prob.with_(dt=step / 2))
+                rf = simulate(prob.with_(dt=step / 2), kernel=KERNEL)
                 entry["dt_check"] = _dt_check(rf.summary(), s)
             runs.append(entry)
             results.append(r)
