@@ -1819,9 +1819,11 @@ def _window_pass(x, cp, ccode, xstar, win_min, win_max, win_mean_sum,
     and the window minima and maxima fit in their latency).  The largest consensus and
     ultimate-bound distances are taken at the smallest and largest state only: rounding is
     monotone, so ``|fl(v - c)|`` and its correctly rounded square and root are largest at
-    one of the two, and the maximum over the nodes is the same number.  The general kernel's
-    pass computed both distances, with two square roots, at every node: 117 -> 54 us a
-    window step on a 10^4 ring (see benchmarks/README.md, session 11)."""
+    one of the two, and the maximum over the nodes is the same number (NaN states, which
+    the step's blow-up check stops before this pass, are skipped as there).  The general
+    kernel's pass computed both distances, with two square roots, at every node: on a
+    10^4 ring 117 -> 22 us a window step on two threads and 141 -> 15 us serial (see
+    benchmarks/README.md, session 11)."""
     n = x.shape[0]
     s = 0.0
     cost = 0.0
@@ -1854,12 +1856,15 @@ def _window_pass(x, cp, ccode, xstar, win_min, win_max, win_mean_sum,
         vmax = v if v > vmax else vmax
     mean = s / n
     win_mean_sum[0] += mean
-    for v in (vmin, vmax):
-        e = v - mean
-        u = v - xstar[0]
-        # (max(a, b) is a unless b > a: the general kernel's update)
-        stats[S_MAX_CONS] = max(stats[S_MAX_CONS], np.sqrt(0.0 + e * e))
-        stats[S_MAX_UB] = max(stats[S_MAX_UB], np.sqrt(0.0 + u * u))
+    # (no node with a number: vmin = inf > vmax = -inf, and the general kernel's NaN
+    # distances update nothing)
+    if vmin <= vmax:
+        for v in (vmin, vmax):
+            e = v - mean
+            u = v - xstar[0]
+            # (max(a, b) is a unless b > a: the general kernel's update)
+            stats[S_MAX_CONS] = max(stats[S_MAX_CONS], np.sqrt(0.0 + e * e))
+            stats[S_MAX_UB] = max(stats[S_MAX_UB], np.sqrt(0.0 + u * u))
     stats[S_SUM_COST] += cost
     stats[S_WIN_COUNT] += 1.0
 

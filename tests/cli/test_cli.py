@@ -86,9 +86,21 @@ def test_list(capsys):
     assert {"paper-convex", "paper-nonconvex"} <= names
 
 
-def test_reproduce_writes_report_figures_and_json(tmp_path, capsys):
+def test_reproduce_writes_report_figures_and_json(tmp_path, capsys, monkeypatch):
+    import sidt.reproduce as rep
+
+    kernels = []
+
+    def recording(problem, **kw):
+        kernels.append(kw.get("kernel", "auto"))
+        return simulate(problem, **kw)
+
+    simulate = rep.simulate
+    monkeypatch.setattr(rep, "simulate", recording)
     rc = main(["reproduce", "--out", str(tmp_path)])
     assert rc == 0
+    # one kernel for all 16 runs (a fresh install compiles only it)
+    assert kernels == [rep.KERNEL] * 16 and rep.KERNEL == "general"
     summary = json.loads((tmp_path / "summary.json").read_text())
     runs = summary["runs"]
     assert [(r["scenario"], r["delay"]) for r in runs] == [

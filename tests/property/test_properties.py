@@ -5,7 +5,7 @@ terms cancel in the sum over nodes, so sum_i u_i = -k0 sum_i grad phi_i(y_i).
 """
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import sidt
@@ -124,9 +124,14 @@ def test_the_scalar_pair_norm_is_the_absolute_value_bit_for_bit(s, sigma):
 @st.composite
 def window_states(draw):
     """(x, cost params, code, xstar): states over many magnitudes, tiny ones included
-    (their squares are subnormal or zero), for the fused kernel's window pass."""
+    (below 1.5e-154 their squares are subnormal or zero), and now and then NaN (which the
+    kernel's blow-up check stops before the window pass; the statistics must still agree),
+    for the fused kernel's window pass."""
     n = draw(st.integers(1, 40))
-    mags = st.one_of(st.floats(-1e3, 1e3, **finite), st.floats(-1e-150, 1e-150, **finite))
+    mags = st.one_of(st.floats(-1e3, 1e3, **finite), st.floats(-1e-150, 1e-150, **finite),
+                     st.floats(-1e-300, 1e-300, **finite))
+    if draw(st.integers(0, 9)) == 0:
+        mags = st.one_of(mags, st.just(np.nan))
     x = np.array(draw(st.lists(mags, min_size=n, max_size=n)))
     code = draw(st.sampled_from([0.0, 1.0, 2.0]))
     cp = np.array(draw(st.lists(st.floats(-5, 5, **finite), min_size=4 * n, max_size=4 * n)))
@@ -138,6 +143,7 @@ def window_states(draw):
 
 @SETTINGS
 @given(window_states(), st.integers(0, 2))
+@example((np.array([np.nan, np.nan]), np.zeros((2, 4)), 0.0, np.array([0.5])), 1)  # no number
 def test_fused_window_pass_equals_general_accumulate(case, calls):
     """sidt.kernel_fast's final-window pass (one pass over the nodes, the sums in node
     order, the largest distances taken at the smallest and largest state) gives the general
@@ -157,5 +163,6 @@ def test_fused_window_pass_equals_general_accumulate(case, calls):
     KG._accumulate(x.reshape(n, 1), cp, xstar, ref["wmin"], ref["wmax"], ref["mean"],
                    ref["stats"], np.empty(1), np.empty(n))
     KF._window_pass(x, cp, code, xstar, got["wmin"], got["wmax"], got["mean"], got["stats"])
-    for key in ref:
-        np.testing.assert_array_equal(got[key], ref[key], err_msg=key)
+    for key in ref:  # bit for bit (assert_array_equal would take -0.0 for 0.0)
+        np.testing.assert_array_equal(got[key].view(np.int64), ref[key].view(np.int64),
+                                      err_msg=key)
