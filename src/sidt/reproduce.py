@@ -82,8 +82,9 @@ def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt:
 
     Every run uses the :data:`KERNEL` kernel (``simulate(..., kernel=KERNEL)``): the runs
     with d = 0 need the general kernel, and the fused one would give the same numbers, so
-    a fresh install compiles one kernel instead of two (a cold ``make reproduce`` measured
-    536 s with both, 274 s of them the general kernel's compile, on a 2-core Zen 3 VM).
+    a fresh install compiles one kernel instead of two (a cold ``make reproduce`` on a
+    2-core Zen 3 VM: 536 s with both, 274 s of them the general kernel's compile; 377 s
+    with the general kernel only).
 
     Returns the JSON-able summary (one entry per run).
     """
