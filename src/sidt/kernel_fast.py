@@ -252,6 +252,28 @@ def _f_val(pcode, c, y):  # pragma: no cover - compiled
 
 
 @nb.njit(**_J)
+def _cost_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
+    """phi_i(y) of a built-in cost (m = 1) from its row ``(code, p1, p2, p3)``, as
+    ``cost_values`` computes it (the same operations in the same order)."""
+    if ccode == 0.0:
+        ci = p2
+        ci += p1 * y * y + p3 * y
+        return ci
+    elif ccode == 1.0:
+        e = y - p2
+        sn = np.sin(e)
+        ci = 0.0
+        ci += e * e + p1 * sn * sn
+        return ci
+    ci = p1
+    ci += p2 * y
+    acc = 0.0
+    acc += p3 * y
+    ci += 0.5 * y * acc
+    return ci
+
+
+@nb.njit(**_J)
 def _grad_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
     """grad phi_i(y) of a built-in cost (m = 1) from its row ``(code, p1, p2, p3)``, as
     ``cost_grad``."""
@@ -1832,21 +1854,7 @@ def _window_pass(x, cp, ccode, xstar, win_min, win_max, win_mean_sum,
     for i in range(n):
         v = x[i]
         s += v
-        if ccode == 0.0:
-            ci = cp[i, 2]
-            ci += cp[i, 1] * v * v + cp[i, 3] * v
-        elif ccode == 1.0:
-            e = v - cp[i, 2]
-            sn = np.sin(e)
-            ci = 0.0
-            ci += e * e + cp[i, 1] * sn * sn
-        else:
-            ci = cp[i, 1]
-            ci += cp[i, 2] * v
-            acc = 0.0
-            acc += cp[i, 3] * v
-            ci += 0.5 * v * acc
-        cost += ci
+        cost += _cost_val(ccode, v, cp[i, 1], cp[i, 2], cp[i, 3])
         # (stored unconditionally: selects, no branches)
         w = win_min[i, 0]
         win_min[i, 0] = v if v < w else w
