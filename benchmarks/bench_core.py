@@ -154,7 +154,7 @@ def kernel_cache_present() -> bool | None:
     if spec is None or not spec.submodule_search_locations:
         return None
     pyc = Path(list(spec.submodule_search_locations)[0]) / "__pycache__"
-    return any(pyc.glob("kernel.run_batch-*.nbi"))
+    return any(pyc.glob("kernel*member*.nbi"))  # (the member loops, sidt._members)
 
 
 _COLD_CHILD = r"""

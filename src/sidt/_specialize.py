@@ -44,6 +44,7 @@ def specialize(functions: Sequence[Any], hooks: dict[str, Any], entry: str) -> A
         fn = types.FunctionType(py.__code__, ns, py.__name__, py.__defaults__, py.__closure__)
         opts = disp.targetoptions
         copies[py.__name__] = nb.njit(fn, parallel=bool(opts.get("parallel", False)),
+                                      nogil=bool(opts.get("nogil", False)),
                                       error_model=opts.get("error_model", "python"))
     for ns in namespaces:
         ns.update(hooks)

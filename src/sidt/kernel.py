@@ -28,9 +28,6 @@ kernel is cached on disk); :func:`kernel_for` returns a copy bound to user calla
 
 from __future__ import annotations
 
-import types
-import warnings
-
 import numba as nb
 import numpy as np
 
@@ -38,8 +35,10 @@ from ._model_hooks import cost_grad, cost_values, plant_f, plant_g
 from .controllers._dispatch import controller_state_rhs, feedback
 from .controllers.sidt_predictor import CONTROLLER_CODE as PREDICTOR_CODE, predict_state
 from .hetero import _slot, hermite_weights, hetero_feedback, split_time, value_at
+from ._members import compiled_variant, run_members
 
-__all__ = ["run_batch", "run_batch_nodes", "kernel_for", "STATUS_OK", "STATUS_DIVERGED", "STATUS_SINGULAR", "N_STATS"]
+__all__ = ["run_batch", "member_loop_name", "kernel_for", "STATUS_OK", "STATUS_DIVERGED",
+           "STATUS_SINGULAR", "N_STATS"]
 
 STATUS_OK = 0
 STATUS_DIVERGED = 1
@@ -91,6 +90,8 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec, dx_spec, h
 
 
 MAX_KINKS = 16  # kinks located per step at most (the rest are stepped over)
+# the member loop's variants with kinks = "locate" see True (_run_member_kinks, ...)
+_KINKS = True
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -371,11 +372,12 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
         # substeps: [0, 1] unless kinks of the law are located inside the step (also while
         # the law reads the initial history; with the zero history input it is 0 there)
         nsub = 1
-        if locate and (step - K - frac >= 0.0 or not zero_hist):
-            nsub = _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h,
-                               step - K - frac, indptr, indices, cost_p, ctrl_p, kink_y, kink_g,
-                               kink_cache, have_kinks, thetas)
-            have_kinks = True
+        if _KINKS:  # (a build-time constant: the variants without it do not compile this)
+            if locate and (step - K - frac >= 0.0 or not zero_hist):
+                nsub = _find_kinks(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h,
+                                   step - K - frac, indptr, indices, cost_p, ctrl_p, kink_y,
+                                   kink_g, kink_cache, have_kinks, thetas)
+                have_kinks = True
         for sub in range(nsub):
             th0 = thetas[sub] if nsub > 1 else 0.0
             th1 = thetas[sub + 1] if nsub > 1 else 1.0
@@ -406,7 +408,15 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                             zs[i, k] = acc
                     ysj = ys
                     zsj = zs
-                # feedback at the delayed time of this stage
+                # feedback at the delayed time of this stage: the law is evaluated once,
+                # below, at the states yfb, zfb of time tfb (in steps), unless the input is
+                # shared with an earlier stage, zero, or the per-node-delay law's (one call
+                # site: the law is inlined, so each call site costs its compile time)
+                law = False
+                record_u = False
+                yfb = ysj
+                zfb = zsj
+                tfb = 0.0
                 if hetero:  # per-node actuator / per-edge communication delays
                     bad = hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, kspec_n,
                                           dx_spec_n, h, step + cs[j], cs[j] > 0.0, ysj, ring_z,
@@ -470,28 +480,29 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                                 predict_state(ydj, ring_u, RU, int(round(2.0 * (step + cs[j]))), K,
                                               h, plant_p, work_nm, work_n, yp)
                                 ydj = yp
-                            bad = feedback(ydj, zdj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
-                                           g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
-                            if bad < 0:
-                                bad = _g_sign_change(work_n2, gsign)
-                            if bad >= 0:
-                                _stop_singular(stats, ka + tau, bad, ydj, last_x, ptr)
-                                return
-                        if pred:  # record the input applied at this stage time
-                            su = _slot(int(round(2.0 * (step + cs[j]))), RU)
-                            for i in range(n):
-                                for k in range(m):
-                                    ring_u[su, i, k] = xis[j, i, k]
+                            law = True
+                            yfb = ydj
+                            zfb = zdj
+                            tfb = ka + tau
+                        record_u = pred  # (the input applied at this stage time)
                     xi = xis[src[j]]
                 else:  # d = 0, or the predictor once t >= d (its prediction is the stage state)
-                    bad = feedback(ysj, zsj, indptr, indices, weights, plant_p, cost_p, ctrl_p,
+                    law = True
+                    tfb = step + th0 + cs[j] * (th1 - th0)
+                    xi = xis[j]
+                if law:
+                    bad = feedback(yfb, zfb, indptr, indices, weights, plant_p, cost_p, ctrl_p,
                                    g_min, work_nm, work_nm2, work_n, work_n2, xis[j])
                     if bad < 0:
                         bad = _g_sign_change(work_n2, gsign)
                     if bad >= 0:
-                        _stop_singular(stats, step + th0 + cs[j] * (th1 - th0), bad, ysj, last_x, ptr)
+                        _stop_singular(stats, tfb, bad, yfb, last_x, ptr)
                         return
-                    xi = xis[j]
+                if record_u:
+                    su = _slot(int(round(2.0 * (step + cs[j]))), RU)
+                    for i in range(n):
+                        for k in range(m):
+                            ring_u[su, i, k] = xis[j, i, k]
                 # control effort: the integral of sum_i ||u_i||^2 with the method's weights
                 eff = 0.0
                 for i in range(n):
@@ -577,29 +588,6 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     stats[S_SAVED] = ptr
 
 
-@nb.njit(cache=True, error_model="numpy", parallel=True)
-def run_batch(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
-              plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-              s_tab, use_tab, node_d, edge_d, hetero, zero_hist, locate, save_steps, win_start, blowup,
-              xstar, out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
-    """Advance every batch member ``b`` independently (see ``_run_member``).
-
-    Arrays with a leading batch axis: ``x0, z0, hist_x, hist_dx, dx_hist_end, cost_p, ctrl_p,
-    K, frac, xstar, last_x, win_min, win_max, win_mean_sum, stats``; ``out_x`` is
-    (save, batch, node, dim).  Members run in parallel over the available cores (numba
-    ``prange``); each writes only its own slices, so the result does not depend on the
-    number of threads.
-    """
-    B = x0.shape[0]
-    for b in nb.prange(B):  # members are independent: parallel == serial, bit for bit
-        _run_member(x0[b], z0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
-                    indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs,
-                    hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], node_d[b], edge_d[b],
-                    hetero[b], zero_hist, locate, save_steps, win_start,
-                    blowup, xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
-                    win_mean_sum[b], stats[b])
-
-
 @nb.njit(cache=True, error_model="numpy")
 def eval_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min, out):  # pragma: no cover
     """The controller output for states ``y`` (n, m) and controller states ``z`` (n, nz),
@@ -609,48 +597,61 @@ def eval_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min
                     np.empty((n, m)), np.empty((n, m)), np.empty(n), np.empty(n), out)
 
 
-def _renamed(dispatcher, name):
-    """The Python function behind ``dispatcher`` under another name (own cache entry)."""
-    py = dispatcher.py_func
-    fn = types.FunctionType(py.__code__.replace(co_name=name), py.__globals__, name,
-                            py.__defaults__, py.__closure__)
-    fn.__qualname__ = name
-    return fn
+# The compiled member loops (see sidt._members): ``members`` loops run serially over their
+# nodes, members on threads; ``nodes`` loops run one member at a time with their node loops
+# (``prange``) on numba's threads.  The kinks = "locate" machinery (``_find_kinks``, about a
+# third of the loop's compile time) is compiled only into the variants that use it.
+_run_member_plain = compiled_variant(_run_member, "_run_member_plain", _KINKS=False)
+_run_member_kinks = compiled_variant(_run_member, "_run_member_kinks")
+_run_member_nodes = compiled_variant(_run_member, "_run_member_nodes", parallel=True,
+                                     _KINKS=False)
+_run_member_nodes_kinks = compiled_variant(_run_member, "_run_member_nodes_kinks",
+                                           parallel=True)
 
 
-# The same member loop compiled with parallel=True: the node loops (prange) of the stages,
-# the feedback and the hooks run on all cores.  Used for one large network (B = 1); batches
-# are parallel over members instead (numba does not nest parallel regions).
-_run_member_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
-    _renamed(_run_member, "_run_member_nodes"))
+def member_loop_name(mode: str, kinks: bool) -> str:
+    """The member loop for ``mode`` (``"members"`` or ``"nodes"``) and located kinks."""
+    base = "_run_member_nodes" if mode == "nodes" else "_run_member"
+    return base + ("_kinks" if kinks else ("" if mode == "nodes" else "_plain"))
 
 
-@nb.njit(cache=True, error_model="numpy")
-def run_batch_nodes(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
-                    plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
-                    s_tab, use_tab, node_d, edge_d, hetero, zero_hist, locate, save_steps, win_start,
-                    blowup, xstar, out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover
-    """Like :func:`run_batch`, members one after the other, nodes in parallel."""
-    for b in range(x0.shape[0]):
-        _run_member_nodes(x0[b], z0[b], hist_x[b], hist_dx[b], dx_hist_end[b],
-                          indptr, indices, weights, plant_p, cost_p[b], ctrl_p[b], g_min, A, bw,
-                          cs, hermite, h, nsteps, K[b], frac[b], s_tab[b], use_tab[b], node_d[b], edge_d[b],
-                    hetero[b], zero_hist, locate, save_steps,
-                          win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
-                          win_max[b], win_mean_sum[b], stats[b])
+def run_batch(loop, threads, x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
+              plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
+              s_tab, use_tab, node_d, edge_d, hetero, zero_hist, locate, save_steps, win_start,
+              blowup, xstar, out_x, last_x, win_min, win_max, win_mean_sum, stats):
+    """Advance every batch member ``b`` with the compiled member ``loop``, on up to
+    ``threads`` threads (see :func:`sidt._members.run_members`).
+
+    Arrays with a leading batch axis: ``x0, z0, hist_x, hist_dx, dx_hist_end, cost_p, ctrl_p,
+    K, frac, s_tab, use_tab, node_d, edge_d, hetero, xstar, last_x, win_min, win_max,
+    win_mean_sum, stats``; ``out_x`` is (save, batch, node, dim), each member's block
+    ``out_x[:, b]`` C-contiguous (one compiled signature for every batch size).  Each
+    member writes only its own slices, so the result does not depend on ``threads``.
+    """
+    def member(b: int) -> None:
+        loop(x0[b], z0[b], hist_x[b], hist_dx[b], dx_hist_end[b], indptr, indices, weights,
+             plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs, hermite, h, nsteps, K[b], frac[b],
+             s_tab[b], use_tab[b], node_d[b], edge_d[b], hetero[b], zero_hist, locate,
+             save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
+             win_max[b], win_mean_sum[b], stats[b])
+
+    run_members(member, x0.shape[0], threads)
 
 
-_KERNEL_FUNCTIONS = ("_accumulate", "_kink_fn", "_find_kinks", "_run_member", "run_batch",
-                     "eval_feedback")
+_KERNEL_FUNCTIONS = ("_accumulate", "_kink_fn", "_find_kinks", "eval_feedback",
+                     *(member_loop_name(mode, kinks) for mode in ("members", "nodes")
+                       for kinks in (False, True)))
 
 
-def kernel_for(plant, costs, entry="run_batch"):
-    """The batch kernel for ``plant`` and ``costs``: the cached built-in one, or a copy
-    whose hooks are the user's compiled callables (compiled once per process)."""
+def kernel_for(plant, costs, entry="_run_member_plain"):
+    """The compiled ``entry`` (a member loop, :func:`member_loop_name`, or
+    ``"eval_feedback"``) for ``plant`` and ``costs``: the cached built-in one, or a copy
+    whose hooks are the user's compiled callables (compiled once per process; member
+    loops of the ``members`` mode only)."""
     if plant.builtin and costs.builtin:
         return globals()[entry]
-    if entry == "run_batch_nodes":
-        entry = "run_batch"  # user callables: the member-parallel kernel only
+    entry = entry.replace("_run_member_nodes_kinks", "_run_member_kinks").replace(
+        "_run_member_nodes", "_run_member_plain")
     from ._specialize import specialize
     from .controllers import _dispatch, sidt as sidt_mod
 

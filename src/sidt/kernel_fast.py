@@ -32,13 +32,15 @@ for derivatives, and the carry is ``(n,)``.  Those are the only arrays of size n
 allocates.  Nodes are processed in blocks (:func:`block_size`: the whole network up to
 :data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each, :data:`BIG_BLOCK` from
 :data:`BIG_BLOCK_MIN` nodes on); a parallel run
-(``run_batch_fast_nodes``) hands blocks to numba's threads, one parallel region per step.
+(a ``nodes`` loop of :data:`MEMBER_LOOPS`) hands blocks to numba's threads, one parallel
+region per step.
 
-One kernel serves batches and large networks: ``run_batch_fast`` runs members in parallel
-(each member's loop serial over its nodes), ``run_batch_fast_nodes`` one member at a time
-with its node blocks on the threads.  Members are independent loops here; batches of many
-members of a small network run faster in lock step (:mod:`sidt.kernel_lockstep`, the member
-axis innermost), which reuses this module's scalar formulas and schedule.
+One kernel serves batches and large networks: :func:`run_batch_fast` with a ``members``
+loop runs members on threads (each member's loop serial over its nodes), with a ``nodes``
+loop one member at a time with its node blocks on numba's threads.  Members are independent
+loops here; batches of many members of a small network run faster in lock step
+(:mod:`sidt.kernel_lockstep`, the member axis innermost), which reuses this module's scalar
+formulas and schedule.
 
 Why the node loop is written out in one function
 ------------------------------------------------
@@ -97,9 +99,10 @@ without the per-point dispatch, :func:`_block_locate_hg` (bitwise the same as
 buffers).  :func:`_block_locate` repeats :func:`_block`'s law and
 combination instead of sharing them through a flag: a detection branch inside
 :func:`_block` made the plain step ~20% slower (Euler, 10^5 nodes).  For the same reason
-``locate`` is a compile-time constant of the member loops (``numba.literally``; the entries
-pass it as a literal, so calls from Python do not re-dispatch): with the
-locate path present in the plain loop, the 5-node Euler step was ~20-40% slower.
+locating is a compile-time constant of the member loops (``_LOCATE``: each loop of
+:data:`MEMBER_LOOPS` is built with its value, and a plain loop does not compile the locate
+path at all): with the locate path present in the plain loop, the 5-node Euler step was
+~20-40% slower.
 
 Stencil runs
 ------------
@@ -168,14 +171,15 @@ import numba as nb
 import numpy as np
 
 from .hetero import _slot, hermite_weights, split_time
-from .kernel import (N_STATS, _renamed, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
+from ._members import compiled_variant, run_members
+from .kernel import (N_STATS, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
                      STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, S_MAX_CONS, S_MAX_UB,
                      S_SUM_COST, S_WIN_COUNT)
 
 __all__ = ["BIG_BLOCK", "BIG_BLOCK_MIN", "BLOCK", "ONE_BLOCK_MAX", "block_size", "classic_rk4",
            "FAST_METHODS",
            "STENCIL_DEGREES", "STENCIL_MIN_RUN", "supports", "method_points", "point_kind", "run", "run_batch_fast",
-           "run_batch_fast_nodes", "stencil_runs"]
+           "MEMBER_LOOPS", "stencil_runs"]
 
 #: networks of at most this many nodes are one block: their control effort is summed node
 #: by node, the general kernel's sum exactly (and the lock-step kernel's, which takes only
@@ -1166,6 +1170,13 @@ def stencil_runs(indptr: np.ndarray, indices: np.ndarray,
 # ------------------------------------------------------------- located corners, per node
 #: corners located per node and step at most (the rest are stepped over, as without locate)
 MAX_NODE_KINKS = 16
+# Build-time constants of the member loops (MEMBER_LOOPS; True in the template): the loops
+# with kinks = "locate" see _LOCATE; those for Euler / Heun (no Hermite reads of the past)
+# the grid blocks, those for RK4 the carried-Hermite-grid blocks.  Steps a loop has no
+# dispatch-free block for run through _block, which gives the same bits.
+_LOCATE = True
+_GRID_BLOCKS = True
+_HG_BLOCKS = True
 
 
 # scratch row of a block (floats): the substep fractions, the stage derivatives and inputs
@@ -1898,13 +1909,14 @@ def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pra
 @nb.njit(cache=True, error_model="numpy")
 def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_ptr, st_lo, st_hi,
                  pp, cp, ctrl, g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
-                 nsteps, K, frac, zero_hist, locate, pdet, save_steps, win_start, blowup, xstar,
+                 nsteps, K, frac, zero_hist, pdet, save_steps, win_start, blowup, xstar,
                  out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover - compiled
-    """One member (m = 1); the arrays are the member's, with the unit dimension dropped
-    where noted: ``hist_x, hist_dx`` (H, n), ``dx_end`` (n,), ``out_x`` (S, n), ``last_x``
-    (n,); ``win_min, win_max`` (n, 1) and ``xstar, win_mean_sum`` (1,) as in the general
-    kernel, whose ``_accumulate`` :func:`_window_pass` reproduces bit for bit;
-    ``st_off, st_ptr, st_lo, st_hi`` the network's stencil runs
+    """One member (m = 1), with the corners located in the variants built with
+    ``_LOCATE = True`` (:data:`MEMBER_LOOPS`); the arrays are the member's, with the unit
+    dimension dropped where noted: ``hist_x, hist_dx`` (H, n), ``dx_end`` (n,), ``out_x``
+    (S, n), ``last_x`` (n,); ``win_min, win_max`` (n, 1) and ``xstar, win_mean_sum`` (1,)
+    as in the general kernel, whose ``_accumulate`` :func:`_window_pass` reproduces bit for
+    bit; ``st_off, st_ptr, st_lo, st_hi`` the network's stencil runs
     (:func:`stencil_runs`)."""
     n = hist_x.shape[1]
     ns = cs.shape[0]
@@ -1959,8 +1971,10 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     part = np.zeros((nblk, 5))
     # kinks = "locate" (not for eps = 0: the law is smooth): kink-function signs at the
     # start of the delayed interval, per edge slot and per node, and per-block scratch
-    nb.literally(locate)  # one specialisation per value: the plain loop carries no locate code
-    if locate:
+    # _LOCATE is a build-time constant (MEMBER_LOOPS): numba prunes the branches on it
+    # before typing, so the plain loops do not compile the locate blocks at all (each
+    # call of one is guarded by it, not only by loc_on)
+    if _LOCATE:
         loc_on = eps != 0.0
     else:
         loc_on = False
@@ -2067,7 +2081,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
         # (also while the law reads the initial history; with the zero history input it
         # is 0 there, and smooth)
         loc_now = loc_on and (sv0 >= 0.0 or not zero_hist)
-        if loc_now and not codes_ready:
+        if _LOCATE and loc_now and not codes_ready:  # (_LOCATE: see MEMBER_LOOPS)
             _init_codes(sv0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indptr,
                         indices, cp, ccode, sigma, use_sat, ecode, ocode)
             codes_ready = True
@@ -2107,7 +2121,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
             # module docstring)
             blo = blk * bsz
             bhi = min(n, blo + bsz)
-            if st_shape == 1 and use_sat:
+            if _GRID_BLOCKS and st_shape == 1 and use_sat:
                 r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                             cb, ring_x,
                                             ring_dx, carry, dx_spec, s0, s1, False, 1, pkind,
@@ -2115,7 +2129,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                             False, indptr, indices, weights, pp, pcode, cp,
                                             ccode, theta, eps, k0, sigma, True, fam1)
                 r4 = 0.0
-            elif st_shape == 1:
+            elif _GRID_BLOCKS and st_shape == 1:
                 r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                             cb, ring_x,
                                             ring_dx, carry, dx_spec, s0, s1, False, 1, pkind,
@@ -2123,7 +2137,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                             False, indptr, indices, weights, pp, pcode, cp,
                                             ccode, theta, eps, k0, sigma, False, fam1)
                 r4 = 0.0
-            elif st_shape == 2 and use_sat:
+            elif _GRID_BLOCKS and st_shape == 2 and use_sat:
                 r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                             cb, ring_x,
                                             ring_dx, carry, dx_spec, s0, s1, False, 2, pkind,
@@ -2131,7 +2145,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                             False, indptr, indices, weights, pp, pcode, cp,
                                             ccode, theta, eps, k0, sigma, True, fam1)
                 r4 = 0.0
-            elif st_shape == 2:
+            elif _GRID_BLOCKS and st_shape == 2:
                 r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                             cb, ring_x,
                                             ring_dx, carry, dx_spec, s0, s1, False, 2, pkind,
@@ -2139,21 +2153,21 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                             False, indptr, indices, weights, pp, pcode, cp,
                                             ccode, theta, eps, k0, sigma, False, fam1)
                 r4 = 0.0
-            elif grid1 and not loc_now and fam00:
+            elif _GRID_BLOCKS and grid1 and not loc_now and fam00:
                 r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                              hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
                                              ns, A, bw, h, blowup, spec_now, indptr, indices,
                                              weights, pp, pcode, cp, ccode, theta, eps, k0,
                                              sigma, use_sat, fam1, 0.0, 0.0, 0.0)
                 r4 = 0.0
-            elif grid1 and not loc_now:
+            elif _GRID_BLOCKS and grid1 and not loc_now:
                 r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                              hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
                                              ns, A, bw, h, blowup, spec_now, indptr, indices,
                                              weights, pp, pcode, cp, ccode, theta, eps, k0,
                                              sigma, use_sat, (), 0.0, 0.0, 0.0)
                 r4 = 0.0
-            elif st_shape == 4 and use_sat:
+            elif _HG_BLOCKS and st_shape == 4 and use_sat:
                 r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb,
                                           ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1], psb[1],
                                           pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2],
@@ -2161,7 +2175,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                           indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
                                           sigma, True, fam1)
                 r4 = 0.0
-            elif st_shape == 4:
+            elif _HG_BLOCKS and st_shape == 4:
                 r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb,
                                           ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1], psb[1],
                                           pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2],
@@ -2169,7 +2183,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                           indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
                                           sigma, False, fam1)
                 r4 = 0.0
-            elif hg and not loc_now and fam00:
+            elif _HG_BLOCKS and hg and not loc_now and fam00:
                 r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                            psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
                                            pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
@@ -2177,7 +2191,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                            ccode, theta, eps, k0, sigma, use_sat, fam1, 0.0, 0.0,
                                            0.0)
                 r4 = 0.0
-            elif hg and not loc_now:
+            elif _HG_BLOCKS and hg and not loc_now:
                 r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                            psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
                                            pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
@@ -2185,19 +2199,19 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                            ccode, theta, eps, k0, sigma, use_sat, (), 0.0, 0.0,
                                            0.0)
                 r4 = 0.0
-            elif hg_loc and fam00:
+            elif _LOCATE and _HG_BLOCKS and hg_loc and fam00:
                 r0, r1, r2, r3, r4 = _block_locate_hg(
                     blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
                     psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
                     h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
                     eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, fam1)
-            elif hg_loc:
+            elif _LOCATE and _HG_BLOCKS and hg_loc:
                 r0, r1, r2, r3, r4 = _block_locate_hg(
                     blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
                     psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
                     h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
                     eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, ())
-            elif loc_now:
+            elif _LOCATE and loc_now:
                 r0, r1, r2, r3, r4 = _block_locate(
                     blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
                     pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup,
@@ -2256,67 +2270,46 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     stats[S_SAVED] = ptr
 
 
-# the same member loop with the block loop on numba's threads (one parallel region a step)
-_member_fast_nodes = nb.njit(cache=True, error_model="numpy", parallel=True)(
-    _renamed(_member_fast, "_member_fast_nodes"))
+# The compiled member loops (see sidt._members), keyed (mode, locate, hermite):
+# ``members`` loops run serially over their node blocks, members on threads; ``nodes``
+# loops run one member at a time with the block loop on numba's threads (one parallel
+# region a step).  Each loop holds only the blocks its method and kink mode use
+# (_LOCATE, _GRID_BLOCKS, _HG_BLOCKS): measured cold on a 2-core Zen 3 VM, the RK4 loop
+# without located kinks compiles in ~30 s instead of the ~110 s of one with every block.
+def _member_loop(mode: str, locate: bool, hermite: bool) -> Any:
+    """The member loop for ``mode``, located kinks, Hermite reads (RK4) or not."""
+    name = f"_member_fast_{mode}{'_locate' if locate else ''}_{'rk4' if hermite else 'grid'}"
+    return compiled_variant(_member_fast, name, parallel=mode == "nodes", _LOCATE=locate,
+                            _GRID_BLOCKS=not hermite, _HG_BLOCKS=hermite)
 
 
-@nb.njit(cache=True, error_model="numpy", parallel=True)
-def run_batch_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_ptr, st_lo, st_hi,
-                   pp, cost_p, ctrl_p, g_min,
-                   A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
-                   zero_hist, locate, pdet, save_steps, win_start, blowup, xstar, out_x, last_x,
-                   win_min, win_max, win_mean_sum, stats):  # pragma: no cover - compiled
-    """All members, in parallel over numba's threads (each member serial over its nodes).
+#: (mode, locate, hermite) -> compiled loop; each compiles on first use, for one signature
+MEMBER_LOOPS = {(mode, locate, hermite): _member_loop(mode, locate, hermite)
+                for mode in ("members", "nodes") for locate in (False, True)
+                for hermite in (False, True)}
+
+
+def run_batch_fast(loop, threads, hist_x, hist_dx, dx_end, indptr, indices, weights, st_off,
+                   st_ptr, st_lo, st_hi, pp, cost_p, ctrl_p, g_min, A, bw, cs, pt_c, pt_first,
+                   stage_pt, carry_stage, hermite, h, nsteps, K, frac, zero_hist, pdet,
+                   save_steps, win_start, blowup, xstar, out_x, last_x, win_min, win_max,
+                   win_mean_sum, stats) -> None:
+    """Advance every member with the compiled member ``loop`` (:data:`MEMBER_LOOPS`), on up
+    to ``threads`` threads (:func:`sidt._members.run_members`).
 
     Batch-leading arrays: ``hist_x, hist_dx`` (B, H, n), ``dx_end`` (B, n), ``cost_p``
-    (B, n, P), ``ctrl_p`` (B, C), ``K, frac`` (B,), ``xstar`` (B, 1), ``out_x`` (S, B, n),
-    ``last_x`` (B, n), ``win_min, win_max`` (B, n, 1), ``win_mean_sum`` (B, 1), ``stats``
-    (B, N_STATS).  Each member writes only its own slices: results do not depend on the
-    number of threads."""
-    # ``locate`` reaches the member loop as a literal constant (one specialisation each);
-    # ``numba.literally`` here instead would re-dispatch every call from Python (~3-10 ms)
-    if locate:
-        for b in nb.prange(hist_x.shape[0]):
-            _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off,
-                         st_ptr, st_lo, st_hi, pp,
-                         cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
-                         carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, True, pdet,
-                         save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
-                         win_min[b], win_max[b], win_mean_sum[b], stats[b])
-    else:
-        for b in nb.prange(hist_x.shape[0]):
-            _member_fast(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off,
-                         st_ptr, st_lo, st_hi, pp,
-                         cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
-                         carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, False, pdet,
-                         save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
-                         win_min[b], win_max[b], win_mean_sum[b], stats[b])
+    (B, n, P), ``ctrl_p`` (B, C), ``K, frac`` (B,), ``xstar`` (B, 1), ``out_x`` (S, B, n)
+    with each ``out_x[:, b]`` C-contiguous, ``last_x`` (B, n), ``win_min, win_max``
+    (B, n, 1), ``win_mean_sum`` (B, 1), ``stats`` (B, N_STATS).  Each member writes only
+    its own slices: results do not depend on the number of threads."""
+    def member(b: int) -> None:
+        loop(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off, st_ptr, st_lo,
+             st_hi, pp, cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
+             carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, pdet, save_steps,
+             win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
+             win_mean_sum[b], stats[b])
 
-
-@nb.njit(cache=True, error_model="numpy")
-def run_batch_fast_nodes(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_ptr, st_lo,
-                         st_hi, pp, cost_p, ctrl_p,
-                         g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
-                         nsteps, K, frac, zero_hist, locate, pdet, save_steps, win_start, blowup,
-                         xstar, out_x, last_x, win_min, win_max, win_mean_sum,
-                         stats):  # pragma: no cover - compiled
-    """Like :func:`run_batch_fast`, members one after the other, node blocks in parallel."""
-    for b in range(hist_x.shape[0]):  # (locate as a literal: see run_batch_fast)
-        if locate:
-            _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights,
-                               st_off, st_ptr, st_lo, st_hi, pp,
-                               cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
-                               carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, True,
-                               pdet, save_steps, win_start, blowup, xstar[b], out_x[:, b],
-                               last_x[b], win_min[b], win_max[b], win_mean_sum[b], stats[b])
-        else:
-            _member_fast_nodes(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights,
-                               st_off, st_ptr, st_lo, st_hi, pp,
-                               cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
-                               carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, False,
-                               pdet, save_steps, win_start, blowup, xstar[b], out_x[:, b],
-                               last_x[b], win_min[b], win_max[b], win_mean_sum[b], stats[b])
+    run_members(member, hist_x.shape[0], threads)
 
 
 # ------------------------------------------------------------- Python side
@@ -2416,17 +2409,20 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
         pdet = int(np.flatnonzero(pt_c == 1.0)[0])
     if len(pt_c) > 3 or np.asarray(method.c).size > 4:
         raise ValueError("the fused step has at most 4 stages and 3 distinct delayed times")
-    fn = run_batch_fast_nodes if entry == "nodes" else run_batch_fast
+    loop = MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate),
+                        bool(method.hermite())]
+    threads = 1 if entry == "nodes" else nb.get_num_threads()
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
                                                 int(block_size(network.n)))
-    fn(hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0], network.indptr, network.indices,
-       network.weights, st_off, st_ptr, st_lo, st_hi, plant_p, cost_p, ctrl_p, float(g_min),
-       np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
-       np.asarray(method.c, float), pt_c, pt_first, stage_pt, int(carry_stage),
-       bool(method.hermite()), float(h), int(nsteps), np.asarray(K, np.int64),
-       np.asarray(frac, float), bool(zero_hist), bool(locate), pdet, save_steps,
-       int(win_start), float(blowup),
-       xstar, out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum, stats)
+    run_batch_fast(loop, threads, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],
+                   network.indptr, network.indices, network.weights, st_off, st_ptr, st_lo,
+                   st_hi, plant_p, cost_p, ctrl_p, float(g_min),
+                   np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
+                   np.asarray(method.c, float), pt_c, pt_first, stage_pt, int(carry_stage),
+                   bool(method.hermite()), float(h), int(nsteps), np.asarray(K, np.int64),
+                   np.asarray(frac, float), bool(zero_hist), pdet, save_steps, int(win_start),
+                   float(blowup), xstar, out_x[..., 0], last_x[..., 0], win_min, win_max,
+                   win_mean_sum, stats)
 
 
 assert N_STATS == 10  # the stats layout this module writes (sidt.kernel)

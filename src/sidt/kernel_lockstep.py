@@ -10,12 +10,12 @@ vector of members.  The ring buffer is laid out ``(slot, node, member)``, so eac
 operations is a loop over contiguous members that the compiler vectorises (SIMD), and the
 fixed cost per step is shared by the members of a chunk.
 
-Members are processed in chunks of :data:`CHUNK` (the chunks on numba's threads).  Each
-member's arithmetic is exactly the fused kernel's (the same operations in the same order,
-no reassociation, no ``fastmath``), so results are bitwise equal to single runs; only the
-order in which independent members are computed changes.  A member that diverges is
-recorded (status, time, last finite state, saved count) and then carried along on zeros
-with its outputs frozen: the other members run on.
+Members are processed in chunks of :data:`CHUNK` (the chunks on threads, see
+:mod:`sidt._members`).  Each member's arithmetic is exactly the fused kernel's (the same
+operations in the same order, no reassociation, no ``fastmath``), so results are bitwise
+equal to single runs; only the order in which independent members are computed changes.
+A member that diverges is recorded (status, time, last finite state, saved count) and then
+carried along on zeros with its outputs frozen: the other members run on.
 
 Scope (:func:`supports`): the fused kernel's scope with ``kinks="step"``, at least
 :data:`MIN_BATCH` members of at most ``kernel_fast.ONE_BLOCK_MAX`` nodes, one ``(K, frac)`` split of the delay for all members, one switch
@@ -30,6 +30,7 @@ from typing import Any, Sequence
 import numba as nb
 import numpy as np
 
+from ._members import run_members
 from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
@@ -154,7 +155,7 @@ def _accumulate_lanes(ring_x, s, n, W, alive, b0, cp, ccode, xstar, win_min, win
             stats[b0 + w, S_WIN_COUNT] += 1.0
 
 
-@nb.njit(**_J)
+@nb.njit(nogil=True, **_J)  # (nogil: chunks run on Python threads, see run_lockstep)
 def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cost_p, ctrl_p, A,
            bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
            zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min, win_max,
@@ -403,33 +404,27 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
             stats[b, S_SAVED] = ptr
 
 
-@nb.njit(cache=True, error_model="numpy", parallel=True)
 def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, A, bw,
                  cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
                  zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
-                 win_max, win_mean_sum, stats, chunk):  # pragma: no cover - compiled
-    """All members, ``chunk`` at a time in lock step, the chunks on numba's threads (arrays
-    shaped as for :func:`sidt.kernel_fast.run_batch_fast`; ``K, frac`` shared scalars).
+                 win_max, win_mean_sum, stats, chunk, threads) -> None:
+    """All members, ``chunk`` at a time in lock step, the chunks on up to ``threads``
+    threads (:func:`sidt._members.run_members`; arrays shaped as for
+    :func:`sidt.kernel_fast.run_batch_fast`, ``K, frac`` shared scalars).
     Each chunk writes only its members' slices: results do not depend on the threads."""
     B = hist_x.shape[0]
     nch = (B + chunk - 1) // chunk
-    fam00 = pp[0, 0] == 0.0 and cost_p[0, 0, 0] == 0.0  # the paper's plant, quadratic costs
-    # (0,) built from a run-time zero: a literal (0,) is typed Literal[int] at the call and
-    # int64 inside the parallel loop's body, which compiled _chunk once more
-    fam1 = (B - B,)
-    for c in nb.prange(nch):
+    # the paper's plant with quadratic costs: the chunk loop compiled for those families
+    fam = (0,) if pp[0, 0] == 0.0 and cost_p[0, 0, 0] == 0.0 else ()
+
+    def one(c: int) -> None:
         b0 = c * chunk
-        W = min(chunk, B - b0)
-        if fam00:
-            _chunk(b0, W, hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p,
-                   A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K,
-                   frac, zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x,
-                   win_min, win_max, win_mean_sum, stats, fam1)
-        else:
-            _chunk(b0, W, hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p,
-                   A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K,
-                   frac, zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x,
-                   win_min, win_max, win_mean_sum, stats, ())
+        _chunk(b0, min(chunk, B - b0), hist_x, hist_dx, dx_end, indptr, indices, weights, pp,
+               cost_p, ctrl_p, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
+               nsteps, K, frac, zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x,
+               win_min, win_max, win_mean_sum, stats, fam)
+
+    run_members(one, nch, threads)
 
 
 # ------------------------------------------------------------- Python side
@@ -472,4 +467,4 @@ def run(hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray, network: An
                  bool(method.hermite()), float(h), int(nsteps), int(K), float(frac),
                  bool(zero_hist), save_steps, int(win_start), float(blowup), xstar,
                  out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum, stats,
-                 int(chunk))
+                 int(chunk), nb.get_num_threads())

@@ -183,7 +183,7 @@ def simulate_batch(
     kernel: str = "auto",
     kinks: str | None = None,
 ) -> list[Result]:
-    """Simulate B problems in one compiled call; returns one Result per problem.
+    """Simulate B problems in one call (members in parallel); returns one Result per problem.
 
     The problems must share the network, the plant, the cost family (parameters may differ),
     the controller law (gains and switch may differ), ``t_end``, ``final_window`` and
@@ -195,8 +195,10 @@ def simulate_batch(
     ``parallel`` picks how the cores are used: ``members`` (batch members in parallel; the
     default ``auto``), ``nodes`` (one member at a time, node loops in parallel: opt-in for
     one large network on otherwise idle cores — about 2x on 2 idle cores at n = 10^6, much
-    slower when the cores are shared), or ``serial`` (one thread).  The threads are numba's
-    (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``).  All modes give identical results.
+    slower when the cores are shared), or ``serial`` (one thread).  Members run on as many
+    threads as numba's thread count (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``;
+    :mod:`sidt._members`), node loops on numba's own threads.  All modes give identical
+    results.
 
     ``kernel`` picks the compiled loop: ``fast`` is the fused one-pass-per-step kernel of
     :mod:`sidt.kernel_fast` (built-in plant and cost families, the SIDT law or
@@ -331,7 +333,11 @@ def simulate_batch(
     nz = _controller_states(first)
     optima = [p.optimum for p in problems]
 
-    out_x = np.full((save.size, B, n, m), np.nan)
+    # (save, member, node, dim) with each member's block contiguous: the general and fused
+    # kernels take one member at a time (one compiled signature for every B); the lock-step
+    # kernel writes the whole array, in its own layout
+    out_x = (np.full((save.size, B, n, m), np.nan) if use_lock
+             else np.full((B, save.size, n, m), np.nan).transpose(1, 0, 2, 3))
     last_x = np.empty((B, n, m))
     win_min = np.full((B, n, m), np.inf)
     win_max = np.full((B, n, m), -np.inf)
@@ -340,6 +346,7 @@ def simulate_batch(
     cost_p = (np.ascontiguousarray(first.costs.params)[None] if B == 1 else  # (no copy)
               np.ascontiguousarray(np.stack([p.costs.params for p in problems])))
     xstar = np.ascontiguousarray(np.stack([o.x_star for o in optima]).astype(float))
+    plant_p = np.ascontiguousarray(first.plant.params, dtype=float)  # (one compiled layout)
 
     def general_args() -> tuple:
         # (built only for the general kernel: x0 is a copy of the last history sample;
@@ -349,7 +356,7 @@ def simulate_batch(
         return (
             x0, z0, hist_x, hist_dx, dx_end,
             first.network.indptr, first.network.indices, first.network.weights,
-            first.plant.params, cost_p, ctrl_p,
+            plant_p, cost_p, ctrl_p,
             float(first.plant.g_min), np.ascontiguousarray(rk.A, float), np.asarray(rk.b, float),
             np.asarray(rk.c, float), rk.hermite(), h, nsteps,
             np.array([k for k, _ in splits], np.int64), np.array([f for _, f in splits]),
@@ -359,30 +366,35 @@ def simulate_batch(
         )
 
     if not use_fast:
-        run = K.kernel_for(first.plant, first.costs,
-                           "run_batch_nodes" if mode == "nodes" else "run_batch")
+        loop = K.kernel_for(first.plant, first.costs, K.member_loop_name(
+            "nodes" if mode == "nodes" else "members", opts.kinks == "locate"))
     t0 = time.perf_counter()
     if use_lock:
         with _threads(1 if mode == "serial" else None):
-            KL.run(hist_x, hist_dx, dx_end, first.network, first.plant.params, cost_p, ctrl_p,
+            KL.run(hist_x, hist_dx, dx_end, first.network, plant_p, cost_p, ctrl_p,
                    rk, h, nsteps, splits[0][0], splits[0][1], first.history_input == "zero",
                    save, nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min, win_max,
                    win_mean, stats)
     elif use_fast:
         with _threads(1 if mode == "serial" else None):
             KF.run("nodes" if mode == "nodes" else "members", hist_x, hist_dx, dx_end,
-                   first.network, first.plant.params, cost_p, ctrl_p, first.plant.g_min, rk,
+                   first.network, plant_p, cost_p, ctrl_p, first.plant.g_min, rk,
                    h, nsteps, np.array([k for k, _ in splits], np.int64),
                    np.array([f for _, f in splits]), first.history_input == "zero", save,
                    nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min, win_max,
                    win_mean, stats, locate=opts.kinks == "locate")
     else:
         with _threads(1 if mode == "serial" else None):
-            run(*general_args())
+            # a node-parallel loop takes the members one at a time; user callables have
+            # only the members loops, which then run the members on threads
+            threads = 1 if loop.targetoptions.get("parallel") else numba.get_num_threads()
+            K.run_batch(loop, threads, *general_args())
     wall = time.perf_counter() - t0
     results = []
     for b, problem in enumerate(problems):
-        results.append(_finish(problem, opts, optima[b], stats[b], save, out_x[:, b], last_x[b],
+        # (B > 1: each result owns a copy of its trajectory, not a view of the whole batch's)
+        states = out_x[:, b] if B == 1 else out_x[:int(stats[b, K.S_SAVED]), b].copy()
+        results.append(_finish(problem, opts, optima[b], stats[b], save, states, last_x[b],
                                win_min[b], win_max[b], win_mean[b], nwin, h, wall / B, throw))
     return results
 

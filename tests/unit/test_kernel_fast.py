@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import sidt
-from sidt import kernel_fast as KF
+from sidt import kernel as K, kernel_fast as KF
 
 METHODS = ("euler", "heun", "rk4")
 
@@ -199,20 +199,29 @@ def test_located_kinks_threads_blocks_and_batches_equal_serial(method):
         assert_same(a, sidt.simulate(q, method=method, kernel="fast", parallel="serial"))
 
 
-def test_entries_take_locate_at_run_time_without_literal_dispatch():
-    """``locate`` selects a compile-time specialisation of the member loop inside the
-    entries; an entry typed on a literal (``numba.literally`` at the entry) would be
-    re-dispatched on every call from Python, a fixed ~3-10 ms per ``simulate``."""
+def test_member_loops_compile_once_per_variant_without_literals():
+    """Each member loop (mode x locate) compiles for one signature, whatever the batch size
+    (each member's save block is contiguous, for B = 1 as for B > 1), and takes no literal
+    (a literal-typed entry would be re-dispatched on every call from Python, a fixed
+    ~3-10 ms per ``simulate``)."""
     import numba as nb
 
     p = paper(delay=0.03, t_end=0.1, final_window=0.05)
+    q = paper(delay=0.03, t_end=0.1, final_window=0.05, history=np.linspace(-1, 1, 5))
     for kinks in ("step", "locate"):
         for parallel in ("members", "nodes"):
-            assert sidt.simulate(p, kernel="fast", kinks=kinks, parallel=parallel).success
-    for entry in (KF.run_batch_fast, KF.run_batch_fast_nodes):
-        assert entry.signatures
-        for sig in entry.signatures:
-            assert not any(isinstance(t, nb.types.Literal) for t in sig), sig
+            assert sidt.simulate(p, method="rk4", kernel="fast", kinks=kinks,
+                                 parallel=parallel).success
+            assert all(r.success for r in sidt.simulate_batch(
+                [p, q, p], method="rk4", kernel="fast", kinks=kinks, parallel=parallel))
+            loop = KF.MEMBER_LOOPS[parallel, kinks == "locate", True]
+            assert len(loop.signatures) == 1, (parallel, kinks, loop.signatures)
+            assert not any(isinstance(t, nb.types.Literal) for t in loop.signatures[0])
+    # the general kernel's loop too (d = 0 runs only there)
+    p0, q0 = p.with_(delay=0.0), q.with_(delay=0.0)
+    assert sidt.simulate(p0).success
+    assert all(r.success for r in sidt.simulate_batch([p0, q0, p0]))
+    assert len(K._run_member_plain.signatures) == 1, K._run_member_plain.signatures
 
 
 @pytest.mark.parametrize("method", ["euler", "rk4"])

@@ -7,7 +7,7 @@ import pytest
 
 import sidt
 from sidt.errors import ConfigError
-from sidt.kernel import kernel_for
+from sidt.kernel import kernel_for, member_loop_name
 from tests.user_model import paper_costs, paper_plant, user_costs, user_plant
 
 
@@ -17,7 +17,8 @@ def test_with_params_shares_the_compiled_kernel():
     b_costs = user_costs(np.tile([1.0, 0.0], (3, 1)))
     assert b_plant.f is a_plant.f and b_plant.g is a_plant.g
     assert b_costs.value is a_costs.value and b_costs.grad is a_costs.grad
-    assert kernel_for(a_plant, a_costs) is kernel_for(b_plant, b_costs)
+    entry = member_loop_name("members", False)
+    assert kernel_for(a_plant, a_costs, entry) is kernel_for(b_plant, b_costs, entry)
     assert b_plant.n == 3 and b_plant.g_min == 0.1 and a_plant.g_min == 1e-10
     x = np.array([[1.0], [2.0], [-1.0]])
     np.testing.assert_allclose(b_plant.drift(x), 0.5 * x * x)

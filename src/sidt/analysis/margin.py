@@ -10,7 +10,7 @@ The response is not monotone in d in general, so the search does not bisect blin
 3. report the margin (largest delay such that every tested delay up to it passed), the
    bracket, the failing history and its reason, and how many simulations it took.
 
-All histories of one delay run as one batched compiled call (:func:`sidt.simulate_batch`).
+All histories of one delay run as one batched call (:func:`sidt.simulate_batch`).
 The result is an *empirical* margin: it holds for the tested histories, grid and tolerances,
 and is only as sharp as the bracket it reports.
 """

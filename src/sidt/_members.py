@@ -1,0 +1,81 @@
+"""Compiled member loops: build-time variants of one loop, and the batch driver.
+
+Every kernel is one compiled function that advances one batch member (or, for the
+lock-step kernel, one chunk of members).  Python calls it once per member; members run
+on a pool of threads (the loops are compiled ``nogil``), each writing only its own
+slices, so the result does not depend on the number of threads.
+
+Why not a compiled ``prange`` over the members: numba links a callee's optimised LLVM
+module into its caller's and optimises the whole again, and lowers a parallel loop's body
+as one more function.  A parallel wrapper around a member loop of several thousand lines
+therefore compiled the loop's machine code two or three times over (measured on a 2-core
+Zen 3 VM: the general kernel's wrapper alone took 86 of its 321 s cold compile).  The
+dispatcher call per member costs tens of microseconds, which a member's run amortises.
+
+Variants of one loop (:func:`compiled_variant`) replace module-level constants that guard
+rarely used paths (``if _KINKS:``): numba prunes a branch on a constant global before type
+inference, so a variant without those paths does not compile them at all.  Each variant
+has its own name, hence its own entry in numba's disk cache.
+"""
+
+from __future__ import annotations
+
+import types
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, Callable
+
+import numba as nb
+
+__all__ = ["compiled_variant", "run_members"]
+
+
+def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
+                     **constants: Any) -> Any:
+    """A cached ``nogil`` compilation of ``dispatcher``'s Python function under ``name``.
+
+    Parameters
+    ----------
+    dispatcher : numba dispatcher
+        The template loop (``@numba.njit``); it is not compiled itself.
+    name : str
+        The variant's name (its numba cache entry).
+    parallel : bool
+        Compile with ``parallel=True`` (the loop's ``prange`` node loops on numba's threads).
+    **constants
+        Module-level names the variant sees with other values (compile-time constants).
+        The variant then sees a copy of the module's globals taken now: build variants
+        after the functions they call are defined, and do not patch those globals later.
+
+    Returns
+    -------
+    numba dispatcher
+    """
+    py = dispatcher.py_func
+    glb = py.__globals__
+    if constants:
+        missing = sorted(set(constants) - set(glb))
+        if missing:
+            raise KeyError(f"{py.__name__} has no module-level names {missing}")
+        glb = {**glb, **constants}
+    fn = types.FunctionType(py.__code__.replace(co_name=name, co_qualname=name), glb, name,
+                            py.__defaults__, py.__closure__)
+    fn.__qualname__ = name
+    fn.__module__ = py.__module__
+    opts = dispatcher.targetoptions
+    return nb.njit(fn, cache=True, nogil=True, parallel=parallel,
+                   error_model=opts.get("error_model", "python"))
+
+
+def run_members(task: Callable[[int], None], count: int, threads: int) -> None:
+    """Call ``task(b)`` for ``b = 0 .. count - 1``, on up to ``threads`` threads.
+
+    The tasks must be independent (each writes only its own member's slices); an exception
+    in one is raised here once every task has finished or failed.
+    """
+    if threads <= 1 or count <= 1:
+        for b in range(count):
+            task(b)
+        return
+    with ThreadPoolExecutor(max_workers=min(threads, count)) as pool:
+        for _ in pool.map(task, range(count)):
+            pass

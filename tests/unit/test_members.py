@@ -1,0 +1,79 @@
+"""The member-loop machinery: build-time variants and the threaded batch driver."""
+
+from __future__ import annotations
+
+import threading
+
+import numba as nb
+import numpy as np
+import pytest
+
+from sidt import kernel as K
+from sidt._members import compiled_variant, run_members
+
+_GUARD = True
+
+
+@nb.njit
+def _untypable(x):  # pragma: no cover - compiled (never: it does not type)
+    return x.no_such_attribute
+
+
+@nb.njit
+def _template(x, on):  # pragma: no cover - compiled
+    y = 1.0
+    if _GUARD:
+        if on:
+            y = _untypable(x)
+    return y + x
+
+
+def test_variant_prunes_the_guarded_path_before_typing():
+    """A branch on a constant the variant sets to False is not compiled at all (here it
+    would not even type), the variant is nogil, and it has its own name."""
+    plain = compiled_variant(_template, "_template_plain", _GUARD=False)
+    assert plain(2.0, True) == 3.0
+    assert plain.py_func.__name__ == "_template_plain"
+    assert plain.targetoptions["nogil"]
+    with pytest.raises(nb.core.errors.TypingError):
+        compiled_variant(_template, "_template_full")(2.0, True)
+
+
+def test_variant_rejects_unknown_constants():
+    with pytest.raises(KeyError, match="_NOT_A_GLOBAL"):
+        compiled_variant(_template, "_template_bad", _NOT_A_GLOBAL=1)
+
+
+@pytest.mark.parametrize("threads", [1, 2, 3])
+def test_run_members_runs_every_task_once(threads):
+    seen = np.zeros(17, dtype=int)
+    names = set()
+
+    def task(b):
+        seen[b] += 1
+        names.add(threading.current_thread().name)
+
+    run_members(task, seen.size, threads)
+    assert np.all(seen == 1)
+    assert len(names) <= threads
+
+
+def test_run_members_raises_a_task_error():
+    def task(b):
+        if b == 3:
+            raise ValueError("member 3")
+
+    with pytest.raises(ValueError, match="member 3"):
+        run_members(task, 8, 2)
+
+
+def test_member_loop_names():
+    assert K.member_loop_name("members", False) == "_run_member_plain"
+    assert K.member_loop_name("members", True) == "_run_member_kinks"
+    assert K.member_loop_name("nodes", False) == "_run_member_nodes"
+    assert K.member_loop_name("nodes", True) == "_run_member_nodes_kinks"
+    for mode in ("members", "nodes"):
+        for kinks in (False, True):
+            loop = getattr(K, K.member_loop_name(mode, kinks))
+            assert loop.py_func.__globals__["_KINKS"] is kinks
+            assert loop.targetoptions.get("parallel", False) is (mode == "nodes")
