@@ -215,8 +215,10 @@ class Problem:
 
     @cached_property
     def optimum(self) -> Optimum:
-        """The exact consensus optimum (computed once, with scipy)."""
-        return find_optimum(self.costs)
+        """The exact consensus optimum (computed once, with scipy, and shared by the
+        copies :meth:`with_` makes without new costs)."""
+        source = self.__dict__.get("_optimum_source")
+        return source.optimum if source is not None else find_optimum(self.costs)
 
     def with_(self, **changes: Any) -> "Problem":
         """A copy with some fields replaced (``controller`` fields may be given by name:
@@ -243,8 +245,14 @@ class Problem:
                 f"unknown Problem field(s) {', '.join(unknown)}; valid: {', '.join(sorted(valid))}"
             )
         new = dataclasses.replace(self, **changes)
-        if "costs" not in changes and "optimum" in self.__dict__:
-            new.__dict__["optimum"] = self.optimum
+        if "costs" not in changes:
+            # the same costs, the same optimum: computed at most once for self and every
+            # copy (a batch of 1000 histories made with with_ would otherwise compute it
+            # 1000 times, ~65 ms each for the paper's 5 scalar costs)
+            if "optimum" in self.__dict__:
+                new.__dict__["optimum"] = self.optimum
+            else:
+                new.__dict__["_optimum_source"] = self
         return new
 
     def to_dict(self) -> dict[str, Any]:

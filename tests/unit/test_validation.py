@@ -289,3 +289,27 @@ def test_from_edges_weights_argument_and_duplicates():
     np.testing.assert_array_equal(net.adjacency().toarray(), [[0, 1.5, 0], [1.5, 0, 2.5], [0, 2.5, 0]])
     with pytest.raises(ConfigError, match="weights has 1 entries but edges has 2"):
         sidt.Network.from_edges(3, [(0, 1), (1, 2)], weights=[1.0])
+
+
+def test_copies_with_the_same_costs_share_one_optimum(monkeypatch):
+    """with_ copies without new costs compute the optimum at most once between them (and
+    their base), whether or not the base has computed it yet; new costs get their own."""
+    import sidt.problem as problem_mod
+
+    calls = []
+    real = problem_mod.find_optimum
+
+    def counting(costs, **kw):
+        calls.append(costs)
+        return real(costs, **kw)
+
+    monkeypatch.setattr(problem_mod, "find_optimum", counting)
+    base = sidt.scenarios.load("paper-convex")
+    kids = [base.with_(history=np.full(5, float(b))) for b in range(5)]
+    grandkid = kids[0].with_(delay=0.01)
+    assert {k.optimum.x_star.tobytes() for k in [*kids, grandkid, base]} == {
+        base.optimum.x_star.tobytes()}
+    assert len(calls) == 1
+    other = base.with_(costs=sidt.costs.quadratic_scalar(5, 1.0, 2.0))
+    assert other.optimum.x_star[0] == pytest.approx(-1.0)
+    assert len(calls) == 2
