@@ -12,7 +12,8 @@ Usage::
 Benchmarks (``--only`` takes the name without ``bench_`` and ``.py``): ``core`` (kernel vs
 numpy loop), ``paper`` (accuracy vs runtime against jitcdde / ddeint), ``scale`` (rings up
 to 10^6 nodes: cost per node-step vs a bandwidth bound, peak RSS), ``ensemble``
-(``simulate_batch`` vs sequential calls).  ``--quick`` is passed to every benchmark: each
+(``simulate_batch`` vs sequential calls), ``compile`` (cold compile time of each kernel
+loop, and its cached load).  ``--quick`` is passed to every benchmark: each
 then does a shorter version of its run (fewer repeats, smaller budgets; each says what).
 Other unrecognised arguments are passed to every benchmark too, and a benchmark ignores
 those it does not know (e.g. ``--no-cold``, ``--numpy-steps 1000000``, ``--max-n 1e5``,
