@@ -82,9 +82,9 @@ def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt:
 
     Every run uses the :data:`KERNEL` kernel (``simulate(..., kernel=KERNEL)``): the runs
     with d = 0 need the general kernel, and the fused one would give the same numbers, so
-    a fresh install compiles one kernel instead of two (a cold ``make reproduce`` on a
-    2-core Zen 3 VM: 536 s with both, 274 s of them the general kernel's compile; 377 s
-    with the general kernel only).
+    a fresh install compiles one kernel loop (about 70 s on a 2-core Zen 3 VM,
+    ``benchmarks/bench_compile.py``; a cold ``make reproduce`` there took 78 s, 8.5 s
+    once cached).
 
     Returns the JSON-able summary (one entry per run).
     """
@@ -101,7 +101,7 @@ def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt:
             # one kernel for every run (KERNEL): the d = 0 runs need the general one, the
             # fused kernel gives the same bits (tests/unit/test_kernel_fast.py), these
             # 5-node runs take well under a second either way, and on a fresh install each
-            # kernel compiles for about 4-5 minutes (a Zen 3 VM): one halves the first wait
+            # kernel loop compiles for a minute or so: one loop, not two, is the first wait
             r = simulate(prob, kernel=KERNEL)
             s = r.summary()
             entry = {**s, "paper_x_star": ex.paper_x_star}
