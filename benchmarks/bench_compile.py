@@ -11,7 +11,7 @@ Cases (the loop each compiles, see ``sidt._members``):
 * ``general``: the general kernel's member loop (``kernel="general"``, RK4, d = 0: the loop
   ``sidt reproduce`` uses for all of its runs);
 * ``fused-rk4``: the fused kernel's RK4 loop (the default for built-in problems);
-* ``fused-euler``: its Euler / Heun loop;
+* ``fused-euler``, ``fused-heun``: its Euler and Heun loops;
 * ``fused-rk4-locate``: its RK4 loop with located corners (``kinks="locate"``);
 * ``lockstep``: the lock-step kernel (a batch of 64 members).
 
@@ -49,6 +49,7 @@ CASES = {
     "general": ("sidt.simulate(p, kernel='general', method='rk4')", 0.0),
     "fused-rk4": ("sidt.simulate(p, kernel='fast', method='rk4')", 0.05),
     "fused-euler": ("sidt.simulate(p, kernel='fast', method='euler')", 0.05),
+    "fused-heun": ("sidt.simulate(p, kernel='fast', method='heun')", 0.05),
     "fused-rk4-locate": ("sidt.simulate(p, kernel='fast', method='rk4', kinks='locate')", 0.05),
     "lockstep": ("sidt.simulate_batch(batch, kernel='lockstep', method='rk4')", 0.05),
 }

@@ -1172,10 +1172,13 @@ def stencil_runs(indptr: np.ndarray, indices: np.ndarray,
 MAX_NODE_KINKS = 16
 # Build-time constants of the member loops (MEMBER_LOOPS; True in the template): the loops
 # with kinks = "locate" see _LOCATE; those for Euler / Heun (no Hermite reads of the past)
-# the grid blocks, those for RK4 the carried-Hermite-grid blocks.  Steps a loop has no
+# the grid blocks, and each only its own method's stencil copies (_EULER_RUNS,
+# _HEUN_RUNS); those for RK4 the carried-Hermite-grid blocks.  Steps a loop has no
 # dispatch-free block for run through _block, which gives the same bits.
 _LOCATE = True
 _GRID_BLOCKS = True
+_EULER_RUNS = True
+_HEUN_RUNS = True
 _HG_BLOCKS = True
 
 
@@ -2121,7 +2124,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
             # module docstring)
             blo = blk * bsz
             bhi = min(n, blo + bsz)
-            if _GRID_BLOCKS and st_shape == 1 and use_sat:
+            if _EULER_RUNS and st_shape == 1 and use_sat:
                 r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                             cb, ring_x,
                                             ring_dx, carry, dx_spec, s0, s1, False, 1, pkind,
@@ -2129,7 +2132,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                             False, indptr, indices, weights, pp, pcode, cp,
                                             ccode, theta, eps, k0, sigma, True, fam1)
                 r4 = 0.0
-            elif _GRID_BLOCKS and st_shape == 1:
+            elif _EULER_RUNS and st_shape == 1:
                 r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                             cb, ring_x,
                                             ring_dx, carry, dx_spec, s0, s1, False, 1, pkind,
@@ -2137,7 +2140,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                             False, indptr, indices, weights, pp, pcode, cp,
                                             ccode, theta, eps, k0, sigma, False, fam1)
                 r4 = 0.0
-            elif _GRID_BLOCKS and st_shape == 2 and use_sat:
+            elif _HEUN_RUNS and st_shape == 2 and use_sat:
                 r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                             cb, ring_x,
                                             ring_dx, carry, dx_spec, s0, s1, False, 2, pkind,
@@ -2145,7 +2148,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                             False, indptr, indices, weights, pp, pcode, cp,
                                             ccode, theta, eps, k0, sigma, True, fam1)
                 r4 = 0.0
-            elif _GRID_BLOCKS and st_shape == 2:
+            elif _HEUN_RUNS and st_shape == 2:
                 r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                             cb, ring_x,
                                             ring_dx, carry, dx_spec, s0, s1, False, 2, pkind,
@@ -2270,23 +2273,26 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     stats[S_SAVED] = ptr
 
 
-# The compiled member loops (see sidt._members), keyed (mode, locate, hermite):
+# The compiled member loops (see sidt._members), keyed (mode, locate, method name):
 # ``members`` loops run serially over their node blocks, members on threads; ``nodes``
 # loops run one member at a time with the block loop on numba's threads (one parallel
-# region a step).  Each loop holds only the blocks its method and kink mode use
-# (_LOCATE, _GRID_BLOCKS, _HG_BLOCKS): measured cold on a 2-core Zen 3 VM, the RK4 loop
-# without located kinks compiles in ~30 s instead of the ~110 s of one with every block.
-def _member_loop(mode: str, locate: bool, hermite: bool) -> Any:
-    """The member loop for ``mode``, located kinks, Hermite reads (RK4) or not."""
-    name = f"_member_fast_{mode}{'_locate' if locate else ''}_{'rk4' if hermite else 'grid'}"
+# region a step).  Each loop holds only the blocks its method and kink mode use (the
+# constants above): measured cold on a 2-core Zen 3 VM (benchmarks/bench_compile.py), the
+# RK4 loop without located kinks compiles in ~35 s, where one loop with every block took
+# ~250 s (in both locate variants).
+def _member_loop(mode: str, locate: bool, method: str) -> Any:
+    """The member loop for ``mode``, located kinks or not, and the method ``method``."""
+    name = f"_member_fast_{mode}{'_locate' if locate else ''}_{method}"
+    rk4 = method == "rk4"
     return compiled_variant(_member_fast, name, parallel=mode == "nodes", _LOCATE=locate,
-                            _GRID_BLOCKS=not hermite, _HG_BLOCKS=hermite)
+                            _GRID_BLOCKS=not rk4, _EULER_RUNS=method == "euler",
+                            _HEUN_RUNS=method == "heun", _HG_BLOCKS=rk4)
 
 
-#: (mode, locate, hermite) -> compiled loop; each compiles on first use, for one signature
-MEMBER_LOOPS = {(mode, locate, hermite): _member_loop(mode, locate, hermite)
+#: (mode, locate, method) -> compiled loop; each compiles on first use, for one signature
+MEMBER_LOOPS = {(mode, locate, method): _member_loop(mode, locate, method)
                 for mode in ("members", "nodes") for locate in (False, True)
-                for hermite in (False, True)}
+                for method in FAST_METHODS}
 
 
 def run_batch_fast(loop, threads, hist_x, hist_dx, dx_end, indptr, indices, weights, st_off,
@@ -2409,8 +2415,7 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
         pdet = int(np.flatnonzero(pt_c == 1.0)[0])
     if len(pt_c) > 3 or np.asarray(method.c).size > 4:
         raise ValueError("the fused step has at most 4 stages and 3 distinct delayed times")
-    loop = MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate),
-                        bool(method.hermite())]
+    loop = MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate), method.name]
     threads = 1 if entry == "nodes" else nb.get_num_threads()
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
                                                 int(block_size(network.n)))

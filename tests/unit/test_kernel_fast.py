@@ -214,7 +214,7 @@ def test_member_loops_compile_once_per_variant_without_literals():
                                  parallel=parallel).success
             assert all(r.success for r in sidt.simulate_batch(
                 [p, q, p], method="rk4", kernel="fast", kinks=kinks, parallel=parallel))
-            loop = KF.MEMBER_LOOPS[parallel, kinks == "locate", True]
+            loop = KF.MEMBER_LOOPS[parallel, kinks == "locate", "rk4"]
             assert len(loop.signatures) == 1, (parallel, kinks, loop.signatures)
             assert not any(isinstance(t, nb.types.Literal) for t in loop.signatures[0])
     # the general kernel's loop too (d = 0 runs only there)
