@@ -25,11 +25,10 @@ import argparse
 import json
 import os
 import platform
-import subprocess
-import sys
 import tempfile
-import time
 from pathlib import Path
+
+from _child import run_json_child  # (benchmarks/_child.py: scripts run from this folder)
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_JSON = HERE / "out" / "bench_compile.json"
@@ -68,19 +67,7 @@ def run_child(case: str, cache: str) -> dict:
     """One fresh interpreter running ``case`` with numba's cache in ``cache``."""
     call, delay = CASES[case]
     code = _PRELUDE % {"delay": delay} + _CALL % {"call": call}
-    env = {**os.environ, "NUMBA_CACHE_DIR": cache}
-    t0 = time.perf_counter()
-    try:
-        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
-                             text=True, timeout=1800)
-    except subprocess.TimeoutExpired:
-        return {"error": "timed out after 1800 s"}
-    total = time.perf_counter() - t0
-    if out.returncode != 0:
-        return {"error": (out.stderr.strip().splitlines() or ["failed"])[-1]}
-    res = json.loads(out.stdout.strip().splitlines()[-1])
-    res["process_s"] = total
-    return res
+    return run_json_child(code, {**os.environ, "NUMBA_CACHE_DIR": cache}, 1800)
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -36,13 +36,14 @@ import argparse
 import json
 import os
 import platform
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+
+from _child import run_json_child  # (benchmarks/_child.py: scripts run from this folder)
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_JSON = HERE / "out" / "bench_core.json"
@@ -177,16 +178,7 @@ def first_call_subprocess(fresh_cache: bool) -> dict:
         env = dict(os.environ)
         if fresh_cache:
             env["NUMBA_CACHE_DIR"] = cache
-        code = _COLD_CHILD % {"delay": DELAY, "dt": DT}
-        t0 = time.perf_counter()
-        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
-                             text=True, timeout=600)
-        total = time.perf_counter() - t0
-    if out.returncode != 0:
-        return {"error": (out.stderr.strip().splitlines() or ["failed"])[-1]}
-    res = json.loads(out.stdout.strip().splitlines()[-1])
-    res["process_s"] = total
-    return res
+        return run_json_child(_COLD_CHILD % {"delay": DELAY, "dt": DT}, env, 600)
 
 
 # ------------------------------------------------------------------ main

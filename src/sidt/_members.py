@@ -10,7 +10,8 @@ module into its caller's and optimises the whole again, and lowers a parallel lo
 as one more function.  A parallel wrapper around a member loop of several thousand lines
 therefore compiled the loop's machine code two or three times over (measured on a 2-core
 Zen 3 VM: the general kernel's wrapper alone took 86 of its 321 s cold compile).  The
-dispatcher call per member costs tens of microseconds, which a member's run amortises.
+call per member costs about 15 us (measured there: a 400-member batch of 2-step fused RK4
+runs, one thread, 14 us per member in all), which a member's run amortises.
 
 Variants of one loop (:func:`compiled_variant`) replace module-level constants that guard
 rarely used paths (``if _KINKS:``): numba prunes a branch on a constant global before type

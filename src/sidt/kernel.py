@@ -650,8 +650,8 @@ def kernel_for(plant, costs, entry="_run_member_plain"):
     loops of the ``members`` mode only)."""
     if plant.builtin and costs.builtin:
         return globals()[entry]
-    entry = entry.replace("_run_member_nodes_kinks", "_run_member_kinks").replace(
-        "_run_member_nodes", "_run_member_plain")
+    if entry.startswith("_run_member_nodes"):  # user callables: the members loops only
+        entry = member_loop_name("members", entry.endswith("_kinks"))
     from ._specialize import specialize
     from .controllers import _dispatch, sidt as sidt_mod
 
