@@ -144,7 +144,13 @@ the node loop:
   8.2-9.0 ns per node-step);
 * the step's shape (Euler, Heun, RK4; sat or sign) is passed as literal constants, one
   call site each in the member loop: with the shape as run-time values the vectorised loop
-  was ~2.5x slower (9 against 3.3 ns at 10^5 nodes, one thread), its branches not removed.
+  was ~2.5x slower (9 against 3.3 ns at 10^5 nodes, one thread), its branches not removed;
+* the runs' scratch rows (:data:`ST_ROWS` of them) are allocated once per call of the member
+  loop, one set per thread (the node-parallel loop splits the blocks over its threads in
+  contiguous ranges, ``nthr`` of ``_member_fast``), not per block and step: the four
+  allocations of an RK4 block cost ~0.5 ns per node-step with 1024-node blocks (serial RK4
+  on a ring of 4100 or 8192 nodes against one of 4096, a single block: 7.33 against 6.84 ns
+  before, 6.71-6.84 against 6.71 after; Zen 3 VM, session 13).
 
 At 10^6 nodes (8192-node blocks, effort lanes): Euler 2.3 ns per node-step on one thread
 and 1.1 ns on two, RK4 6.1 and 3.3 ns (the CSR blocks: 10.7 / 5.9 and 24.0 / 12.4 ns), on
@@ -193,12 +199,13 @@ ONE_BLOCK_MAX = 4096
 #: so 2 threads could be at most 1.22x faster than one)
 BLOCK = 1024
 
-#: nodes per block in networks of at least :data:`BIG_BLOCK_MIN` nodes.  A block costs
-#: ~1 us besides its nodes (its scratch rows' allocation, the set-up and remainder of its
-#: vector loops): benchmarks/bench_scale.py at 10^6 nodes measured 1.7 -> 1.1 ns per
-#: node-step for Euler and 3.8 -> 3.3 for RK4 (two threads) going from 1024- to
-#: 8192-node blocks (benchmarks/README.md, session 9); such networks still have at least 16 blocks for the threads (tuned on 2 cores:
-#: with many threads a network just above the threshold balances less well)
+#: nodes per block in networks of at least :data:`BIG_BLOCK_MIN` nodes.  A block cost
+#: ~1 us besides its nodes (its scratch rows' allocation, since session 13 once per call;
+#: the set-up and remainder of its vector loops): benchmarks/bench_scale.py at 10^6 nodes
+#: measured 1.7 -> 1.1 ns per node-step for Euler and 3.8 -> 3.3 for RK4 (two threads)
+#: going from 1024- to 8192-node blocks (benchmarks/README.md, session 9); such networks
+#: still have at least 16 blocks for the threads (tuned on 2 cores: with many threads a
+#: network just above the threshold balances less well)
 BIG_BLOCK = 8192
 BIG_BLOCK_MIN = 16 * BIG_BLOCK
 
@@ -708,6 +715,15 @@ _ST_PW = 2
 _ST_CW = 4
 
 
+#: rows of a block's stencil scratch (``st_scr`` of the member loop): the Hermite states
+#: (RK4), the gradient terms at two points (RK4), the effort terms of three points, the law
+#: at two points
+_SR_YV = 0
+_SR_VG = 1
+_SR_EV = 3
+_SR_UV = 6
+ST_ROWS = 8
+
 #: interleaved partial sums of a stencil run's effort terms (networks of several blocks;
 #: :func:`_lane_sum` is written out for this count)
 EFFORT_LANES = 8
@@ -778,7 +794,7 @@ def _sum_efforts(ev, m, npts, lanes, e0, e1, e2):  # pragma: no cover - compiled
 def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg,
                    sa, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, weights, pc,
                    ca, cb, theta, eps, k0, sigma, use_sat, e0, e1, e2, lanes,
-                   offs):  # pragma: no cover - compiled
+                   offs, ev, uv):  # pragma: no cover - compiled
     """:func:`_block_grid` for a run of *stencil nodes* ``lo .. hi - 1``: node i's CSR row is
     ``i + offs[0], ..., i + offs[D - 1]`` (D = ``len(offs)``, a compile-time constant), so
     every node of the run has D edge slots, numbered on from ``indptr[lo]``.  The same
@@ -788,12 +804,13 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
     neighbours are ``i + offs[s]`` (no index loads), the D-slot loop is unrolled, and the
     effort terms are stored and summed after the loop (:func:`_sum_efforts`; ``lanes``:
     in interleaved lanes, for networks of several blocks).  The paper's plant with coefficient ``pc`` and quadratic costs with weight
-    ``ca`` (both uniform) and linear terms ``cb`` (n,)."""
+    ``ca`` (both uniform) and linear terms ``cb`` (n,); ``ev`` (3, >= m) and ``uv``
+    (>= m,) are scratch rows (the block's, allocated once per call of the member loop)."""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
     ccode = 0.0
     D = len(offs)
     m = hi - lo
-    ev = np.empty((3, m))  # the effort terms of the run's nodes, per point
+    # ev: the effort terms of the run's nodes, per point
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
     kind0 = pkind[0]  # (the kinds of the other points: carried or zero)
@@ -802,7 +819,6 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
     eb = indptr[lo]
     # two loops: the law at the grid point into ``uv``, then the stages and the combination
     # (one loop of both ran ~10 % slower; see "Stencil runs")
-    uv = np.empty(m)
     for ii in range(lo, hi):
         i = nb.uint64(ii)
         ci = pc
@@ -866,7 +882,7 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
 @nb.njit(cache=True, error_model="numpy")
 def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, ns, A, bw, h,
                  blowup, spec_now, indptr, weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
-                 lanes, offs, yv, vg, base):  # pragma: no cover - compiled
+                 lanes, offs, yv, vg, base, ev, uv):  # pragma: no cover - compiled
     """:func:`_block_hg` for a run of stencil nodes, arranged as :func:`_block_grid_st`
     (bitwise the same results): the delayed states at the cubic Hermite point and the law's
     gradient terms at both evaluated points (the Hermite one and the grid one, whose states
@@ -876,18 +892,17 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, 
     vectorised node loops.  The combination is :func:`_rk_combine`'s for the classic RK4
     tableau with its zeros and stage points written out (the member loop takes this copy
     only for that tableau): with them as run-time values the vector loop kept their
-    selects (~12 % of the block, D = 2, in cache)."""
+    selects (~12 % of the block, D = 2, in cache).  ``ev`` (3, >= m) and ``uv`` (2, >= m)
+    are scratch rows, as in :func:`_block_grid_st`."""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
     D = len(offs)
     m = hi - lo
-    ev = np.empty((3, m))
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
     eb = indptr[lo]
     # two loops: the law at both points into ``uv``, then the stages and the combination
     # (in one loop of both, LLVM did not vectorise the D = 4 copy: 4x slower; see
     # "Stencil runs")
-    uv = np.empty((2, m))
     for ii in range(lo, hi):
         i = nb.uint64(ii)
         r = ii - base  # (the scratch is indexed unsigned too: see the module docstring)
@@ -983,12 +998,14 @@ def _hg_scratch(base, nv, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, ca, cb, k
 def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring_dx, carry, dx_spec, s0,
                s1, hermite, npts, pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h, blowup,
                spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
-               use_sat, fam):  # pragma: no cover - compiled
+               use_sat, fam, scr):  # pragma: no cover - compiled
     """Block ``blk`` of a :func:`_block_grid` step taken in pieces: its stencil runs
     (``st_lo[r] .. st_hi[r] - 1`` for ``r`` in ``st_ptr[blk] .. st_ptr[blk + 1] - 1``) by
     :func:`_block_grid_st`, the nodes between them by :func:`_block_grid`, in node order,
     the effort sums carried from piece to piece (bitwise the block in one piece for the
-    states; on networks of several blocks the runs add their effort terms in lanes)."""
+    states; on networks of several blocks the runs add their effort terms in lanes).
+    ``scr`` is the block's scratch (:data:`ST_ROWS` rows of at least the block's nodes plus
+    the stencil's reach: allocated once by the member loop, not per block and step)."""
     lo = blk * bsz
     hi = min(n, lo + bsz)
     D = st_off.shape[0]
@@ -1014,14 +1031,16 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
                                              carry_pt, ns, A, bw, h, blowup, spec_now, indptr,
                                              weights, pc, ca, cb, theta, eps, k0, sigma, use_sat,
                                              e0, e1, e2, lanes,
-                                             (st_off[0], st_off[1]))
+                                             (st_off[0], st_off[1]), scr[_SR_EV:_SR_EV + 3],
+                                             scr[_SR_UV])
         else:
             e0, e1, e2, nb_ = _block_grid_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0,
                                              s1, hermite, npts, pkind, pg, sa, stage_pt,
                                              carry_pt, ns, A, bw, h, blowup, spec_now, indptr,
                                              weights, pc, ca, cb, theta, eps, k0, sigma, use_sat,
                                              e0, e1, e2, lanes,
-                                             (st_off[0], st_off[1], st_off[2], st_off[3]))
+                                             (st_off[0], st_off[1], st_off[2], st_off[3]),
+                                             scr[_SR_EV:_SR_EV + 3], scr[_SR_UV])
         nbad += nb_
         a = st_hi[r]
     if a < hi:
@@ -1037,8 +1056,8 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
 def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring_dx, carry, dx_spec, s0, s1,
              ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
              indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat,
-             fam):  # pragma: no cover - compiled
-    """:func:`_grid_runs` for :func:`_block_hg` / :func:`_block_hg_st`."""
+             fam, scr):  # pragma: no cover - compiled
+    """:func:`_grid_runs` for :func:`_block_hg` / :func:`_block_hg_st` (``scr``: the same)."""
     lo = blk * bsz
     hi = min(n, lo + bsz)
     D = st_off.shape[0]
@@ -1058,8 +1077,8 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
             omax = max(omax, st_off[s])
         base = st_lo[rfirst] + omin
         nv = st_hi[rend - 1] + omax - base
-    yv = np.empty(nv)
-    vg = np.empty((2, nv))
+    yv = scr[_SR_YV]
+    vg = scr[_SR_VG:_SR_VG + 2]
     _hg_scratch(base, nv, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, ca, cb, k0, yv, vg)
     e0 = 0.0
     e1 = 0.0
@@ -1079,13 +1098,14 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
                                            sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
                                            weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
                                            lanes, (st_off[0], st_off[1]), yv, vg,
-                                           base)
+                                           base, scr[_SR_EV:_SR_EV + 3], scr[_SR_UV:_SR_UV + 2])
         else:
             e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
                                            sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
                                            weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
                                            lanes, (st_off[0], st_off[1], st_off[2], st_off[3]),
-                                           yv, vg, base)
+                                           yv, vg, base, scr[_SR_EV:_SR_EV + 3],
+                                           scr[_SR_UV:_SR_UV + 2])
         nbad += nb_
         a = st_hi[r]
     if a < hi:
@@ -1911,8 +1931,8 @@ def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pra
 
 @nb.njit(cache=True, error_model="numpy")
 def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_ptr, st_lo, st_hi,
-                 pp, cp, ctrl, g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
-                 nsteps, K, frac, zero_hist, pdet, save_steps, win_start, blowup, xstar,
+                 nthr, pp, cp, ctrl, g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage,
+                 hermite, h, nsteps, K, frac, zero_hist, pdet, save_steps, win_start, blowup, xstar,
                  out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover - compiled
     """One member (m = 1), with the corners located in the variants built with
     ``_LOCATE = True`` (:data:`MEMBER_LOOPS`); the arrays are the member's, with the unit
@@ -1920,7 +1940,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     (S, n), ``last_x`` (n,); ``win_min, win_max`` (n, 1) and ``xstar, win_mean_sum`` (1,)
     as in the general kernel, whose ``_accumulate`` :func:`_window_pass` reproduces bit for
     bit; ``st_off, st_ptr, st_lo, st_hi`` the network's stencil runs
-    (:func:`stencil_runs`)."""
+    (:func:`stencil_runs`); ``nthr`` the threads the node blocks are split over (numba's,
+    in the node-parallel loop; 1 otherwise): thread t takes blocks ``t nblk / nthr`` to
+    ``(t + 1) nblk / nthr - 1``, with its own stencil scratch."""
     n = hist_x.shape[1]
     ns = cs.shape[0]
     npts = pt_c.shape[0]
@@ -1972,6 +1994,15 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     bsz = block_size(n)
     nblk = (n + bsz - 1) // bsz
     part = np.zeros((nblk, 5))
+    # the stencil runs' scratch rows, one set per thread, allocated once here rather than
+    # per block and step (~1 us a block: see "Stencil runs")
+    nthr = max(1, min(nthr, nblk))
+    st_w = 1
+    if st_on:
+        st_w = bsz + 1
+        for s_ in range(st_off.shape[0]):
+            st_w += abs(st_off[s_])
+    st_scr = np.empty((nthr if st_on else 1, ST_ROWS, st_w))
     # kinks = "locate" (not for eps = 0: the law is smooth): kink-function signs at the
     # start of the delayed interval, per edge slot and per node, and per-block scratch
     # _LOCATE is a build-time constant (MEMBER_LOOPS): numba prunes the branches on it
@@ -2116,122 +2147,123 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                 st_shape = 2
         elif st_on and not loc_now and not spec_now and hg and rk4_classic:
             st_shape = 4
-        for blk in nb.prange(nblk):
-            # the results are stored in the loop body itself: numba's parfor analysis then
-            # sees the writes to ``part`` (stored by the callee, they were read stale)
-            # (each dispatch-free block twice: the copy with the family codes as constants
-            # for the paper's plant with quadratic costs, and the general one; see the
-            # module docstring)
-            blo = blk * bsz
-            bhi = min(n, blo + bsz)
-            if _EULER_RUNS and st_shape == 1 and use_sat:
-                r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
-                                            cb, ring_x,
-                                            ring_dx, carry, dx_spec, s0, s1, False, 1, pkind,
-                                            0, sag, stage_pt, -1, 1, A, bw, h, blowup,
-                                            False, indptr, indices, weights, pp, pcode, cp,
-                                            ccode, theta, eps, k0, sigma, True, fam1)
-                r4 = 0.0
-            elif _EULER_RUNS and st_shape == 1:
-                r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
-                                            cb, ring_x,
-                                            ring_dx, carry, dx_spec, s0, s1, False, 1, pkind,
-                                            0, sag, stage_pt, -1, 1, A, bw, h, blowup,
-                                            False, indptr, indices, weights, pp, pcode, cp,
-                                            ccode, theta, eps, k0, sigma, False, fam1)
-                r4 = 0.0
-            elif _HEUN_RUNS and st_shape == 2 and use_sat:
-                r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
-                                            cb, ring_x,
-                                            ring_dx, carry, dx_spec, s0, s1, False, 2, pkind,
-                                            1, sag, stage_pt, 1, 2, A, bw, h, blowup,
-                                            False, indptr, indices, weights, pp, pcode, cp,
-                                            ccode, theta, eps, k0, sigma, True, fam1)
-                r4 = 0.0
-            elif _HEUN_RUNS and st_shape == 2:
-                r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
-                                            cb, ring_x,
-                                            ring_dx, carry, dx_spec, s0, s1, False, 2, pkind,
-                                            1, sag, stage_pt, 1, 2, A, bw, h, blowup,
-                                            False, indptr, indices, weights, pp, pcode, cp,
-                                            ccode, theta, eps, k0, sigma, False, fam1)
-                r4 = 0.0
-            elif _GRID_BLOCKS and grid1 and not loc_now and fam00:
-                r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                             hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
-                                             ns, A, bw, h, blowup, spec_now, indptr, indices,
-                                             weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                             sigma, use_sat, fam1, 0.0, 0.0, 0.0)
-                r4 = 0.0
-            elif _GRID_BLOCKS and grid1 and not loc_now:
-                r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                             hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
-                                             ns, A, bw, h, blowup, spec_now, indptr, indices,
-                                             weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                             sigma, use_sat, (), 0.0, 0.0, 0.0)
-                r4 = 0.0
-            elif _HG_BLOCKS and st_shape == 4 and use_sat:
-                r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb,
-                                          ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1], psb[1],
-                                          pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2],
-                                          stage_pt, 4, A, bw, h, blowup, False, indptr,
-                                          indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                          sigma, True, fam1)
-                r4 = 0.0
-            elif _HG_BLOCKS and st_shape == 4:
-                r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb,
-                                          ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1], psb[1],
-                                          pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2],
-                                          stage_pt, 4, A, bw, h, blowup, False, indptr,
-                                          indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                          sigma, False, fam1)
-                r4 = 0.0
-            elif _HG_BLOCKS and hg and not loc_now and fam00:
-                r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                           psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
-                                           pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
-                                           spec_now, indptr, indices, weights, pp, pcode, cp,
-                                           ccode, theta, eps, k0, sigma, use_sat, fam1, 0.0, 0.0,
-                                           0.0)
-                r4 = 0.0
-            elif _HG_BLOCKS and hg and not loc_now:
-                r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                           psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
-                                           pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
-                                           spec_now, indptr, indices, weights, pp, pcode, cp,
-                                           ccode, theta, eps, k0, sigma, use_sat, (), 0.0, 0.0,
-                                           0.0)
-                r4 = 0.0
-            elif _LOCATE and _HG_BLOCKS and hg_loc and fam00:
-                r0, r1, r2, r3, r4 = _block_locate_hg(
-                    blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
-                    psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
-                    h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
-                    eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, fam1)
-            elif _LOCATE and _HG_BLOCKS and hg_loc:
-                r0, r1, r2, r3, r4 = _block_locate_hg(
-                    blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
-                    psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
-                    h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
-                    eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, ())
-            elif _LOCATE and loc_now:
-                r0, r1, r2, r3, r4 = _block_locate(
-                    blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
-                    pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup,
-                    spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
-                    sigma, use_sat, pdet, pmid, sv0, R, kspec, cs, ecode, ocode, scratch)
-            else:
-                r0, r1, r2, r3 = _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0,
-                                        s1, hermite, npts, pkind, psa, psb, ptau, pw, stage_pt,
-                                        carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
-                                        weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
-                                        use_sat)
-                r4 = 0.0
-            part[blk, 0] = r0
-            part[blk, 1] = r1
-            part[blk, 2] = r2
-            part[blk, 3] = r3
-            part[blk, 4] = r4
+        for tid in nb.prange(nthr):
+            # thread tid's blocks, each in its own scratch; the results are stored in the
+            # loop body itself: numba's parfor analysis then sees the writes to ``part``
+            # (stored by the callee, they were read stale); each dispatch-free block twice:
+            # the copy with the family codes as constants for the paper's plant with
+            # quadratic costs, and the general one (see the module docstring)
+            for blk in range(tid * nblk // nthr, (tid + 1) * nblk // nthr):
+                blo = blk * bsz
+                bhi = min(n, blo + bsz)
+                if _EULER_RUNS and st_shape == 1 and use_sat:
+                    r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u,
+                                                ca_u, cb, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                                False, 1, pkind, 0, sag, stage_pt, -1, 1, A, bw, h,
+                                                blowup, False, indptr, indices, weights, pp, pcode,
+                                                cp, ccode, theta, eps, k0, sigma, True, fam1,
+                                                st_scr[tid])
+                    r4 = 0.0
+                elif _EULER_RUNS and st_shape == 1:
+                    r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u,
+                                                ca_u, cb, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                                False, 1, pkind, 0, sag, stage_pt, -1, 1, A, bw, h,
+                                                blowup, False, indptr, indices, weights, pp, pcode,
+                                                cp, ccode, theta, eps, k0, sigma, False, fam1,
+                                                st_scr[tid])
+                    r4 = 0.0
+                elif _HEUN_RUNS and st_shape == 2 and use_sat:
+                    r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u,
+                                                ca_u, cb, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                                False, 2, pkind, 1, sag, stage_pt, 1, 2, A, bw, h,
+                                                blowup, False, indptr, indices, weights, pp, pcode,
+                                                cp, ccode, theta, eps, k0, sigma, True, fam1,
+                                                st_scr[tid])
+                    r4 = 0.0
+                elif _HEUN_RUNS and st_shape == 2:
+                    r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u,
+                                                ca_u, cb, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                                False, 2, pkind, 1, sag, stage_pt, 1, 2, A, bw, h,
+                                                blowup, False, indptr, indices, weights, pp, pcode,
+                                                cp, ccode, theta, eps, k0, sigma, False, fam1,
+                                                st_scr[tid])
+                    r4 = 0.0
+                elif _GRID_BLOCKS and grid1 and not loc_now and fam00:
+                    r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                                 hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
+                                                 ns, A, bw, h, blowup, spec_now, indptr, indices,
+                                                 weights, pp, pcode, cp, ccode, theta, eps, k0,
+                                                 sigma, use_sat, fam1, 0.0, 0.0, 0.0)
+                    r4 = 0.0
+                elif _GRID_BLOCKS and grid1 and not loc_now:
+                    r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                                 hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
+                                                 ns, A, bw, h, blowup, spec_now, indptr, indices,
+                                                 weights, pp, pcode, cp, ccode, theta, eps, k0,
+                                                 sigma, use_sat, (), 0.0, 0.0, 0.0)
+                    r4 = 0.0
+                elif _HG_BLOCKS and st_shape == 4 and use_sat:
+                    r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
+                                              cb, ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1],
+                                              psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3],
+                                              psa[2], stage_pt, 4, A, bw, h, blowup, False, indptr,
+                                              indices, weights, pp, pcode, cp, ccode, theta, eps,
+                                              k0, sigma, True, fam1, st_scr[tid])
+                    r4 = 0.0
+                elif _HG_BLOCKS and st_shape == 4:
+                    r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
+                                              cb, ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1],
+                                              psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3],
+                                              psa[2], stage_pt, 4, A, bw, h, blowup, False, indptr,
+                                              indices, weights, pp, pcode, cp, ccode, theta, eps,
+                                              k0, sigma, False, fam1, st_scr[tid])
+                    r4 = 0.0
+                elif _HG_BLOCKS and hg and not loc_now and fam00:
+                    r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                               psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
+                                               pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
+                                               spec_now, indptr, indices, weights, pp, pcode, cp,
+                                               ccode, theta, eps, k0, sigma, use_sat, fam1, 0.0,
+                                               0.0, 0.0)
+                    r4 = 0.0
+                elif _HG_BLOCKS and hg and not loc_now:
+                    r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
+                                               psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
+                                               pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
+                                               spec_now, indptr, indices, weights, pp, pcode, cp,
+                                               ccode, theta, eps, k0, sigma, use_sat, (), 0.0, 0.0,
+                                               0.0)
+                    r4 = 0.0
+                elif _LOCATE and _HG_BLOCKS and hg_loc and fam00:
+                    r0, r1, r2, r3, r4 = _block_locate_hg(
+                        blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
+                        psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
+                        h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
+                        eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, fam1)
+                elif _LOCATE and _HG_BLOCKS and hg_loc:
+                    r0, r1, r2, r3, r4 = _block_locate_hg(
+                        blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
+                        psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
+                        h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
+                        eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, ())
+                elif _LOCATE and loc_now:
+                    r0, r1, r2, r3, r4 = _block_locate(
+                        blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
+                        pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup,
+                        spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
+                        sigma, use_sat, pdet, pmid, sv0, R, kspec, cs, ecode, ocode, scratch)
+                else:
+                    r0, r1, r2, r3 = _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end,
+                                            s0, s1, hermite, npts, pkind, psa, psb, ptau, pw,
+                                            stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
+                                            indptr, indices, weights, pp, pcode, cp, ccode, theta,
+                                            eps, k0, sigma, use_sat)
+                    r4 = 0.0
+                part[blk, 0] = r0
+                part[blk, 1] = r1
+                part[blk, 2] = r2
+                part[blk, 3] = r3
+                part[blk, 4] = r4
         # control effort, stage by stage as the general kernel adds it (points shared)
         e0 = part[0, 0]
         e1 = part[0, 1]
@@ -2295,13 +2327,14 @@ MEMBER_LOOPS = {(mode, locate, method): _member_loop(mode, locate, method)
                 for method in FAST_METHODS}
 
 
-def run_batch_fast(loop, threads, hist_x, hist_dx, dx_end, indptr, indices, weights, st_off,
+def run_batch_fast(loop, threads, nthr, hist_x, hist_dx, dx_end, indptr, indices, weights, st_off,
                    st_ptr, st_lo, st_hi, pp, cost_p, ctrl_p, g_min, A, bw, cs, pt_c, pt_first,
                    stage_pt, carry_stage, hermite, h, nsteps, K, frac, zero_hist, pdet,
                    save_steps, win_start, blowup, xstar, out_x, last_x, win_min, win_max,
                    win_mean_sum, stats) -> None:
     """Advance every member with the compiled member ``loop`` (:data:`MEMBER_LOOPS`), on up
-    to ``threads`` threads (:func:`sidt._members.run_members`).
+    to ``threads`` threads (:func:`sidt._members.run_members`); ``nthr``: the threads a
+    node-parallel ``loop`` splits each member's node blocks over (1 for a members loop).
 
     Batch-leading arrays: ``hist_x, hist_dx`` (B, H, n), ``dx_end`` (B, n), ``cost_p``
     (B, n, P), ``ctrl_p`` (B, C), ``K, frac`` (B,), ``xstar`` (B, 1), ``out_x`` (S, B, n)
@@ -2310,7 +2343,7 @@ def run_batch_fast(loop, threads, hist_x, hist_dx, dx_end, indptr, indices, weig
     its own slices: results do not depend on the number of threads."""
     def member(b: int) -> None:
         loop(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off, st_ptr, st_lo,
-             st_hi, pp, cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
+             st_hi, nthr, pp, cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
              carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, pdet, save_steps,
              win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
              win_mean_sum[b], stats[b])
@@ -2417,9 +2450,10 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
         raise ValueError("the fused step has at most 4 stages and 3 distinct delayed times")
     loop = MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate), method.name]
     threads = 1 if entry == "nodes" else nb.get_num_threads()
+    nthr = nb.get_num_threads() if entry == "nodes" else 1
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
                                                 int(block_size(network.n)))
-    run_batch_fast(loop, threads, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],
+    run_batch_fast(loop, threads, nthr, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],
                    network.indptr, network.indices, network.weights, st_off, st_ptr, st_lo,
                    st_hi, plant_p, cost_p, ctrl_p, float(g_min),
                    np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
