@@ -879,6 +879,23 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
     return e0, e1, e2, float(nbad)
 
 
+@nb.njit(**_J)
+def _law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - compiled
+    """The law's sum ``out`` after node i's edge slot to j (gradient term ``vj``, weight term
+    ``ta`` = theta a_ij): the CSR blocks' operations in their order (``ni`` = |v_i|)."""
+    nj = abs(vj)
+    wp = eps * (ni + nj)
+    dk = yj - yi
+    if use_sat:
+        nrm = abs(dk)
+        c = wp / (sigma if nrm < sigma else nrm)
+        return out + (ta * dk + c * dk)
+    t = ta * dk
+    vp = out + (t + wp)
+    vm = out + (t - wp)
+    return vp if dk > 0.0 else (vm if dk < 0.0 else out)
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, ns, A, bw, h,
                  blowup, spec_now, indptr, weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
@@ -904,34 +921,27 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, 
     # (in one loop of both, LLVM did not vectorise the D = 4 copy: 4x slower; see
     # "Stencil runs")
     for ii in range(lo, hi):
-        i = nb.uint64(ii)
         r = ii - base  # (the scratch is indexed unsigned too: see the module docstring)
-        ci = pc
         q0 = nb.uint64(ii - lo)
         e = eb + D * (ii - lo)
-        for q in range(2):
-            # q = 0: point 1, the past by cubic Hermite; q = 1: point 2, at a grid time
-            yi = yv[nb.uint64(r)] if q == 0 else ring_x[sg, i]
-            vi = vg[q, nb.uint64(r)]
-            ni = abs(vi)
-            out = vi
-            for s in range(D):
-                yj = (yv[nb.uint64(r + offs[s])] if q == 0
-                      else ring_x[sg, nb.uint64(ii + offs[s])])
-                nj = abs(vg[q, nb.uint64(r + offs[s])])
-                ta = theta * weights[nb.uint64(e + s)]
-                wp = eps * (ni + nj)
-                dk = yj - yi
-                if use_sat:
-                    nrm = abs(dk)
-                    c = wp / (sigma if nrm < sigma else nrm)
-                    out += ta * dk + c * dk
-                else:
-                    t = ta * dk
-                    vp = out + (t + wp)
-                    vm = out + (t - wp)
-                    out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-            uv[q, q0] = out - _f_val(pcode, ci, yi)  # (g = 1: no division)
+        # point 1: the past by cubic Hermite (scratch); point 2: at a grid time (the ring);
+        # both in one pass over the edge slots, each weight read once for both
+        y1 = yv[nb.uint64(r)]
+        y2 = ring_x[sg, nb.uint64(ii)]
+        v1 = vg[0, nb.uint64(r)]
+        v2 = vg[1, nb.uint64(r)]
+        n1 = abs(v1)
+        n2 = abs(v2)
+        o1 = v1
+        o2 = v2
+        for s in range(D):
+            ta = theta * weights[nb.uint64(e + s)]
+            k = nb.uint64(r + offs[s])
+            o1 = _law_edge(o1, n1, y1, yv[k], vg[0, k], ta, eps, sigma, use_sat)
+            o2 = _law_edge(o2, n2, y2, ring_x[sg, nb.uint64(ii + offs[s])], vg[1, k], ta, eps,
+                           sigma, use_sat)
+        uv[0, q0] = o1 - _f_val(pcode, pc, y1)  # (g = 1: no division)
+        uv[1, q0] = o2 - _f_val(pcode, pc, y2)
     nbad = 0
     for ii in range(lo, hi):
         i = nb.uint64(ii)
