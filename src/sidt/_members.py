@@ -13,6 +13,10 @@ Zen 3 VM: the general kernel's wrapper alone took 86 of its 321 s cold compile).
 call per member costs about 15 us (measured there: a 400-member batch of 2-step fused RK4
 runs, one thread, 14 us per member in all), which a member's run amortises.
 
+Before the first member runs, the loop is compiled (or loaded from numba's disk cache) for
+the members' argument types (:func:`compile_for`), so that the caller can time the
+compilation apart from the run (``Result.compile_time`` and ``Result.wall_time``).
+
 Variants of one loop (:func:`compiled_variant`) replace module-level constants that guard
 rarely used paths (``if _KINKS:``): numba prunes a branch on a constant global before type
 inference, so a variant without those paths does not compile them at all.  Each variant
@@ -21,13 +25,14 @@ has its own name, hence its own entry in numba's disk cache.
 
 from __future__ import annotations
 
+import time
 import types
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
 import numba as nb
 
-__all__ = ["compiled_variant", "run_members"]
+__all__ = ["compile_for", "compiled_variant", "run_members"]
 
 
 def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
@@ -67,16 +72,52 @@ def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
                    error_model=opts.get("error_model", "python"))
 
 
-def run_members(task: Callable[[int], None], count: int, threads: int) -> None:
-    """Call ``task(b)`` for ``b = 0 .. count - 1``, on up to ``threads`` threads.
+def compile_for(dispatcher: Any, args: Sequence[Any]) -> float:
+    """Compile ``dispatcher`` for the types of ``args`` (or load it from numba's disk cache).
 
-    The tasks must be independent (each writes only its own member's slices); an exception
-    in one is raised here once every task has finished or failed.
+    Returns
+    -------
+    float
+        The seconds this took: 0.0 when the dispatcher already had that signature (or is
+        not a numba dispatcher).
     """
+    if not hasattr(dispatcher, "typeof_pyval"):  # a plain Python callable: nothing to compile
+        return 0.0
+    sig = tuple(dispatcher.typeof_pyval(a) for a in args)
+    if sig in dispatcher.overloads:
+        return 0.0
+    t0 = time.perf_counter()
+    dispatcher.compile(sig)
+    return time.perf_counter() - t0
+
+
+def run_members(loop: Any, member_args: Callable[[int], Sequence[Any]], count: int,
+                threads: int) -> float:
+    """Call ``loop(*member_args(b))`` for ``b = 0 .. count - 1``, on up to ``threads``
+    threads.
+
+    The calls must be independent (each writes only its own member's slices); an exception
+    in one is raised here once every call has finished or failed.
+
+    Returns
+    -------
+    float
+        The seconds spent compiling ``loop`` (or loading it from the cache) for the
+        members' argument types before the first call (:func:`compile_for`; every member
+        has member 0's types): 0.0 when it was ready.
+    """
+    if count <= 0:
+        return 0.0
+    compile_s = compile_for(loop, member_args(0))
+
+    def task(b: int) -> None:
+        loop(*member_args(b))
+
     if threads <= 1 or count <= 1:
         for b in range(count):
             task(b)
-        return
+        return compile_s
     with ThreadPoolExecutor(max_workers=min(threads, count)) as pool:
         for _ in pool.map(task, range(count)):
             pass
+    return compile_s

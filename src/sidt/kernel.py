@@ -627,15 +627,17 @@ def run_batch(loop, threads, x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indic
     win_mean_sum, stats``; ``out_x`` is (save, batch, node, dim), each member's block
     ``out_x[:, b]`` C-contiguous (one compiled signature for every batch size).  Each
     member writes only its own slices, so the result does not depend on ``threads``.
+    Returns the seconds spent compiling ``loop`` (or loading it from the cache) before the
+    first member ran (:func:`sidt._members.run_members`).
     """
-    def member(b: int) -> None:
-        loop(x0[b], z0[b], hist_x[b], hist_dx[b], dx_hist_end[b], indptr, indices, weights,
-             plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs, hermite, h, nsteps, K[b], frac[b],
-             s_tab[b], use_tab[b], node_d[b], edge_d[b], hetero[b], zero_hist, locate,
-             save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
-             win_max[b], win_mean_sum[b], stats[b])
+    def member(b: int) -> tuple:
+        return (x0[b], z0[b], hist_x[b], hist_dx[b], dx_hist_end[b], indptr, indices, weights,
+                plant_p, cost_p[b], ctrl_p[b], g_min, A, bw, cs, hermite, h, nsteps, K[b],
+                frac[b], s_tab[b], use_tab[b], node_d[b], edge_d[b], hetero[b], zero_hist,
+                locate, save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b],
+                win_min[b], win_max[b], win_mean_sum[b], stats[b])
 
-    run_members(member, x0.shape[0], threads)
+    return run_members(loop, member, x0.shape[0], threads)
 
 
 _KERNEL_FUNCTIONS = ("_accumulate", "_kink_fn", "_find_kinks", "eval_feedback",

@@ -2350,15 +2350,16 @@ def run_batch_fast(loop, threads, nthr, hist_x, hist_dx, dx_end, indptr, indices
     (B, n, P), ``ctrl_p`` (B, C), ``K, frac`` (B,), ``xstar`` (B, 1), ``out_x`` (S, B, n)
     with each ``out_x[:, b]`` C-contiguous, ``last_x`` (B, n), ``win_min, win_max``
     (B, n, 1), ``win_mean_sum`` (B, 1), ``stats`` (B, N_STATS).  Each member writes only
-    its own slices: results do not depend on the number of threads."""
-    def member(b: int) -> None:
-        loop(hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off, st_ptr, st_lo,
-             st_hi, nthr, pp, cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first, stage_pt,
-             carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, pdet, save_steps,
-             win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b], win_max[b],
-             win_mean_sum[b], stats[b])
+    its own slices: results do not depend on the number of threads.  Returns the seconds
+    spent compiling ``loop`` (or loading it from the cache) before the first member ran."""
+    def member(b: int) -> tuple:
+        return (hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off, st_ptr,
+                st_lo, st_hi, nthr, pp, cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first,
+                stage_pt, carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, pdet,
+                save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
+                win_max[b], win_mean_sum[b], stats[b])
 
-    run_members(member, hist_x.shape[0], threads)
+    return run_members(loop, member, hist_x.shape[0], threads)
 
 
 # ------------------------------------------------------------- Python side
@@ -2435,9 +2436,10 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
         h: float, nsteps: int, K: np.ndarray, frac: np.ndarray, zero_hist: bool,
         save_steps: np.ndarray, win_start: int, blowup: float, xstar: np.ndarray,
         out_x: np.ndarray, last_x: np.ndarray, win_min: np.ndarray, win_max: np.ndarray,
-        win_mean_sum: np.ndarray, stats: np.ndarray, locate: bool = False) -> None:
+        win_mean_sum: np.ndarray, stats: np.ndarray, locate: bool = False) -> float:
     """Run the fused kernel on arrays shaped as :func:`sidt.simulate.simulate_batch` builds
-    them for the general kernel (with ``m = 1``); outputs are written in place.
+    them for the general kernel (with ``m = 1``); outputs are written in place.  Returns the
+    seconds spent compiling (or loading) the member loop before the run.
 
     ``entry`` is ``"members"`` (members in parallel) or ``"nodes"`` (node blocks in parallel).
     ``locate``: split each node's step at the corners of its input (``kinks="locate"``).
@@ -2463,7 +2465,7 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
     nthr = nb.get_num_threads() if entry == "nodes" else 1
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
                                                 int(block_size(network.n)))
-    run_batch_fast(loop, threads, nthr, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],
+    return run_batch_fast(loop, threads, nthr, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],
                    network.indptr, network.indices, network.weights, st_off, st_ptr, st_lo,
                    st_hi, plant_p, cost_p, ctrl_p, float(g_min),
                    np.ascontiguousarray(method.A, float), np.asarray(method.b, float),

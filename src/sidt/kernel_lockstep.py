@@ -407,24 +407,25 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
 def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, A, bw,
                  cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
                  zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
-                 win_max, win_mean_sum, stats, chunk, threads) -> None:
+                 win_max, win_mean_sum, stats, chunk, threads) -> float:
     """All members, ``chunk`` at a time in lock step, the chunks on up to ``threads``
     threads (:func:`sidt._members.run_members`; arrays shaped as for
     :func:`sidt.kernel_fast.run_batch_fast`, ``K, frac`` shared scalars).
-    Each chunk writes only its members' slices: results do not depend on the threads."""
+    Each chunk writes only its members' slices: results do not depend on the threads.
+    Returns the seconds spent compiling (or loading) the chunk loop before the run."""
     B = hist_x.shape[0]
     nch = (B + chunk - 1) // chunk
     # the paper's plant with quadratic costs: the chunk loop compiled for those families
     fam = (0,) if pp[0, 0] == 0.0 and cost_p[0, 0, 0] == 0.0 else ()
 
-    def one(c: int) -> None:
+    def one(c: int) -> tuple:
         b0 = c * chunk
-        _chunk(b0, min(chunk, B - b0), hist_x, hist_dx, dx_end, indptr, indices, weights, pp,
-               cost_p, ctrl_p, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
-               nsteps, K, frac, zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x,
-               win_min, win_max, win_mean_sum, stats, fam)
+        return (b0, min(chunk, B - b0), hist_x, hist_dx, dx_end, indptr, indices, weights, pp,
+                cost_p, ctrl_p, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h,
+                nsteps, K, frac, zero_hist, save_steps, win_start, blowup, xstar, out_x,
+                last_x, win_min, win_max, win_mean_sum, stats, fam)
 
-    run_members(one, nch, threads)
+    return run_members(_chunk, one, nch, threads)
 
 
 # ------------------------------------------------------------- Python side
@@ -456,15 +457,16 @@ def run(hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray, network: An
         nsteps: int, K: int, frac: float, zero_hist: bool, save_steps: np.ndarray,
         win_start: int, blowup: float, xstar: np.ndarray, out_x: np.ndarray,
         last_x: np.ndarray, win_min: np.ndarray, win_max: np.ndarray, win_mean_sum: np.ndarray,
-        stats: np.ndarray, chunk: int = CHUNK) -> None:
+        stats: np.ndarray, chunk: int = CHUNK) -> float:
     """Run the lock-step kernel on arrays shaped as :func:`sidt.simulate.simulate_batch`
-    builds them (``m = 1``); outputs are written in place."""
+    builds them (``m = 1``); outputs are written in place.  Returns the seconds spent
+    compiling (or loading) the chunk loop before the run."""
     pt_c, pt_first, stage_pt, carry_stage = method_points(method)
-    run_lockstep(hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0], network.indptr,
-                 network.indices, network.weights, plant_p, cost_p, ctrl_p,
-                 np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
-                 np.asarray(method.c, float), pt_c, pt_first, stage_pt, int(carry_stage),
-                 bool(method.hermite()), float(h), int(nsteps), int(K), float(frac),
-                 bool(zero_hist), save_steps, int(win_start), float(blowup), xstar,
-                 out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum, stats,
-                 int(chunk), nb.get_num_threads())
+    return run_lockstep(hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0], network.indptr,
+                        network.indices, network.weights, plant_p, cost_p, ctrl_p,
+                        np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
+                        np.asarray(method.c, float), pt_c, pt_first, stage_pt, int(carry_stage),
+                        bool(method.hermite()), float(h), int(nsteps), int(K), float(frac),
+                        bool(zero_hist), save_steps, int(win_start), float(blowup), xstar,
+                        out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum, stats,
+                        int(chunk), nb.get_num_threads())

@@ -58,6 +58,15 @@ class Result:
         ``problem.to_dict()`` plus the solver options actually used.
     metrics : dict
         Final-window metrics (``None`` values when the window was not reached).
+    problem : Problem
+        The problem that was run.
+    wall_time : float
+        Seconds the compiled kernel ran (this run's share of its call: a batch's time
+        divided by its size), without compiling it.
+    compile_time : float
+        Seconds spent compiling the kernel, or loading it from numba's disk cache, before
+        the run (this run's share, as for ``wall_time``; 0.0 when the process already had
+        it).  ``wall_time + compile_time`` is the time spent in the kernel call.
     """
 
     times: np.ndarray
@@ -71,6 +80,7 @@ class Result:
     metrics: dict
     problem: Any = field(repr=False, default=None)
     wall_time: float = 0.0
+    compile_time: float = 0.0
 
     @property
     def success(self) -> bool:

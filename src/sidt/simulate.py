@@ -368,16 +368,18 @@ def simulate_batch(
     if not use_fast:
         loop = K.kernel_for(first.plant, first.costs, K.member_loop_name(
             "nodes" if mode == "nodes" else "members", opts.kinks == "locate"))
+    # the kernels compile (or load from numba's cache) their loop before the members run and
+    # return the seconds that took: wall_time is the run alone, compile_time that
     t0 = time.perf_counter()
     if use_lock:
         with _threads(1 if mode == "serial" else None):
-            KL.run(hist_x, hist_dx, dx_end, first.network, plant_p, cost_p, ctrl_p,
+            compile_s = KL.run(hist_x, hist_dx, dx_end, first.network, plant_p, cost_p, ctrl_p,
                    rk, h, nsteps, splits[0][0], splits[0][1], first.history_input == "zero",
                    save, nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min, win_max,
                    win_mean, stats)
     elif use_fast:
         with _threads(1 if mode == "serial" else None):
-            KF.run("nodes" if mode == "nodes" else "members", hist_x, hist_dx, dx_end,
+            compile_s = KF.run("nodes" if mode == "nodes" else "members", hist_x, hist_dx, dx_end,
                    first.network, plant_p, cost_p, ctrl_p, first.plant.g_min, rk,
                    h, nsteps, np.array([k for k, _ in splits], np.int64),
                    np.array([f for _, f in splits]), first.history_input == "zero", save,
@@ -388,14 +390,15 @@ def simulate_batch(
             # a node-parallel loop takes the members one at a time; user callables have
             # only the members loops, which then run the members on threads
             threads = 1 if loop.targetoptions.get("parallel") else numba.get_num_threads()
-            K.run_batch(loop, threads, *general_args())
-    wall = time.perf_counter() - t0
+            compile_s = K.run_batch(loop, threads, *general_args())
+    wall = time.perf_counter() - t0 - compile_s
     results = []
     for b, problem in enumerate(problems):
         # (B > 1: each result owns a copy of its trajectory, not a view of the whole batch's)
         states = out_x[:, b] if B == 1 else out_x[:int(stats[b, K.S_SAVED]), b].copy()
         results.append(_finish(problem, opts, optima[b], stats[b], save, states, last_x[b],
-                               win_min[b], win_max[b], win_mean[b], nwin, h, wall / B, throw))
+                               win_min[b], win_max[b], win_mean[b], nwin, h, wall / B,
+                               compile_s / B, throw))
     return results
 
 
@@ -519,7 +522,8 @@ def _threads(count: int | None):
 
 def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, save: np.ndarray,
             out_x: np.ndarray, last_x: np.ndarray, wmin: np.ndarray, wmax: np.ndarray,
-            wmean: np.ndarray, nwin: int, h: float, wall: float, throw: bool) -> Result:
+            wmean: np.ndarray, nwin: int, h: float, wall: float, compile_s: float,
+            throw: bool) -> Result:
     code = int(st[K.S_STATUS])
     saved = int(st[K.S_SAVED])
     times = save[:saved] * h
@@ -555,7 +559,7 @@ def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, sav
     metrics = _metrics(problem, opt, status, st, wmin, wmax, wmean, nwin, h)
     return Result(times=times, states=states, status=status, message=message, t_fail=t_fail,
                   last_state=last_x.copy(), last_time=last_time, config=config, metrics=metrics,
-                  problem=problem, wall_time=wall)
+                  problem=problem, wall_time=wall, compile_time=compile_s)
 
 
 def _metrics(problem: Problem, opt: Any, status: Status, st: np.ndarray, wmin: np.ndarray,

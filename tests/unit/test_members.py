@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from sidt import kernel as K
-from sidt._members import compiled_variant, run_members
+from sidt._members import compile_for, compiled_variant, run_members
 
 _GUARD = True
 
@@ -53,7 +53,7 @@ def test_run_members_runs_every_task_once(threads):
         seen[b] += 1
         names.add(threading.current_thread().name)
 
-    run_members(task, seen.size, threads)
+    assert run_members(task, lambda b: (b,), seen.size, threads) == 0.0  # nothing compiled
     assert np.all(seen == 1)
     assert len(names) <= threads
 
@@ -64,7 +64,32 @@ def test_run_members_raises_a_task_error():
             raise ValueError("member 3")
 
     with pytest.raises(ValueError, match="member 3"):
-        run_members(task, 8, 2)
+        run_members(task, lambda b: (b,), 8, 2)
+
+
+def test_the_loop_is_compiled_and_timed_before_the_members_run():
+    """``run_members`` compiles the loop for member 0's argument types first and returns
+    the seconds that took (what ``Result.compile_time`` reports, and ``wall_time`` leaves
+    out); a loop that already has the signature costs nothing."""
+    @nb.njit(nogil=True)
+    def loop(out, b):  # pragma: no cover - compiled
+        out[b] = 2.0 * b
+
+    out = np.zeros(6)
+    assert compile_for(loop, (out, 0)) > 0.0
+    assert len(loop.signatures) == 1
+    assert compile_for(loop, (out, 5)) == 0.0  # same types
+    assert run_members(loop, lambda b: (out, b), out.size, 2) == 0.0
+    assert out.tolist() == [0.0, 2.0, 4.0, 6.0, 8.0, 10.0]
+
+    @nb.njit(nogil=True)
+    def fresh(out, b):  # pragma: no cover - compiled
+        out[b] = -1.0
+
+    assert run_members(fresh, lambda b: (out, b), out.size, 2) > 0.0
+    assert len(fresh.signatures) == 1 and np.all(out == -1.0)
+    assert compile_for(fresh, (out.astype(np.float32), 0)) > 0.0  # new types: compiled
+    assert len(fresh.signatures) == 2
 
 
 def test_member_loop_names():

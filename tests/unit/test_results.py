@@ -224,3 +224,29 @@ def test_summary_metrics_match_definitions(name):
     assert s["window_start"] == 4.0 and s["final_window"] == 2.0
     assert s["delay"] == 0.02 and s["scenario"] == name and s["method"] == "rk4"
     np.testing.assert_allclose(res.global_cost()[win], phi, atol=1e-12)
+
+
+# ------------------------------------------------------------------ timing
+_TIMING_SCRIPT = """
+import json, sidt
+p = sidt.scenarios.load("paper-convex", delay=0.03, t_end=1.0, final_window=0.5)
+first, again = sidt.simulate(p), sidt.simulate(p)
+batch = sidt.simulate_batch([p, p])
+print(json.dumps([[r.compile_time, r.wall_time] for r in (first, again, *batch)]))
+"""
+
+
+def test_compile_time_is_reported_apart_from_the_run():
+    """The first call in a process compiles the kernel or loads it from numba's disk cache:
+    ``compile_time`` reports that, ``wall_time`` only the run; a second call compiles
+    nothing.  (A fresh interpreter, so that its first call is a first call.)"""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _TIMING_SCRIPT], capture_output=True,
+                         text=True, check=True, timeout=600)
+    (c1, w1), (c2, w2), (cb1, wb1), (cb2, wb2) = json.loads(out.stdout.strip().splitlines()[-1])
+    assert c1 > 0.0 and w1 > 0.0
+    assert c2 == 0.0 and w2 > 0.0
+    # a batch of two shares its call's time; its loop was loaded by the first call's
+    assert cb1 == cb2 and wb1 == wb2 > 0.0
