@@ -31,6 +31,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Callable, Sequence
 
 import numba as nb
+import numpy as np
 
 __all__ = ["compile_for", "compiled_variant", "run_members"]
 
@@ -72,8 +73,23 @@ def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
                    error_model=opts.get("error_model", "python"))
 
 
+def _arg_key(a: Any) -> Any:
+    """What numba's type of argument ``a`` depends on, cheaply (an array's dtype, ndim,
+    contiguity, writeability and alignment; a tuple's items; else the Python type)."""
+    if isinstance(a, np.ndarray):
+        f = a.flags
+        return (a.dtype.str, a.ndim, f.c_contiguous, f.f_contiguous, f.writeable, f.aligned)
+    if isinstance(a, tuple):
+        return (tuple, *(_arg_key(x) for x in a))
+    return type(a)
+
+
 def compile_for(dispatcher: Any, args: Sequence[Any]) -> float:
     """Compile ``dispatcher`` for the types of ``args`` (or load it from numba's disk cache).
+
+    numba's own typing of ~40 arguments takes ~0.3 ms, a third of a short ``simulate``
+    call, so the argument kinds already seen are remembered on the dispatcher (as numba
+    remembers its compiled signatures) and such a call costs ~20 us.
 
     Returns
     -------
@@ -83,12 +99,18 @@ def compile_for(dispatcher: Any, args: Sequence[Any]) -> float:
     """
     if not hasattr(dispatcher, "typeof_pyval"):  # a plain Python callable: nothing to compile
         return 0.0
-    sig = tuple(dispatcher.typeof_pyval(a) for a in args)
-    if sig in dispatcher.overloads:
+    key = tuple(_arg_key(a) for a in args)
+    seen = dispatcher.__dict__.setdefault("_sidt_arg_kinds", set())
+    if key in seen:
         return 0.0
-    t0 = time.perf_counter()
-    dispatcher.compile(sig)
-    return time.perf_counter() - t0
+    sig = tuple(dispatcher.typeof_pyval(a) for a in args)
+    took = 0.0
+    if sig not in dispatcher.overloads:
+        t0 = time.perf_counter()
+        dispatcher.compile(sig)
+        took = time.perf_counter() - t0
+    seen.add(key)
+    return took
 
 
 def run_members(loop: Any, member_args: Callable[[int], Sequence[Any]], count: int,
