@@ -2005,7 +2005,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     nblk = (n + bsz - 1) // bsz
     part = np.zeros((nblk, 5))
     # the stencil runs' scratch rows, one set per thread, allocated once here rather than
-    # per block and step (~1 us a block: see "Stencil runs")
+    # per block and step (~0.5 ns per node-step with 1024-node blocks: see "Stencil runs")
     nthr = max(1, min(nthr, nblk))
     st_w = 1
     if st_on:
