@@ -87,9 +87,12 @@ def _arg_key(a: Any) -> Any:
 def compile_for(dispatcher: Any, args: Sequence[Any]) -> float:
     """Compile ``dispatcher`` for the types of ``args`` (or load it from numba's disk cache).
 
-    numba's own typing of ~40 arguments takes ~0.3 ms, a third of a short ``simulate``
+    numba's own typing of ~40 arguments takes ~0.35 ms, a third of a short ``simulate``
     call, so the argument kinds already seen are remembered on the dispatcher (as numba
-    remembers its compiled signatures) and such a call costs ~20 us.
+    remembers its compiled signatures) and such a call costs ~35 us.  The kinds are what
+    sidt's loops take (arrays, scalars, tuples of those); two arguments of one kind with
+    different numba types (a namedtuple, an int above 2**63) would only move a compile
+    into the first call, as before this check.
 
     Returns
     -------

@@ -147,8 +147,9 @@ the node loop:
   was ~2.5x slower (9 against 3.3 ns at 10^5 nodes, one thread), its branches not removed;
 * the runs' scratch rows (:data:`ST_ROWS` of them) are allocated once per call of the member
   loop, one set per thread (the node-parallel loop splits the blocks over its threads in
-  contiguous ranges, ``nthr`` of ``_member_fast``), not per block and step: the four
-  allocations of an RK4 block cost ~0.5 ns per node-step with 1024-node blocks (serial RK4
+  contiguous ranges, ``nthr`` of ``_member_fast``), not per block and step: an RK4
+  block's allocations (two per block, two per run) cost ~0.5 ns per node-step with 1024-node
+  blocks (serial RK4
   on a ring of 4100 or 8192 nodes against one of 4096, a single block: 7.33 against 6.84 ns
   before, 6.71-6.84 against 6.71 after; Zen 3 VM, session 13).
 
@@ -706,8 +707,8 @@ def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w
 #: with k = 2, the inside of a 2-D grid); each is one more compiled copy of each block
 STENCIL_DEGREES = (2, 4)
 
-#: runs of stencil nodes shorter than this take the CSR blocks (a stencil piece allocates
-#: its scratch and has a vector prologue and epilogue)
+#: runs of stencil nodes shorter than this take the CSR blocks (a stencil piece has a
+#: vector prologue and epilogue in each of its loops)
 STENCIL_MIN_RUN = 64
 
 # the row widths of the paper's plant and of quadratic costs (the stencil copies' families)
@@ -805,7 +806,8 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
     effort terms are stored and summed after the loop (:func:`_sum_efforts`; ``lanes``:
     in interleaved lanes, for networks of several blocks).  The paper's plant with coefficient ``pc`` and quadratic costs with weight
     ``ca`` (both uniform) and linear terms ``cb`` (n,); ``ev`` (3, >= m) and ``uv``
-    (>= m,) are scratch rows (the block's, allocated once per call of the member loop)."""
+    (>= m,) are scratch rows (the thread's, allocated once per call of the member loop and
+    reused by its blocks)."""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
     ccode = 0.0
     D = len(offs)
@@ -1014,8 +1016,8 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
     :func:`_block_grid_st`, the nodes between them by :func:`_block_grid`, in node order,
     the effort sums carried from piece to piece (bitwise the block in one piece for the
     states; on networks of several blocks the runs add their effort terms in lanes).
-    ``scr`` is the block's scratch (:data:`ST_ROWS` rows of at least the block's nodes plus
-    the stencil's reach: allocated once by the member loop, not per block and step)."""
+    ``scr`` is the thread's scratch (:data:`ST_ROWS` rows of at least a block's nodes plus
+    the stencil's reach: allocated once by the member loop, reused by the thread's blocks)."""
     lo = blk * bsz
     hi = min(n, lo + bsz)
     D = st_off.shape[0]
@@ -2341,7 +2343,7 @@ def run_batch_fast(loop, threads, nthr, hist_x, hist_dx, dx_end, indptr, indices
                    st_ptr, st_lo, st_hi, pp, cost_p, ctrl_p, g_min, A, bw, cs, pt_c, pt_first,
                    stage_pt, carry_stage, hermite, h, nsteps, K, frac, zero_hist, pdet,
                    save_steps, win_start, blowup, xstar, out_x, last_x, win_min, win_max,
-                   win_mean_sum, stats) -> None:
+                   win_mean_sum, stats) -> float:
     """Advance every member with the compiled member ``loop`` (:data:`MEMBER_LOOPS`), on up
     to ``threads`` threads (:func:`sidt._members.run_members`); ``nthr``: the threads a
     node-parallel ``loop`` splits each member's node blocks over (1 for a members loop).
@@ -2464,7 +2466,7 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
     threads = 1 if entry == "nodes" else nb.get_num_threads()
     nthr = nb.get_num_threads() if entry == "nodes" else 1
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
-                                                int(block_size(network.n)))
+                                                int(block_size.py_func(network.n)))
     return run_batch_fast(loop, threads, nthr, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],
                    network.indptr, network.indices, network.weights, st_off, st_ptr, st_lo,
                    st_hi, plant_p, cost_p, ctrl_p, float(g_min),
