@@ -716,7 +716,7 @@ _ST_PW = 2
 _ST_CW = 4
 
 
-#: rows of a block's stencil scratch (``st_scr`` of the member loop): the Hermite states
+#: rows of a thread's stencil scratch (``st_scr`` of the member loop): the Hermite states
 #: (RK4), the gradient terms at two points (RK4), the effort terms of three points, the law
 #: at two points
 _SR_YV = 0
@@ -2463,8 +2463,8 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
     if len(pt_c) > 3 or np.asarray(method.c).size > 4:
         raise ValueError("the fused step has at most 4 stages and 3 distinct delayed times")
     loop = MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate), method.name]
-    threads = 1 if entry == "nodes" else nb.get_num_threads()
-    nthr = nb.get_num_threads() if entry == "nodes" else 1
+    # members on threads, or one member at a time with its node blocks on numba's threads
+    threads, nthr = (1, nb.get_num_threads()) if entry == "nodes" else (nb.get_num_threads(), 1)
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
                                                 int(block_size.py_func(network.n)))
     return run_batch_fast(loop, threads, nthr, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],

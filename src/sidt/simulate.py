@@ -373,18 +373,19 @@ def simulate_batch(
     t0 = time.perf_counter()
     if use_lock:
         with _threads(1 if mode == "serial" else None):
-            compile_s = KL.run(hist_x, hist_dx, dx_end, first.network, plant_p, cost_p, ctrl_p,
-                   rk, h, nsteps, splits[0][0], splits[0][1], first.history_input == "zero",
-                   save, nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min, win_max,
-                   win_mean, stats)
+            compile_s = KL.run(hist_x, hist_dx, dx_end, first.network, plant_p, cost_p,
+                               ctrl_p, rk, h, nsteps, splits[0][0], splits[0][1],
+                               first.history_input == "zero", save, nsteps - nwin, opts.blowup,
+                               xstar, out_x, last_x, win_min, win_max, win_mean, stats)
     elif use_fast:
         with _threads(1 if mode == "serial" else None):
-            compile_s = KF.run("nodes" if mode == "nodes" else "members", hist_x, hist_dx, dx_end,
-                   first.network, plant_p, cost_p, ctrl_p, first.plant.g_min, rk,
-                   h, nsteps, np.array([k for k, _ in splits], np.int64),
-                   np.array([f for _, f in splits]), first.history_input == "zero", save,
-                   nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min, win_max,
-                   win_mean, stats, locate=opts.kinks == "locate")
+            compile_s = KF.run("nodes" if mode == "nodes" else "members", hist_x, hist_dx,
+                               dx_end, first.network, plant_p, cost_p, ctrl_p,
+                               first.plant.g_min, rk, h, nsteps,
+                               np.array([k for k, _ in splits], np.int64),
+                               np.array([f for _, f in splits]), first.history_input == "zero",
+                               save, nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min,
+                               win_max, win_mean, stats, locate=opts.kinks == "locate")
     else:
         with _threads(1 if mode == "serial" else None):
             # a node-parallel loop takes the members one at a time; user callables have

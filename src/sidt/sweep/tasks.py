@@ -6,7 +6,7 @@ from the resolved parameters alone (ball histories are regenerated from radius, 
 n_random and seed), so a run never depends on which other runs share its chunk, on the
 worker or on the machine.  It returns plain rows for the client to store.
 
-Threads: ``simulate_batch`` runs batch members on numba's thread count of threads.  A sweep
+Threads: ``simulate_batch`` runs batch members on as many threads as numba's thread count.  A sweep
 already runs one task per worker thread, so each task runs its batch on one thread
 (``simulate_batch(..., parallel="serial")`` and ``numba.set_num_threads(1)``) to avoid
 oversubscribing the cores; results do not depend on the thread count (members are
