@@ -101,8 +101,12 @@ x and x' each read and written once, 32 B for RK4) against the same bandwidth, o
 flops.  The target is judged on the streaming bound, as the issue states it; the strict
 ratio says how far the run is from what the hardware could allow.
 
-Memory estimate (the issue's): the delay buffer sidt allocates, (d/dt + 3) n m 8 bytes of
-states (sidt's ring has d/dt + 3 slots), times 2 for RK4, which also stores derivatives.
+Memory estimate: the delay buffer sidt allocates, (d/dt + 3) n m 8 bytes of states (sidt's
+ring has d/dt + 3 slots; the fused kernel's RK4 ring d/dt + 2 + min(TILE_STEPS, d/dt - 1)
+for its step tiles, ``sidt.kernel_fast.ring_slots``: 60 at d/dt = 50), times 2 for RK4,
+which also stores derivatives.  The peak above the baseline is also divided by the issue's
+own formula, (d/dt + 1) n m 8 bytes (times 2 for RK4), and printed with the targets
+(``vs_issue_formula``).
 Two ratios are printed: the raw process peak / estimate (interpreter, numpy, scipy, numba
 and the loaded kernels included), and the peak above the child's baseline (its resident
 memory after ``import sidt`` and the 5-node warm-up, not the warm-up's peak, so transient
@@ -204,17 +208,27 @@ def data_layout(sidt, p, kernel: str) -> str:
     return "stencil" if int((hi - lo).sum()) >= 0.99 * net.n else "csr"
 
 
-def buffer_estimate(n: int, method: str, m: int = 1, delay: float = DELAY) -> float:
-    slots = delay / DT + 3
+def buffer_estimate(n: int, method: str, m: int = 1, delay: float = DELAY,
+                    slots: int | None = None) -> float:
+    """The delay buffer sidt allocates: ``slots`` (the child's ``ring_slots``; else
+    d/dt + 3) x n x m x 8 B, twice for RK4 (derivatives)."""
+    slots = round(delay / DT) + 3 if slots is None else slots
     return slots * n * m * 8 * (2 if method == "rk4" else 1)
+
+
+def issue_buffer_estimate(n: int, method: str, m: int = 1, delay: float = DELAY) -> float:
+    """The issue's formula, (d/dt + 1) x n x m floats, twice for RK4 (derivatives)."""
+    return (round(delay / DT) + 1) * n * m * 8 * (2 if method == "rk4" else 1)
 
 
 def add_memory_ratios(case: dict, n: int, method: str, delay: float) -> None:
     """The buffer estimate and both memory ratios of a finished case, in place: the raw
     process peak over the estimate, and the peak above the child's resident memory after
     the warm-up (not the warm-up's peak: transient warm-up memory is not subtracted)."""
-    est = buffer_estimate(n, method, delay=delay)
+    est = buffer_estimate(n, method, delay=delay, slots=case.get("ring_slots"))
     case["buffer_estimate_bytes"] = est
+    case["rss_above_baseline_vs_issue_formula"] = (
+        (case["rss_peak_bytes"] - case["rss_baseline_bytes"]) / issue_buffer_estimate(n, method, delay=delay))
     case["rss_ratio"] = case["rss_peak_bytes"] / est
     case["rss_above_baseline_ratio"] = (case["rss_peak_bytes"] - case["rss_baseline_bytes"]) / est
 
@@ -379,6 +393,18 @@ def parallel_mode(sidt, n: int, requested: str | None) -> tuple[dict, str, int]:
     return {"parallel": mode}, mode, threads
 
 
+def _ring_slots(sidt, kernel: str, K: int, rk4: bool) -> int:
+    """Slots of the ring the run allocates: the fused kernel's (its RK4 step tiles keep
+    more, ``sidt.kernel_fast.ring_slots``), else K + 3."""
+    import importlib
+
+    try:
+        slots = importlib.import_module("sidt.kernel_fast").ring_slots
+    except (ImportError, AttributeError):
+        return K + 3
+    return int(slots(K, rk4)) if kernel in ("auto", "fast") else K + 3
+
+
 def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | None = None,
              kernel: str = "auto", delay: float = DELAY) -> dict:
     t0 = time.perf_counter()
@@ -450,6 +476,7 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
         "rss_peak_bytes": min(peak, hwm) if hwm else peak,
         "final_mean": float(np.mean(x)), "final_spread": float(np.ptp(x)),
         "sidt_memory_estimate_bytes": sidt_est,
+        "ring_slots": _ring_slots(sidt, kernel, round(delay / DT), method == "rk4"),
     }
 
 
@@ -625,7 +652,8 @@ def main(argv: list[str] | None = None) -> dict:
                         f"within {TARGET_RSS:g}x of the delay-buffer estimate",
                         "value": c["rss_above_baseline_ratio"], "threshold": TARGET_RSS,
                         "pass": bool(c["rss_above_baseline_ratio"] <= TARGET_RSS),
-                        "raw_process_peak_ratio": c["rss_ratio"]})
+                        "raw_process_peak_ratio": c["rss_ratio"],
+                        "vs_issue_formula": c["rss_above_baseline_vs_issue_formula"]})
     for c in full_cases:
         targets.append({"name": f"n={ns[-1]:g} {c['method']}: {full} steps finish",
                         "value": c.get("wall_time_s", float("nan")), "threshold": None,
@@ -705,6 +733,8 @@ def main(argv: list[str] | None = None) -> dict:
     for t in targets:
         raw = (f"; raw process peak / estimate {t['raw_process_peak_ratio']:.3g}"
                if "raw_process_peak_ratio" in t else "")
+        if "vs_issue_formula" in t:
+            raw += f"; {t['vs_issue_formula']:.3g}x the issue's (d/dt + 1) formula"
         if "strict_bound_ratio" in t:
             raw += f"; {t['strict_bound_ratio']:.3g}x the strict bound"
             if t["value"] < 1.0:

@@ -28,12 +28,13 @@ processed in any order, in parallel.
 Layout
 ------
 State dimension ``m = 1`` only: the ring is ``(K + 3, n)`` (states) plus, for RK4, the same
-for derivatives, and the carry is ``(n,)``.  Those are the only arrays of size n the kernel
+for derivatives (RK4 with step tiles: ``K + 2 + min(TILE_STEPS, K - 1)`` slots, see "Step
+tiles"), and the carry is ``(n,)``.  Those are the only arrays of size n the kernel
 allocates.  Nodes are processed in blocks (:func:`block_size`: the whole network up to
 :data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each, :data:`BIG_BLOCK` from
 :data:`BIG_BLOCK_MIN` nodes on); a parallel run
 (a ``nodes`` loop of :data:`MEMBER_LOOPS`) hands blocks to numba's threads, one parallel
-region per step.
+region per step (per step tile).
 
 One kernel serves batches and large networks: :func:`run_batch_fast` with a ``members``
 loop runs members on threads (each member's loop serial over its nodes), with a ``nodes``
@@ -162,6 +163,31 @@ the linear terms (8 bytes per node), four more compiled blocks per offset count 
 third copy of the law's loop (guarded by tests/unit/test_kernel_stencil.py against the
 general kernel, which is written independently).
 
+Step tiles
+----------
+A step reads its neighbours only through the ring, at delayed times: the latest value any
+node's step ``k`` reads is the derivative stored at step ``k - K + 1``.  So a block of
+nodes can advance several steps before the other blocks start them: up to ``K - 1`` steps,
+if the ring keeps the slots the lagging blocks still read (``K + 2 + T`` slots for tiles of
+``T`` steps instead of ``K + 3``).  RK4 steps that take the stencil copy run so, in tiles
+of up to :data:`TILE_STEPS` steps (:func:`_tile_slots` finds the steps of a tile: the same
+shape, no switch of the stored derivative): each block runs the tile's steps one after the
+other, then the member loop takes the steps in order (their effort sums, divergence check,
+saves and final-window pass: every slot the tile wrote is still in the ring).  No node's
+operations change, nor the order of any sum, so the results are bitwise those of one step
+at a time (tests/unit/test_kernel_stencil.py); a run that diverges inside a tile ends at
+the same step, with the same state and saves, the blocks having run on to the tile's end.
+
+What it buys: within a tile, a block's current states, carried feedback, edge weights and
+linear cost terms stay in cache, and the ring rows a step reads at ``k - K + 1`` are those
+the next step reads at ``k - K``: at 10^6 nodes the step's memory traffic falls from ~112
+to ~56 bytes per node (RK4 stencil, 8-step tiles), and a node-parallel run has one parallel
+region per tile.  Measured on this project's 2-core Zen 3 VM (benchmarks/bench_scale.py
+cases, alternating processes, best of 2 calls each): 10^6 nodes, RK4, sign switch, 3000
+steps: two threads 5.35-5.60 -> 4.07-4.68 ns per node-step, one thread 10.15 -> 7.55 ns.
+The price: ``TILE_STEPS - 1`` more ring slots (+7 of 53 at d / dt = 50, +9 % peak memory
+there).  Euler and Heun steps run one at a time.
+
 Scope
 -----
 See :func:`supports`: built-in plant and cost families, the SIDT law (controller code 0,
@@ -186,7 +212,7 @@ from .kernel import (N_STATS, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S
 __all__ = ["BIG_BLOCK", "BIG_BLOCK_MIN", "BLOCK", "ONE_BLOCK_MAX", "block_size", "classic_rk4",
            "FAST_METHODS",
            "STENCIL_DEGREES", "STENCIL_MIN_RUN", "supports", "method_points", "point_kind", "run", "run_batch_fast",
-           "MEMBER_LOOPS", "stencil_runs"]
+           "MEMBER_LOOPS", "stencil_runs", "ring_slots", "TILE_STEPS"]
 
 #: networks of at most this many nodes are one block: their control effort is summed node
 #: by node, the general kernel's sum exactly (and the lock-step kernel's, which takes only
@@ -209,6 +235,11 @@ BLOCK = 1024
 #: network just above the threshold balances less well)
 BIG_BLOCK = 8192
 BIG_BLOCK_MIN = 16 * BIG_BLOCK
+
+#: the most steps of a step tile (RK4 stencil steps: each node block advances up to this
+#: many steps before the next block starts; see "Step tiles"); 1 turns the tiles off.
+#: Read by :func:`run` at each call.  The ring keeps TILE_STEPS - 1 more slots.
+TILE_STEPS = 8
 
 #: the Runge-Kutta methods the fused step implements (at most 4 stages, c in {0, 1/2, 1})
 FAST_METHODS = ("euler", "heun", "rk4")
@@ -1942,8 +1973,34 @@ def _yd_all(kind, ring_x, ring_dx, sa, sb, tau, w, dx_end, dx_spec, out):  # pra
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _tile_slots(step, most, K, frac, zero_hist, hermite, kspec, pt_c, tau1,
+                R, tsl):  # pragma: no cover - compiled
+    """The steps ``step, step + 1, ...`` (at most ``most``) of one step tile: the first
+    (an RK4 stencil step: points carried, Hermite, grid) and every next one whose points
+    are of the same kinds, at the same fraction ``tau1`` for the Hermite one, with no
+    switch of the stored derivative at its end.  Writes their slots into ``tsl`` (s0, s1,
+    the Hermite point's two, the grid point's) and returns their number."""
+    nt = 0
+    for j in range(most):
+        q = step + j
+        if j > 0 and hermite and q + 1 == kspec:
+            break
+        k1, ka1, ta1, l1 = point_kind(pt_c[1], q, K, frac, True, zero_hist, hermite, kspec)
+        k2, ka2, ta2, l2 = point_kind(pt_c[2], q, K, frac, True, zero_hist, hermite, kspec)
+        if j > 0 and (k1 != _HRING or k2 != _GRID or ta1 != tau1):
+            break
+        tsl[j, 0] = _slot(q, R)
+        tsl[j, 1] = _slot(q + 1, R)
+        tsl[j, 2] = _slot(ka1, R)
+        tsl[j, 3] = _slot(ka1 + 1, R)
+        tsl[j, 4] = _slot(ka2, R)
+        nt += 1
+    return nt
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_ptr, st_lo, st_hi,
-                 nthr, pp, cp, ctrl, g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage,
+                 nthr, tile, pp, cp, ctrl, g_min, A, bw, cs, pt_c, pt_first, stage_pt, carry_stage,
                  hermite, h, nsteps, K, frac, zero_hist, pdet, save_steps, win_start, blowup, xstar,
                  out_x, last_x, win_min, win_max, win_mean_sum, stats):  # pragma: no cover - compiled
     """One member (m = 1), with the corners located in the variants built with
@@ -1954,11 +2011,12 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     bit; ``st_off, st_ptr, st_lo, st_hi`` the network's stencil runs
     (:func:`stencil_runs`); ``nthr`` the threads the node blocks are split over (numba's,
     in the node-parallel loop; 1 otherwise): thread t takes blocks ``t nblk / nthr`` to
-    ``(t + 1) nblk / nthr - 1``, with its own stencil scratch."""
+    ``(t + 1) nblk / nthr - 1``, with its own stencil scratch; ``tile`` the most steps a
+    block advances at a time in the RK4 stencil steps (see "Step tiles"; 1: one step at a
+    time, as every other step)."""
     n = hist_x.shape[1]
     ns = cs.shape[0]
     npts = pt_c.shape[0]
-    R = K + 3
     H = hist_x.shape[0]
     pcode = pp[0, 0]
     ccode = cp[0, 0]
@@ -1989,6 +2047,15 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     if st_on:
         for i in nb.prange(n):
             cb[i] = cp[i, 3]
+    # step tiles (RK4 stencil steps only; see "Step tiles"): a block may run up to ntile
+    # steps ahead of the others, so the ring keeps ntile - 1 more slots than the K + 3 a
+    # step needs; a step's latest delayed read (x' at step - K + 1) is then still one the
+    # tile's first step could read: ntile <= K - 1
+    ntile = 1
+    if (tile > 1 and st_on and rk4_classic and hermite and npts == 3 and carry_stage >= 0
+            and not (_LOCATE and eps != 0.0)):
+        ntile = max(1, min(tile, K - 1))
+    R = K + 2 + ntile
     ring_x = np.empty((R, n))
     ring_dx = np.empty((R if hermite else 1, n))
     # (prange: in the node-parallel loop the threads share the first touch of the ring's
@@ -2005,7 +2072,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     dx_spec = np.zeros(n if (hermite and kspec == K) else 1)
     bsz = block_size(n)
     nblk = (n + bsz - 1) // bsz
-    part = np.zeros((nblk, 5))
+    part = np.zeros((ntile, nblk, 5))
+    # a tile's slots, step by step: s0, s1, the Hermite point's two slots, the grid point's
+    tsl = np.zeros((ntile, 5), dtype=np.int64)
     # the stencil runs' scratch rows, one set per thread, allocated once here rather than
     # per block and step (~0.5 ns per node-step with 1024-node blocks: see "Stencil runs")
     nthr = max(1, min(nthr, nblk))
@@ -2063,7 +2132,8 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     stats[S_STATUS] = STATUS_OK
     stats[S_LAST_STEP] = 0
 
-    for step in range(nsteps):
+    step = 0
+    while step < nsteps:
         s0 = _slot(step, R)
         s1 = _slot(step + 1, R)
         carry_invalid = False
@@ -2159,6 +2229,12 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                 st_shape = 2
         elif st_on and not loc_now and not spec_now and hg and rk4_classic:
             st_shape = 4
+        # a step tile: this step and the next ones of the same shape, up to ntile, which
+        # each block advances in turn (see "Step tiles")
+        nt = 1
+        if ntile > 1 and st_shape == 4:
+            nt = _tile_slots(step, min(ntile, nsteps - step), K, frac, zero_hist, hermite, kspec,
+                             pt_c, ptau[1], R, tsl)
         for tid in nb.prange(nthr):
             # thread tid's blocks, each in its own scratch; the results are stored in the
             # loop body itself: numba's parfor analysis then sees the writes to ``part``
@@ -2168,6 +2244,29 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
             for blk in range(tid * nblk // nthr, (tid + 1) * nblk // nthr):
                 blo = blk * bsz
                 bhi = min(n, blo + bsz)
+                if _HG_BLOCKS and nt > 1:
+                    # the tile's steps, one after the other for this block
+                    for j in range(nt):
+                        if use_sat:
+                            r0, r1, r2, r3 = _hg_runs(
+                                blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb, ring_x,
+                                ring_dx, carry, dx_spec, tsl[j, 0], tsl[j, 1], tsl[j, 2], tsl[j, 3],
+                                pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], tsl[j, 4], stage_pt, 4, A,
+                                bw, h, blowup, False, indptr, indices, weights, pp, pcode, cp,
+                                ccode, theta, eps, k0, sigma, True, fam1, st_scr[tid])
+                        else:
+                            r0, r1, r2, r3 = _hg_runs(
+                                blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb, ring_x,
+                                ring_dx, carry, dx_spec, tsl[j, 0], tsl[j, 1], tsl[j, 2], tsl[j, 3],
+                                pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], tsl[j, 4], stage_pt, 4, A,
+                                bw, h, blowup, False, indptr, indices, weights, pp, pcode, cp,
+                                ccode, theta, eps, k0, sigma, False, fam1, st_scr[tid])
+                        part[j, blk, 0] = r0
+                        part[j, blk, 1] = r1
+                        part[j, blk, 2] = r2
+                        part[j, blk, 3] = r3
+                        part[j, blk, 4] = 0.0
+                    continue
                 if _EULER_RUNS and st_shape == 1 and use_sat:
                     r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u,
                                                 ca_u, cb, ring_x, ring_dx, carry, dx_spec, s0, s1,
@@ -2271,45 +2370,52 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                             indptr, indices, weights, pp, pcode, cp, ccode, theta,
                                             eps, k0, sigma, use_sat)
                     r4 = 0.0
-                part[blk, 0] = r0
-                part[blk, 1] = r1
-                part[blk, 2] = r2
-                part[blk, 3] = r3
-                part[blk, 4] = r4
-        # control effort, stage by stage as the general kernel adds it (points shared)
-        e0 = part[0, 0]
-        e1 = part[0, 1]
-        e2 = part[0, 2]
-        nbad = part[0, 3]
-        ext = part[0, 4]
-        for blk in range(1, nblk):
-            e0 += part[blk, 0]
-            e1 += part[blk, 1]
-            e2 += part[blk, 2]
-            nbad += part[blk, 3]
-            ext += part[blk, 4]
-        for j in range(ns):
-            pt = stage_pt[j]
-            eff = e0 if pt == 0 else (e1 if pt == 1 else e2)
-            stats[S_EFFORT] += h * bw[j] * eff
-        if ext != 0.0:
-            stats[S_EFFORT] += ext
-        if nbad > 0.0:
-            stats[S_STATUS] = STATUS_DIVERGED
-            stats[S_FAIL_STEP] = step + 1
-            for i in range(n):
-                last_x[i] = ring_x[s0, i]
-            stats[S_LAST_STEP] = step
-            stats[S_SAVED] = ptr
-            return
-        if carry_stage >= 0:
-            have_carry = not carry_invalid
-        if ptr < nsave and save_steps[ptr] == step + 1:
-            for i in nb.prange(n):
-                out_x[ptr, i] = ring_x[s1, i]
-            ptr += 1
-        if step + 1 >= win_start:
-            _window_pass(ring_x[s1], cp, ccode, xstar, win_min, win_max, win_mean_sum, stats)
+                part[0, blk, 0] = r0
+                part[0, blk, 1] = r1
+                part[0, blk, 2] = r2
+                part[0, blk, 3] = r3
+                part[0, blk, 4] = r4
+        # the tile's steps in order (one step outside tiles): every slot they wrote is
+        # still in the ring (nt < R)
+        for jt in range(nt):
+            stq = step + jt
+            s0 = _slot(stq, R)
+            s1 = _slot(stq + 1, R)
+            # control effort, stage by stage as the general kernel adds it (points shared)
+            e0 = part[jt, 0, 0]
+            e1 = part[jt, 0, 1]
+            e2 = part[jt, 0, 2]
+            nbad = part[jt, 0, 3]
+            ext = part[jt, 0, 4]
+            for blk in range(1, nblk):
+                e0 += part[jt, blk, 0]
+                e1 += part[jt, blk, 1]
+                e2 += part[jt, blk, 2]
+                nbad += part[jt, blk, 3]
+                ext += part[jt, blk, 4]
+            for j in range(ns):
+                pt = stage_pt[j]
+                eff = e0 if pt == 0 else (e1 if pt == 1 else e2)
+                stats[S_EFFORT] += h * bw[j] * eff
+            if ext != 0.0:
+                stats[S_EFFORT] += ext
+            if nbad > 0.0:
+                stats[S_STATUS] = STATUS_DIVERGED
+                stats[S_FAIL_STEP] = stq + 1
+                for i in range(n):
+                    last_x[i] = ring_x[s0, i]
+                stats[S_LAST_STEP] = stq
+                stats[S_SAVED] = ptr
+                return
+            if carry_stage >= 0:
+                have_carry = not carry_invalid
+            if ptr < nsave and save_steps[ptr] == stq + 1:
+                for i in nb.prange(n):
+                    out_x[ptr, i] = ring_x[s1, i]
+                ptr += 1
+            if stq + 1 >= win_start:
+                _window_pass(ring_x[s1], cp, ccode, xstar, win_min, win_max, win_mean_sum, stats)
+        step += nt
     s1 = _slot(nsteps, R)
     for i in range(n):
         last_x[i] = ring_x[s1, i]
@@ -2339,14 +2445,15 @@ MEMBER_LOOPS = {(mode, locate, method): _member_loop(mode, locate, method)
                 for method in FAST_METHODS}
 
 
-def run_batch_fast(loop, threads, nthr, hist_x, hist_dx, dx_end, indptr, indices, weights, st_off,
+def run_batch_fast(loop, threads, nthr, tile, hist_x, hist_dx, dx_end, indptr, indices, weights, st_off,
                    st_ptr, st_lo, st_hi, pp, cost_p, ctrl_p, g_min, A, bw, cs, pt_c, pt_first,
                    stage_pt, carry_stage, hermite, h, nsteps, K, frac, zero_hist, pdet,
                    save_steps, win_start, blowup, xstar, out_x, last_x, win_min, win_max,
                    win_mean_sum, stats) -> float:
     """Advance every member with the compiled member ``loop`` (:data:`MEMBER_LOOPS`), on up
     to ``threads`` threads (:func:`sidt._members.run_members`); ``nthr``: the threads a
-    node-parallel ``loop`` splits each member's node blocks over (1 for a members loop).
+    node-parallel ``loop`` splits each member's node blocks over (1 for a members loop);
+    ``tile``: the most steps of a step tile (see "Step tiles"; 1 for none).
 
     Batch-leading arrays: ``hist_x, hist_dx`` (B, H, n), ``dx_end`` (B, n), ``cost_p``
     (B, n, P), ``ctrl_p`` (B, C), ``K, frac`` (B,), ``xstar`` (B, 1), ``out_x`` (S, B, n)
@@ -2356,7 +2463,7 @@ def run_batch_fast(loop, threads, nthr, hist_x, hist_dx, dx_end, indptr, indices
     spent compiling ``loop`` (or loading it from the cache) before the first member ran."""
     def member(b: int) -> tuple:
         return (hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off, st_ptr,
-                st_lo, st_hi, nthr, pp, cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first,
+                st_lo, st_hi, nthr, tile, pp, cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first,
                 stage_pt, carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, pdet,
                 save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
                 win_max[b], win_mean_sum[b], stats[b])
@@ -2365,6 +2472,15 @@ def run_batch_fast(loop, threads, nthr, hist_x, hist_dx, dx_end, indptr, indices
 
 
 # ------------------------------------------------------------- Python side
+
+
+def ring_slots(K: int, hermite: bool, tile: int | None = None) -> int:
+    """Slots of the fused kernel's ring for a delay of ``K`` steps: K + 3, and for RK4
+    (``hermite``) the ``min(tile, K - 1) - 1`` more that its step tiles may need ("Step
+    tiles"; ``tile`` defaults to :data:`TILE_STEPS`).  An upper bound: a run whose steps
+    never take the RK4 stencil copy keeps K + 3."""
+    tile = TILE_STEPS if tile is None else tile
+    return K + 2 + (max(1, min(tile, K - 1)) if hermite else 1)
 def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, float]],
              use_tab: np.ndarray, hetero: np.ndarray, ctrl_p: np.ndarray) -> str | None:
     """Why the fused kernel cannot run this batch, or None when it can.
@@ -2467,7 +2583,7 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
     threads, nthr = (1, nb.get_num_threads()) if entry == "nodes" else (nb.get_num_threads(), 1)
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
                                                 int(block_size.py_func(network.n)))
-    return run_batch_fast(loop, threads, nthr, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],
+    return run_batch_fast(loop, threads, nthr, TILE_STEPS, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],
                    network.indptr, network.indices, network.weights, st_off, st_ptr, st_lo,
                    st_hi, plant_p, cost_p, ctrl_p, float(g_min),
                    np.ascontiguousarray(method.A, float), np.asarray(method.b, float),

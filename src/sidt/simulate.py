@@ -442,14 +442,17 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
     -------
     dict
         ``delay_buffer``: the rings of past states alive at once, (K + 3) x members x n x m
-        floats, doubled for Hermite interpolation; ``history``: the initial history on the
+        floats, doubled for Hermite interpolation (the fused kernel's RK4 ring keeps up to
+        ``sidt.kernel_fast.TILE_STEPS - 1`` more slots for its step tiles:
+        :func:`sidt.kernel_fast.ring_slots`); ``history``: the initial history on the
         grid (values and derivatives, every member); ``saved``: the decimated trajectory;
         ``work``: the kernel's stage and scratch arrays plus the per-member result arrays;
         ``total``.
     """
     f = 8
     alive = _members_alive(B, kernel, threads, mode)
-    ring = (k_delay + 3) * alive * n * m * f * (2 if hermite else 1)
+    slots = _ring_slots(k_delay, hermite, kernel)
+    ring = slots * alive * n * m * f * (2 if hermite else 1)
     hist = 2 * n_hist * B * n * m * f + B * n * m * f
     saved = n_saved * B * n * m * f
     per_member = {"general": 16, "fast": 3, "lockstep": 6}[kernel]  # arrays of n x m
@@ -483,6 +486,21 @@ def _available_memory() -> int | None:
         return None
 
 
+def _ring_slots(k_delay: int, hermite: bool, kernel: str) -> int:
+    """Slots of one member's ring in ``kernel``."""
+    if kernel != "fast":
+        return k_delay + 3
+    from .kernel_fast import ring_slots
+
+    return ring_slots(k_delay, hermite)
+
+
+def _slots_text(k_delay: int, hermite: bool, kernel: str) -> str:
+    """The ring's slots as the memory error names them: ``(d/dt + 3)`` and for the fused
+    kernel's RK4 the step tiles' extra slots."""
+    return f"(d/dt + {_ring_slots(k_delay, hermite, kernel) - k_delay})"
+
+
 def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
                   n_saved: int, kernel: str, threads: int, mode: str) -> None:
     est = memory_estimate(B, n, m, k_delay, hermite, n_hist, n_saved, kernel, threads, mode)
@@ -491,7 +509,8 @@ def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: i
     if avail is not None and est["total"] > 0.9 * avail:
         raise ConfigError(
             f"this run needs about {_fmt_bytes(est['total'])} (delay buffer "
-            f"{_fmt_bytes(est['delay_buffer'])} = (d/dt + 3) x {alive} x {n} x {m} x 8 B"
+            f"{_fmt_bytes(est['delay_buffer'])} = {_slots_text(k_delay, hermite, kernel)} x "
+            f"{alive} x {n} x {m} x 8 B"
             f"{' x 2 for rk4' if hermite else ''}; saved trajectory {_fmt_bytes(est['saved'])}) but "
             f"only {_fmt_bytes(avail)} are available; use a larger dt, fewer batch members, "
             "euler/heun (no stored derivatives), or save less (save_every)"

@@ -182,3 +182,80 @@ def test_rk4_stencil_copy_is_taken_for_the_classic_tableau_only():
     for method in (Euler, Heun):
         _, _, sp, _ = KF.method_points(method)
         assert not KF.classic_rk4(len(method.c), np.ascontiguousarray(method.A, float), sp)
+
+
+def _tile_runs(monkeypatch, p, tiles=(1, 2, 3, 8, 50), **kw):
+    """``p`` run with each ``sidt.kernel_fast.TILE_STEPS`` in ``tiles`` (1: no tiles)."""
+    out = []
+    for tile in tiles:
+        monkeypatch.setattr(KF, "TILE_STEPS", tile)
+        out.append(sidt.simulate(p, kernel="fast", method="rk4", throw=False, **kw))
+    return out
+
+
+@pytest.mark.parametrize("switch", ["sat", "sign"])
+@pytest.mark.parametrize("history_input", ["feedback", "zero"])
+def test_step_tiles_equal_one_step_at_a_time(monkeypatch, switch, history_input):
+    """RK4 stencil steps run in step tiles: each node block advances up to
+    ``TILE_STEPS`` steps before the next block starts ("Step tiles"), which changes no
+    operation of any node, only the order in which blocks and steps are taken.  Every
+    result must equal one step at a time, bit for bit: saves inside tiles (every step and
+    every third), the final window's metrics over many tiles, the effort (summed step by
+    step after each tile); with zero history input the tiles stop at the step where the
+    stored derivative switches (t = d); d = 3 dt caps the tiles at 2 steps, and d off the
+    grid (the c = 1/2 point on it) takes no tiles."""
+    for net, delay in ((sidt.topologies.ring(300), 0.01), (sidt.topologies.grid2d(12, 80), 0.01),
+                       (sidt.topologies.ring(300), 0.003), (sidt.topologies.ring(300), 0.0105)):
+        p = _problem(net, "rk4", switch).with_(delay=delay, history_input=history_input,
+                                               final_window=0.05)
+        for save_every in (1, 3):
+            runs = _tile_runs(monkeypatch, p, save_every=save_every)
+            assert runs[0].success
+            for r in runs[1:]:
+                assert_same(runs[0], r)
+    # several blocks (their effort terms summed in lanes, per block and step), threads
+    net = sidt.topologies.ring(KF.ONE_BLOCK_MAX + 900, k=2, weight=0.7)
+    p = _problem(net, "rk4", "sat")
+    ref = _tile_runs(monkeypatch, p, tiles=(1,), save_every=5)[0]
+    for par in ("serial", "nodes"):
+        for r in _tile_runs(monkeypatch, p, tiles=(4, 8), save_every=5, parallel=par):
+            assert_same(ref, r)
+
+
+def test_step_tiles_stop_at_a_divergence(monkeypatch):
+    """A run that blows up inside a tile: the blocks have run on to the tile's end, but the
+    steps are then taken in order and the first diverged one ends the run, as without
+    tiles (status, failure time, last state, the saves before it, the metrics)."""
+    # d = 0.2 is past this ring's delay margin: it blows up at t = 0.559, in the middle of
+    # a tile of 3, 7 or 8 steps (tiles from step 1 on: step 0 has no carried feedback)
+    p = _problem(sidt.topologies.ring(300), "rk4", "sat").with_(
+        delay=0.2, t_end=1.0, final_window=0.1, solver=sidt.SolverOptions("rk4", 1e-3, 1.0))
+    runs = _tile_runs(monkeypatch, p, tiles=(1, 3, 7, 8), save_every=7)
+    assert runs[0].status == sidt.Status.DIVERGED and runs[0].t_fail == pytest.approx(0.559)
+    for r in runs[1:]:
+        assert_same(runs[0], r)
+
+
+def test_tile_slots_and_ring_slots():
+    """A tile's steps and slots (:func:`sidt.kernel_fast._tile_slots`): as many steps as
+    asked in the steady state, the slots of ``point_kind``; with zero history input none
+    past the derivative's switch at step K - 1; and the ring's slots for them."""
+    K, R = 10, KF.ring_slots(10, True, tile=8)
+    assert R == 10 + 2 + 8 and KF.ring_slots(10, False, tile=8) == 13
+    assert KF.ring_slots(3, True, tile=8) == 3 + 2 + 2 and KF.ring_slots(1, True, tile=8) == 4
+    pt_c = np.array([0.0, 0.5, 1.0])
+    tsl = np.zeros((8, 5), dtype=np.int64)
+    nt = KF._tile_slots(40, 8, K, 0.0, False, True, -(K + 5), pt_c, 0.5, R, tsl)
+    assert nt == 8
+    for j in range(8):
+        q = 40 + j
+        assert tsl[j].tolist() == [q % R, (q + 1) % R, (q - K) % R, (q - K + 1) % R,
+                                   (q - K + 1) % R]
+    assert KF._tile_slots(40, 3, K, 0.0, False, True, -(K + 5), pt_c, 0.5, R, tsl) == 3
+    # zero history input, d on the grid: the law reads the ring from step K on, and the
+    # Hermite point's right end is the switched derivative (stored at t = d) at step
+    # 2K - 1, which is no tile step: a tile from step 2K - 4 has 3 steps
+    for start, nt in ((K, 8), (2 * K - 4, 3), (2 * K - 1 + 1, 8)):
+        assert KF._tile_slots(start, 8, K, 0.0, True, True, K, pt_c, 0.5, R, tsl) == nt
+    # before step K the grid point is zero input: a tile would end after its first step
+    assert KF._tile_slots(K - 3, 8, K, 0.0, True, True, K, pt_c, 0.5, R, tsl) == 1
