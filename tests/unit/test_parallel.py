@@ -91,6 +91,14 @@ def test_memory_estimate_and_early_failure(monkeypatch):
     assert sim_mod.memory_estimate(B=1000, threads=2, mode="nodes", **kw)["delay_buffer"] == ring
     assert (sim_mod.memory_estimate(B=1, kernel="fast", **kw)["work"]
             < sim_mod.memory_estimate(B=1, kernel="general", **kw)["work"])
+    # the fused kernel's RK4 ring keeps its step tiles' slots too (Euler and Heun do not)
+    from sidt import kernel_fast as KF
+
+    assert KF.ring_slots(50, True) == 50 + 2 + KF.TILE_STEPS
+    assert sim_mod.memory_estimate(B=1, kernel="fast", **kw)["delay_buffer"] == \
+        KF.ring_slots(50, True) * 1000 * 8 * 2
+    assert sim_mod.memory_estimate(B=1, kernel="fast", **dict(kw, hermite=False))[
+        "delay_buffer"] == (50 + 3) * 1000 * 8
     # a batch whose rings would not fit all at once still runs when the ones alive fit
     base = sidt.scenarios.load("paper-convex", delay=0.05, t_end=1.0, final_window=0.5)
     batch = [base.with_(history=np.linspace(-4, 4, 5) + 0.01 * b) for b in range(40)]
