@@ -228,7 +228,8 @@ def add_memory_ratios(case: dict, n: int, method: str, delay: float) -> None:
     est = buffer_estimate(n, method, delay=delay, slots=case.get("ring_slots"))
     case["buffer_estimate_bytes"] = est
     case["rss_above_baseline_vs_issue_formula"] = (
-        (case["rss_peak_bytes"] - case["rss_baseline_bytes"]) / issue_buffer_estimate(n, method, delay=delay))
+        (case["rss_peak_bytes"] - case["rss_baseline_bytes"])
+        / issue_buffer_estimate(n, method, delay=delay))
     case["rss_ratio"] = case["rss_peak_bytes"] / est
     case["rss_above_baseline_ratio"] = (case["rss_peak_bytes"] - case["rss_baseline_bytes"]) / est
 
@@ -393,16 +394,16 @@ def parallel_mode(sidt, n: int, requested: str | None) -> tuple[dict, str, int]:
     return {"parallel": mode}, mode, threads
 
 
-def _ring_slots(sidt, kernel: str, K: int, rk4: bool) -> int:
-    """Slots of the ring the run allocates: the fused kernel's (its RK4 step tiles keep
-    more, ``sidt.kernel_fast.ring_slots``), else K + 3."""
+def _ring_slots(kernel: str, K: int, rk4: bool, layout: str) -> int:
+    """Slots of the ring the run allocates: the fused kernel's on the stencil layout (its
+    RK4 step tiles keep more, ``sidt.kernel_fast.ring_slots``), else K + 3."""
     import importlib
 
     try:
         slots = importlib.import_module("sidt.kernel_fast").ring_slots
     except (ImportError, AttributeError):
         return K + 3
-    return int(slots(K, rk4)) if kernel in ("auto", "fast") else K + 3
+    return int(slots(K, rk4)) if kernel in ("auto", "fast") and layout == "stencil" else K + 3
 
 
 def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | None = None,
@@ -476,7 +477,7 @@ def run_case(n: int, method: str, steps: int, repeats: int = 1, parallel: str | 
         "rss_peak_bytes": min(peak, hwm) if hwm else peak,
         "final_mean": float(np.mean(x)), "final_spread": float(np.ptp(x)),
         "sidt_memory_estimate_bytes": sidt_est,
-        "ring_slots": _ring_slots(sidt, kernel, round(delay / DT), method == "rk4"),
+        "ring_slots": _ring_slots(kernel, round(delay / DT), method == "rk4", layout),
     }
 
 
@@ -734,7 +735,8 @@ def main(argv: list[str] | None = None) -> dict:
         raw = (f"; raw process peak / estimate {t['raw_process_peak_ratio']:.3g}"
                if "raw_process_peak_ratio" in t else "")
         if "vs_issue_formula" in t:
-            raw += f"; {t['vs_issue_formula']:.3g}x the issue's (d/dt + 1) formula"
+            issue = t["vs_issue_formula"]
+            raw += f"; {issue:.3g}x the issue's (d/dt + 1) formula"
         if "strict_bound_ratio" in t:
             raw += f"; {t['strict_bound_ratio']:.3g}x the strict bound"
             if t["value"] < 1.0:

@@ -28,8 +28,8 @@ processed in any order, in parallel.
 Layout
 ------
 State dimension ``m = 1`` only: the ring is ``(K + 3, n)`` (states) plus, for RK4, the same
-for derivatives (RK4 with step tiles: ``K + 2 + min(TILE_STEPS, K - 1)`` slots, see "Step
-tiles"), and the carry is ``(n,)``.  Those are the only arrays of size n the kernel
+for derivatives, and the carry is ``(n,)``; where RK4 runs in step tiles both rings have
+``K + 2 + min(TILE_STEPS, K - 1)`` slots (see "Step tiles").  Those are the only arrays of size n the kernel
 allocates.  Nodes are processed in blocks (:func:`block_size`: the whole network up to
 :data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each, :data:`BIG_BLOCK` from
 :data:`BIG_BLOCK_MIN` nodes on); a parallel run
@@ -169,7 +169,8 @@ A step reads its neighbours only through the ring, at delayed times: the latest 
 node's step ``k`` reads is the derivative stored at step ``k - K + 1``.  So a block of
 nodes can advance several steps before the other blocks start them: up to ``K - 1`` steps,
 if the ring keeps the slots the lagging blocks still read (``K + 2 + T`` slots for tiles of
-``T`` steps instead of ``K + 3``).  RK4 steps that take the stencil copy run so, in tiles
+``T`` steps instead of ``K + 3``).  RK4 steps that take the stencil copy (the delay on
+the grid, no located kinks) run so, in tiles
 of up to :data:`TILE_STEPS` steps (:func:`_tile_slots` finds the steps of a tile: the same
 shape, no switch of the stored derivative): each block runs the tile's steps one after the
 other, then the member loop takes the steps in order (their effort sums, divergence check,
@@ -2047,13 +2048,13 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     if st_on:
         for i in nb.prange(n):
             cb[i] = cp[i, 3]
-    # step tiles (RK4 stencil steps only; see "Step tiles"): a block may run up to ntile
-    # steps ahead of the others, so the ring keeps ntile - 1 more slots than the K + 3 a
-    # step needs; a step's latest delayed read (x' at step - K + 1) is then still one the
-    # tile's first step could read: ntile <= K - 1
+    # step tiles (RK4 stencil steps with the delay on the grid only; see "Step tiles"): a
+    # block may run up to ntile steps ahead of the others, so the ring keeps ntile - 1 more
+    # slots than the K + 3 a step needs; a tile step's latest delayed read (x' at step
+    # - K + 1) was then written before the tile began: ntile <= K - 1
     ntile = 1
     if (tile > 1 and st_on and rk4_classic and hermite and npts == 3 and carry_stage >= 0
-            and not (_LOCATE and eps != 0.0)):
+            and frac == 0.0 and not (_LOCATE and eps != 0.0)):
         ntile = max(1, min(tile, K - 1))
     R = K + 2 + ntile
     ring_x = np.empty((R, n))
@@ -2265,7 +2266,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                         part[j, blk, 1] = r1
                         part[j, blk, 2] = r2
                         part[j, blk, 3] = r3
-                        part[j, blk, 4] = 0.0
+                        part[j, blk, 4] = 0.0  # (no located corners in tiles)
                     continue
                 if _EULER_RUNS and st_shape == 1 and use_sat:
                     r0, r1, r2, r3 = _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u,
@@ -2445,9 +2446,9 @@ MEMBER_LOOPS = {(mode, locate, method): _member_loop(mode, locate, method)
                 for method in FAST_METHODS}
 
 
-def run_batch_fast(loop, threads, nthr, tile, hist_x, hist_dx, dx_end, indptr, indices, weights, st_off,
-                   st_ptr, st_lo, st_hi, pp, cost_p, ctrl_p, g_min, A, bw, cs, pt_c, pt_first,
-                   stage_pt, carry_stage, hermite, h, nsteps, K, frac, zero_hist, pdet,
+def run_batch_fast(loop, threads, nthr, tile, hist_x, hist_dx, dx_end, indptr, indices, weights,
+                   st_off, st_ptr, st_lo, st_hi, pp, cost_p, ctrl_p, g_min, A, bw, cs, pt_c,
+                   pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac, zero_hist, pdet,
                    save_steps, win_start, blowup, xstar, out_x, last_x, win_min, win_max,
                    win_mean_sum, stats) -> float:
     """Advance every member with the compiled member ``loop`` (:data:`MEMBER_LOOPS`), on up
@@ -2463,8 +2464,9 @@ def run_batch_fast(loop, threads, nthr, tile, hist_x, hist_dx, dx_end, indptr, i
     spent compiling ``loop`` (or loading it from the cache) before the first member ran."""
     def member(b: int) -> tuple:
         return (hist_x[b], hist_dx[b], dx_end[b], indptr, indices, weights, st_off, st_ptr,
-                st_lo, st_hi, nthr, tile, pp, cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c, pt_first,
-                stage_pt, carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist, pdet,
+                st_lo, st_hi, nthr, tile, pp, cost_p[b], ctrl_p[b], g_min, A, bw, cs, pt_c,
+                pt_first, stage_pt, carry_stage, hermite, h, nsteps, K[b], frac[b], zero_hist,
+                pdet,
                 save_steps, win_start, blowup, xstar[b], out_x[:, b], last_x[b], win_min[b],
                 win_max[b], win_mean_sum[b], stats[b])
 
@@ -2477,10 +2479,14 @@ def run_batch_fast(loop, threads, nthr, tile, hist_x, hist_dx, dx_end, indptr, i
 def ring_slots(K: int, hermite: bool, tile: int | None = None) -> int:
     """Slots of the fused kernel's ring for a delay of ``K`` steps: K + 3, and for RK4
     (``hermite``) the ``min(tile, K - 1) - 1`` more that its step tiles may need ("Step
-    tiles"; ``tile`` defaults to :data:`TILE_STEPS`).  An upper bound: a run whose steps
-    never take the RK4 stencil copy keeps K + 3."""
+    tiles"; ``tile`` defaults to :data:`TILE_STEPS`).  For RK4 an upper bound, which
+    :func:`sidt.simulate.memory_estimate` uses: the ring has these slots where the RK4
+    stencil copy may run in tiles (stencil runs, the paper's plant with quadratic costs of
+    uniform coefficients, the classic tableau, the delay on the grid, no located kinks),
+    else K + 3."""
     tile = TILE_STEPS if tile is None else tile
     return K + 2 + (max(1, min(tile, K - 1)) if hermite else 1)
+
 def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, float]],
              use_tab: np.ndarray, hetero: np.ndarray, ctrl_p: np.ndarray) -> str | None:
     """Why the fused kernel cannot run this batch, or None when it can.
@@ -2583,15 +2589,16 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
     threads, nthr = (1, nb.get_num_threads()) if entry == "nodes" else (nb.get_num_threads(), 1)
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
                                                 int(block_size.py_func(network.n)))
-    return run_batch_fast(loop, threads, nthr, TILE_STEPS, hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0],
-                   network.indptr, network.indices, network.weights, st_off, st_ptr, st_lo,
-                   st_hi, plant_p, cost_p, ctrl_p, float(g_min),
-                   np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
-                   np.asarray(method.c, float), pt_c, pt_first, stage_pt, int(carry_stage),
-                   bool(method.hermite()), float(h), int(nsteps), np.asarray(K, np.int64),
-                   np.asarray(frac, float), bool(zero_hist), pdet, save_steps, int(win_start),
-                   float(blowup), xstar, out_x[..., 0], last_x[..., 0], win_min, win_max,
-                   win_mean_sum, stats)
+    return run_batch_fast(loop, threads, nthr, TILE_STEPS, hist_x[..., 0], hist_dx[..., 0],
+                          dx_end[..., 0], network.indptr, network.indices, network.weights,
+                          st_off, st_ptr, st_lo, st_hi, plant_p, cost_p, ctrl_p, float(g_min),
+                          np.ascontiguousarray(method.A, float), np.asarray(method.b, float),
+                          np.asarray(method.c, float), pt_c, pt_first, stage_pt,
+                          int(carry_stage), bool(method.hermite()), float(h), int(nsteps),
+                          np.asarray(K, np.int64), np.asarray(frac, float), bool(zero_hist),
+                          pdet, save_steps, int(win_start), float(blowup), xstar,
+                          out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum,
+                          stats)
 
 
 assert N_STATS == 10  # the stats layout this module writes (sidt.kernel)

@@ -213,12 +213,14 @@ def test_step_tiles_equal_one_step_at_a_time(monkeypatch, switch, history_input)
             assert runs[0].success
             for r in runs[1:]:
                 assert_same(runs[0], r)
-    # several blocks (their effort terms summed in lanes, per block and step), threads
+    # several blocks (their effort terms summed in lanes, per block and step), threads;
+    # tile 50 takes the cap K - 1 = 9, where a tile step reads what other blocks wrote
+    # just before the tile
     net = sidt.topologies.ring(KF.ONE_BLOCK_MAX + 900, k=2, weight=0.7)
     p = _problem(net, "rk4", "sat")
     ref = _tile_runs(monkeypatch, p, tiles=(1,), save_every=5)[0]
     for par in ("serial", "nodes"):
-        for r in _tile_runs(monkeypatch, p, tiles=(4, 8), save_every=5, parallel=par):
+        for r in _tile_runs(monkeypatch, p, tiles=(4, 8, 50), save_every=5, parallel=par):
             assert_same(ref, r)
 
 
@@ -226,20 +228,30 @@ def test_step_tiles_stop_at_a_divergence(monkeypatch):
     """A run that blows up inside a tile: the blocks have run on to the tile's end, but the
     steps are then taken in order and the first diverged one ends the run, as without
     tiles (status, failure time, last state, the saves before it, the metrics)."""
-    # d = 0.2 is past this ring's delay margin: it blows up at t = 0.559, in the middle of
-    # a tile of 3, 7 or 8 steps (tiles from step 1 on: step 0 has no carried feedback)
+    # d = 0.2 is past this ring's delay margin: it blows up at t = 0.559, inside a tile of
+    # 3, 7 or 8 steps (tiles restart at step K = 200: step K - 1 reads the history's end
+    # derivative and takes no tile)
     p = _problem(sidt.topologies.ring(300), "rk4", "sat").with_(
         delay=0.2, t_end=1.0, final_window=0.1, solver=sidt.SolverOptions("rk4", 1e-3, 1.0))
     runs = _tile_runs(monkeypatch, p, tiles=(1, 3, 7, 8), save_every=7)
     assert runs[0].status == sidt.Status.DIVERGED and runs[0].t_fail == pytest.approx(0.559)
     for r in runs[1:]:
         assert_same(runs[0], r)
+    # several blocks, on one thread and on two
+    p = _problem(sidt.topologies.ring(KF.ONE_BLOCK_MAX + 900), "rk4", "sat").with_(
+        delay=0.2, t_end=1.0, final_window=0.1, solver=sidt.SolverOptions("rk4", 1e-3, 1.0))
+    ref = _tile_runs(monkeypatch, p, tiles=(1,), save_every=7)[0]
+    assert ref.status == sidt.Status.DIVERGED
+    for par in ("serial", "nodes"):
+        for r in _tile_runs(monkeypatch, p, tiles=(7, 8), save_every=7, parallel=par):
+            assert_same(ref, r)
 
 
 def test_tile_slots_and_ring_slots():
     """A tile's steps and slots (:func:`sidt.kernel_fast._tile_slots`): as many steps as
-    asked in the steady state, the slots of ``point_kind``; with zero history input none
-    past the derivative's switch at step K - 1; and the ring's slots for them."""
+    asked in the steady state, the slots of ``point_kind``; with zero history input from
+    step K on, and none at step 2K - 1 (its Hermite point ends at the derivative switched
+    at t = d); and the ring's slots for them."""
     K, R = 10, KF.ring_slots(10, True, tile=8)
     assert R == 10 + 2 + 8 and KF.ring_slots(10, False, tile=8) == 13
     assert KF.ring_slots(3, True, tile=8) == 3 + 2 + 2 and KF.ring_slots(1, True, tile=8) == 4
