@@ -495,12 +495,6 @@ def _ring_slots(k_delay: int, hermite: bool, kernel: str) -> int:
     return ring_slots(k_delay, hermite)
 
 
-def _slots_text(k_delay: int, hermite: bool, kernel: str) -> str:
-    """The ring's slots as the memory error names them: ``(d/dt + 3)`` and for the fused
-    kernel's RK4 the step tiles' extra slots."""
-    return f"(d/dt + {_ring_slots(k_delay, hermite, kernel) - k_delay})"
-
-
 def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
                   n_saved: int, kernel: str, threads: int, mode: str) -> None:
     est = memory_estimate(B, n, m, k_delay, hermite, n_hist, n_saved, kernel, threads, mode)
@@ -509,7 +503,7 @@ def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: i
     if avail is not None and est["total"] > 0.9 * avail:
         raise ConfigError(
             f"this run needs about {_fmt_bytes(est['total'])} (delay buffer "
-            f"{_fmt_bytes(est['delay_buffer'])} = {_slots_text(k_delay, hermite, kernel)} x "
+            f"{_fmt_bytes(est['delay_buffer'])} = (d/dt + {_ring_slots(k_delay, hermite, kernel) - k_delay}) x "
             f"{alive} x {n} x {m} x 8 B"
             f"{' x 2 for rk4' if hermite else ''}; saved trajectory {_fmt_bytes(est['saved'])}) but "
             f"only {_fmt_bytes(avail)} are available; use a larger dt, fewer batch members, "
