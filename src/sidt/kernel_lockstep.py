@@ -10,6 +10,14 @@ vector of members.  The ring buffer is laid out ``(slot, node, member)``, so eac
 operations is a loop over contiguous members that the compiler vectorises (SIMD), and the
 fixed cost per step is shared by the members of a chunk.
 
+Within a step, each of the law's points is one pass over the nodes that reads every node's
+delayed state and gradient term once (into ``(node, member)`` rows), then one pass that
+sums each node's edge slots from those rows; the stages are combined last, with the classic
+RK4 tableau written out (no branch on the tableau inside the member loop).  The final
+window's statistics are kept in lane rows of the chunk and written back after the last
+step.  Measured on the 2-core Zen 3 VM (benchmarks/bench_ensemble.py's batch, 1000 members
+of the paper's example, RK4, 60 000 steps): 4.17 s before these three changes, 2.35 s after.
+
 Members are processed in chunks of :data:`CHUNK` (the chunks on threads, see
 :mod:`sidt._members`).  Each member's arithmetic is exactly the fused kernel's (the same
 operations in the same order, no reassociation, no ``fastmath``), so results are bitwise
@@ -35,6 +43,7 @@ from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
 from .kernel_fast import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO, _f_val,
+                          classic_rk4,
                           _fam_codes, _grad_val, _rk_combine, _stage_coeffs, method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
@@ -96,10 +105,14 @@ def _fval_lanes(pcode, c, y, W, out):  # pragma: no cover - compiled
 
 
 @nb.njit(**_J)
-def _accumulate_lanes(ring_x, s, n, W, alive, b0, cp, ccode, xstar, win_min, win_max,
-                      win_mean_sum, stats, mean, cost):  # pragma: no cover - compiled
+def _accumulate_lanes(ring_x, s, n, W, alive, cp1, cp2, cp3, ccode, xs, wmin, wmax, wacc, mean,
+                      cost):  # pragma: no cover - compiled
     """The final-window statistics of every live member of the chunk at ring slot ``s``:
-    :func:`sidt.kernel._accumulate` for m = 1 (the same operations in the same order)."""
+    :func:`sidt.kernel._accumulate` for m = 1 (the same operations in the same order), into
+    the chunk's lane copies (member axis innermost, so that the lane loops are vectorised):
+    ``wmin, wmax`` (n, W) the window's extremes, ``wacc`` (5, W) the sum of the means, the
+    largest consensus error and distance to ``xs`` (the optimum, per lane), the sum of the
+    costs and the count of the window's samples.  A member no longer alive is left as it was."""
     for w in range(W):
         mean[w] = 0.0
         cost[w] = 0.0
@@ -109,50 +122,52 @@ def _accumulate_lanes(ring_x, s, n, W, alive, b0, cp, ccode, xstar, win_min, win
     for w in range(W):
         mean[w] = mean[w] / n
     for w in range(W):
-        if alive[w]:
-            win_mean_sum[b0 + w, 0] += mean[w]
+        acc = wacc[0, w]
+        acc += mean[w]
+        wacc[0, w] = acc if alive[w] else wacc[0, w]
     for i in range(n):
         for w in range(W):
-            if not alive[w]:
-                continue
-            b = b0 + w
             v = ring_x[s, i, w]
             # phi_i(v), as sidt._model_hooks.cost_values for m = 1
             if ccode == 0.0:
-                ci = cp[b, i, 2]
-                ci += cp[b, i, 1] * v * v + cp[b, i, 3] * v
+                ci = cp2[i, w]
+                ci += cp1[i, w] * v * v + cp3[i, w] * v
             elif ccode == 1.0:
-                e = v - cp[b, i, 2]
+                e = v - cp2[i, w]
                 sn = np.sin(e)
                 ci = 0.0
-                ci += e * e + cp[b, i, 1] * sn * sn
+                ci += e * e + cp1[i, w] * sn * sn
             else:
-                ci = cp[b, i, 1]
-                ci += cp[b, i, 2] * v
+                ci = cp1[i, w]
+                ci += cp2[i, w] * v
                 acc = 0.0
-                acc += cp[b, i, 3] * v
+                acc += cp3[i, w] * v
                 ci += 0.5 * v * acc
-            if v < win_min[b, i, 0]:
-                win_min[b, i, 0] = v
-            if v > win_max[b, i, 0]:
-                win_max[b, i, 0] = v
+            live = alive[w]
+            lo = wmin[i, w]
+            wmin[i, w] = v if (live and v < lo) else lo
+            hi = wmax[i, w]
+            wmax[i, w] = v if (live and v > hi) else hi
             e = v - mean[w]
             ce = 0.0
             ce += e * e
-            u = v - xstar[b, 0]
+            u = v - xs[w]
             ub = 0.0
             ub += u * u
             ce = np.sqrt(ce)
             ub = np.sqrt(ub)
-            if ce > stats[b, S_MAX_CONS]:
-                stats[b, S_MAX_CONS] = ce
-            if ub > stats[b, S_MAX_UB]:
-                stats[b, S_MAX_UB] = ub
+            mc = wacc[1, w]
+            wacc[1, w] = ce if (live and ce > mc) else mc
+            mu = wacc[2, w]
+            wacc[2, w] = ub if (live and ub > mu) else mu
             cost[w] += ci
     for w in range(W):
-        if alive[w]:
-            stats[b0 + w, S_SUM_COST] += cost[w]
-            stats[b0 + w, S_WIN_COUNT] += 1.0
+        acc = wacc[3, w]
+        acc += cost[w]
+        cnt = wacc[4, w]
+        cnt += 1.0
+        wacc[3, w] = acc if alive[w] else wacc[3, w]
+        wacc[4, w] = cnt if alive[w] else wacc[4, w]
 
 
 @nb.njit(nogil=True, **_J)  # (nogil: chunks run on Python threads, see run_lockstep)
@@ -215,20 +230,38 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
     pw = np.zeros((npts, 4))
     carry_pt = stage_pt[carry_stage] if carry_stage >= 0 else -1
     # lanes: the law's values at each point, and its running pieces
-    xi = np.zeros((3, W))
-    yi = np.empty(W)
-    yj = np.empty(W)
+    xi = np.zeros((3, n, W))
+    yv = np.empty((n, W))  # each node's delayed state at the point,
+    vv = np.empty((n, W))  # its gradient term -k0 grad phi_i,
+    nv = np.empty((n, W))  # and that term's magnitude
     gv = np.empty(W)
-    ni = np.empty(W)
     out = np.empty(W)
     eff = np.zeros((3, W))
     nbad = np.zeros(W)
     alive = np.ones(W, dtype=np.bool_)
     mean = np.empty(W)
     cost = np.empty(W)
+    # the final window's statistics, lane copies (written back after the last step)
+    wmin = np.empty((n, W))
+    wmax = np.empty((n, W))
+    wacc = np.empty((5, W))
+    xs = np.empty(W)
+    for w in range(W):
+        b = b0 + w
+        xs[w] = xstar[b, 0]
+        wacc[0, w] = win_mean_sum[b, 0]
+        wacc[1, w] = stats[b, S_MAX_CONS]
+        wacc[2, w] = stats[b, S_MAX_UB]
+        wacc[3, w] = stats[b, S_SUM_COST]
+        wacc[4, w] = stats[b, S_WIN_COUNT]
+        for i in range(n):
+            wmin[i, w] = win_min[b, i, 0]
+            wmax[i, w] = win_max[b, i, 0]
     have_carry = False
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
+    # (RK4's stencil copy in sidt.kernel_fast takes the same test; Hermite always)
+    rk4c = classic_rk4(ns, A, stage_pt) and hermite
 
     ptr = 0
     nsave = save_steps.shape[0]
@@ -239,8 +272,8 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
                 out_x[ptr, b0 + w, i] = ring_x[s0, i, w]
         ptr += 1
     if win_start == 0:
-        _accumulate_lanes(ring_x, s0, n, W, alive, b0, cost_p, ccode, xstar, win_min, win_max,
-                          win_mean_sum, stats, mean, cost)
+        _accumulate_lanes(ring_x, s0, n, W, alive, cp1, cp2, cp3, ccode, xs, wmin, wmax, wacc,
+                          mean, cost)
     for w in range(W):
         stats[b0 + w, S_STATUS] = STATUS_OK
         stats[b0 + w, S_LAST_STEP] = 0
@@ -273,87 +306,130 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
                 eff[p, w] = 0.0
         for w in range(W):
             nbad[w] = 0.0
-        for i in range(n):
-            gi = pp[i, 2] if plin else 1.0
-            fi = pp[i, 1] if pcode != 1.0 else 0.0
-            for p in range(npts):
-                kd = pkind[p]
-                if kd == _ZERO:
+        # the law at each point, for every node: first each node's delayed state and
+        # gradient term (read once, not once per edge slot that names it), then the sums
+        # over its edge slots; the same operations per lane as the fused kernel's node loop
+        for p in range(npts):
+            kd = pkind[p]
+            if kd == _ZERO:
+                for i in range(n):
                     for w in range(W):
-                        xi[p, w] = 0.0
-                elif kd == _CARRY:
+                        xi[p, i, w] = 0.0
+            elif kd == _CARRY:
+                for i in range(n):
                     for w in range(W):
-                        xi[p, w] = carry[i, w]
+                        xi[p, i, w] = carry[i, w]
+            else:
+                sa = psa[p]
+                sb = psb[p]
+                tau = ptau[p]
+                w0 = pw[p, 0]
+                w1 = pw[p, 1]
+                w2 = pw[p, 2]
+                w3 = pw[p, 3]
+                # the right derivative of a Hermite read: the history's, the left one at
+                # t = d, or the ring's (chosen once: the lane loops stay branch-free)
+                if kd == _HEND:
+                    dxs = dx_end
+                elif kd == _HSPEC:
+                    dxs = dx_spec
                 else:
-                    sa = psa[p]
-                    sb = psb[p]
-                    tau = ptau[p]
-                    w0 = pw[p, 0]
-                    w1 = pw[p, 1]
-                    w2 = pw[p, 2]
-                    w3 = pw[p, 3]
-                    # the right derivative of a Hermite read: the history's, the left one
-                    # at t = d, or the ring's (chosen once: the lane loops stay branch-free)
-                    if kd == _HEND:
-                        dxs = dx_end
-                    elif kd == _HSPEC:
-                        dxs = dx_spec
-                    else:
-                        dxs = ring_dx[sb]
-                    _read_lanes(kd, ring_x, ring_dx, dxs, sa, sb, i, tau, w0, w1, w2, w3, W, yi)
-                    _grad_lanes(ccode, yi, cp1[i], cp2[i], cp3[i], W, gv)
+                    dxs = ring_dx[sb]
+                for i in range(n):
+                    _read_lanes(kd, ring_x, ring_dx, dxs, sa, sb, i, tau, w0, w1, w2, w3, W,
+                                yv[i])
+                    _grad_lanes(ccode, yv[i], cp1[i], cp2[i], cp3[i], W, gv)
                     for w in range(W):
                         vi = -k0[w] * gv[w]
-                        ni[w] = abs(vi)
-                        out[w] = vi
+                        vv[i, w] = vi
+                        nv[i, w] = abs(vi)
+                for i in range(n):
+                    gi = pp[i, 2] if plin else 1.0
+                    fi = pp[i, 1] if pcode != 1.0 else 0.0
+                    for w in range(W):
+                        out[w] = vv[i, w]
                     for e in range(indptr[i], indptr[i + 1]):
                         j = indices[e]
                         we = weights[e]
-                        _read_lanes(kd, ring_x, ring_dx, dxs, sa, sb, j, tau, w0, w1, w2, w3, W,
-                                    yj)
-                        _grad_lanes(ccode, yj, cp1[j], cp2[j], cp3[j], W, gv)
                         if use_sat:
                             for w in range(W):
-                                nj = abs(-k0[w] * gv[w])
                                 ta = theta[w] * we
-                                wp = eps[w] * (ni[w] + nj)
-                                dk = yj[w] - yi[w]
+                                wp = eps[w] * (nv[i, w] + nv[j, w])
+                                dk = yv[j, w] - yv[i, w]
                                 nrm = abs(dk)
                                 sg = sigma[w]
                                 cc = wp / (sg if nrm < sg else nrm)
                                 out[w] += ta * dk + cc * dk
                         else:
                             for w in range(W):
-                                nj = abs(-k0[w] * gv[w])
                                 ta = theta[w] * we
-                                wp = eps[w] * (ni[w] + nj)
-                                dk = yj[w] - yi[w]
+                                wp = eps[w] * (nv[i, w] + nv[j, w])
+                                dk = yv[j, w] - yv[i, w]
                                 o = out[w]
                                 t = ta * dk
                                 vp = o + (t + wp)
                                 vm = o + (t - wp)
                                 out[w] = vp if dk > 0.0 else (vm if dk < 0.0 else o)
-                    _fval_lanes(pcode, fi, yi, W, gv)
+                    _fval_lanes(pcode, fi, yv[i], W, gv)
                     for w in range(W):
                         v = out[w] - gv[w]
                         if gi != 1.0:
                             v = v / gi
-                        xi[p, w] = v
+                        xi[p, i, w] = v
+            # control effort per point, over the nodes in order (as the fused kernel adds it)
+            for i in range(n):
                 for w in range(W):
-                    eff[p, w] += xi[p, w] * xi[p, w]
-            # stages and combination (sidt.kernel_fast._block's operations, per lane)
+                    eff[p, w] += xi[p, i, w] * xi[p, i, w]
+        # stages and combination (sidt.kernel_fast._block's operations, per lane); the
+        # classic RK4 tableau written out (its zeros skipped, as _rk_combine skips them),
+        # so that the lane loop has no branch on the tableau and is vectorised
+        for i in range(n):
+            gi = pp[i, 2] if plin else 1.0
+            fi = pp[i, 1] if pcode != 1.0 else 0.0
+            if rk4c:
+                for w in range(W):
+                    x = ring_x[s0, i, w]
+                    k_0 = _f_val(pcode, fi, x)
+                    k_0 += gi * xi[0, i, w]
+                    acc = x
+                    acc += hb0 * k_0
+                    ys = x
+                    ys += h * a10 * k_0
+                    k_1 = _f_val(pcode, fi, ys)
+                    k_1 += gi * xi[1, i, w]
+                    acc += hb1 * k_1
+                    ys = x
+                    ys += h * a21 * k_1
+                    k_2 = _f_val(pcode, fi, ys)
+                    k_2 += gi * xi[1, i, w]
+                    acc += hb2 * k_2
+                    ys = x
+                    ys += h * a32 * k_2
+                    k_3 = _f_val(pcode, fi, ys)
+                    k_3 += gi * xi[2, i, w]
+                    acc += hb3 * k_3
+                    ring_dx[s0, i, w] = k_0
+                    ring_x[s1, i, w] = acc
+                    nbad[w] += 0.0 if abs(acc) <= blowup else 1.0
+                if carry_pt >= 0:
+                    for w in range(W):
+                        carry[i, w] = xi[carry_pt, i, w]
+                if spec_now:
+                    for w in range(W):
+                        dx_spec[i, w] = _f_val(pcode, fi, ring_x[s1, i, w])
+                continue
             for w in range(W):
                 x = ring_x[s0, i, w]
-                acc, k_0 = _rk_combine(x, xi[0, w], xi[1, w], xi[2, w], pcode, fi, gi, h, ns,
-                                       a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0,
-                                       sp1, sp2, sp3)
+                acc, k_0 = _rk_combine(x, xi[0, i, w], xi[1, i, w], xi[2, i, w], pcode, fi, gi,
+                                       h, ns, a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3,
+                                       sp0, sp1, sp2, sp3)
                 if hermite:
                     ring_dx[s0, i, w] = k_0
                 ring_x[s1, i, w] = acc
                 if not (abs(acc) <= blowup):
                     nbad[w] += 1.0
                 if carry_pt >= 0:
-                    carry[i, w] = xi[carry_pt, w]
+                    carry[i, w] = xi[carry_pt, i, w]
                 if spec_now:
                     dx_spec[i, w] = _f_val(pcode, fi, acc)
         # per member: control effort (stage by stage, as the fused kernel adds it), blow-up
@@ -392,8 +468,8 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
                         out_x[ptr, b0 + w, i] = ring_x[s1, i, w]
             ptr += 1
         if step + 1 >= win_start:
-            _accumulate_lanes(ring_x, s1, n, W, alive, b0, cost_p, ccode, xstar, win_min,
-                              win_max, win_mean_sum, stats, mean, cost)
+            _accumulate_lanes(ring_x, s1, n, W, alive, cp1, cp2, cp3, ccode, xs, wmin, wmax,
+                              wacc, mean, cost)
     s1 = _slot(nsteps, R)
     for w in range(W):
         if alive[w]:
@@ -402,6 +478,16 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
                 last_x[b, i] = ring_x[s1, i, w]
             stats[b, S_LAST_STEP] = nsteps
             stats[b, S_SAVED] = ptr
+    for w in range(W):
+        b = b0 + w
+        win_mean_sum[b, 0] = wacc[0, w]
+        stats[b, S_MAX_CONS] = wacc[1, w]
+        stats[b, S_MAX_UB] = wacc[2, w]
+        stats[b, S_SUM_COST] = wacc[3, w]
+        stats[b, S_WIN_COUNT] = wacc[4, w]
+        for i in range(n):
+            win_min[b, i, 0] = wmin[i, w]
+            win_max[b, i, 0] = wmax[i, w]
 
 
 def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, A, bw,

@@ -429,9 +429,14 @@ class Network:
         return np.diff(self.indptr)
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON/TOML-friendly description (edge list with weights)."""
-        coo = sp.triu(self.adjacency(), k=1).tocoo()
+        """A JSON/TOML-friendly description (edge list with weights).
+
+        Each undirected edge once, as ``[i, j, w]`` with ``i < j``, in row-major order (the
+        order of the upper triangle of :meth:`adjacency`)."""
+        rows = np.repeat(np.arange(self.n), np.diff(self.indptr))
+        up = self.indices > rows  # (canonical CSR: sorted columns, no self-loops)
         return {
             "n": self.n,
-            "edges": [[int(i), int(j), float(w)] for i, j, w in zip(coo.row, coo.col, coo.data)],
+            "edges": [[i, j, w] for i, j, w in zip(rows[up].tolist(), self.indices[up].tolist(),
+                                                   self.weights[up].tolist())],
         }
