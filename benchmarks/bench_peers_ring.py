@@ -28,11 +28,14 @@ t in [0, ``--t-end``] (default 20).
   tol 1e-7 it was OOM-killed at 23 GB on this 24 GB machine).
 * **Matching**: each solve-dde run is matched with the fastest sidt run whose error is equal
   or smaller; the target (issue 4) is >= 10x at every matched tolerance.
-* **Plateau** (reported, never matched): plain Heun and RK4 at dt = d / K for K near 20
-  (one call each).  Their errors (0.58-0.77 at n = 10^4) are the chattering's phase, not a
-  truncation error: they jump up and down with the step, as do the peer's at tol 1e-3 and
-  1e-4 (0.66, 0.59).  Matching against a dense sample of such a plateau would pick a lucky
-  step, so the matched rows are the fixed set above.
+* **Plateau** (reported, never matched): plain Heun and RK4 at dt = d / K for K near 20,
+  and plain RK4 at K = 30, 36, 42, 48 (one call each).  Their errors (0.58-0.77 near
+  K = 20 at n = 10^4; 0.27-0.71 for RK4 at K = 25 ... 50) are the chattering's phase, not
+  a truncation error: they jump up and down with the step, as do the peer's at tol 1e-3
+  and 1e-4 (0.66, 0.59).  The fixed rows at dt 2e-3 and 1e-3 (K = 25, 50) lie on it too,
+  so the matches at those two tolerances pair runs that do not resolve the chattering.
+  Matching against a dense sample of such a plateau would pick a lucky step, so the
+  matched rows are the fixed set above.
 * **Reference check**: the reference's own error (against twice its step) must be below 1/4
   of every error that decides a match (the peers' and their matched sidt runs'); sidt rows
   more accurate than 4x the check are flagged as at the reference's resolution.
@@ -54,7 +57,7 @@ DEFAULT_JSON = HERE / "out" / "bench_peers_ring.json"
 D, SIGMA, THETA, EPS, K0 = 0.05, 0.05, 0.1, 11.0, 0.1
 # the plain-step plateau rows: dt = D / K (t = 0.5 k on every grid)
 PLATEAU_K_HEUN = (18, 19, 20, 21, 22, 24, 26)
-PLATEAU_K_RK4 = (18, 19, 20, 21, 22, 24)
+PLATEAU_K_RK4 = (18, 19, 20, 21, 22, 24, 30, 36, 42, 48)
 
 
 def make_problem(n: int, t_end: float):
