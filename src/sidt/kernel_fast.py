@@ -43,6 +43,16 @@ loops here; batches of many members of a small network run faster in lock step
 (:mod:`sidt.kernel_lockstep`, the member axis innermost), which reuses this module's scalar
 formulas and schedule.
 
+Calls of at most 30 arguments
+-----------------------------
+CPython 3.11 compiles a call with more than 30 positional arguments as a call with ``*args``
+(the arguments collected in a list, then a tuple).  numba types that as a tuple built for
+every call: each array in it gets a reference-count increment before the call and a
+decrement after, which its pruning pass does not remove (18 pairs per block call in the
+member loop: ~17 % of a 5-node RK4 run, measured with perf).  The blocks the member loop
+calls for small networks therefore take their scalars in tuples (``law``, ``stp``, ``hw``,
+``es``), which cost nothing to build or unpack.
+
 Why the node loop is written out in one function
 ------------------------------------------------
 The dispatch-free blocks index with unsigned integers (``numba.uint64`` of the node and
@@ -468,16 +478,20 @@ def _interp_val(kind, xa, dxa, xb, dxb, tau, w0, w1, w2, w3):  # pragma: no cove
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, pkind, psa,
-           psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
-           indptr, indices, weights, pp, pcode, cp, ccode, theta, eps,
-           k0, sigma, use_sat):  # pragma: no cover - compiled
+def _block(geo, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, pkind, psa,
+           psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, stp, indptr, indices, weights, pp,
+           pcode, cp, ccode, law):  # pragma: no cover - compiled
     """Advance the nodes of block ``blk`` by one step; return the block's partial sums
     ``(sum of u_i^2 at point 0, 1, 2, number of blown-up nodes)``.
 
     For every node: u_i at each point (the law evaluated from the ring for the node and its
     neighbours, or carried, or zero), then the stages and the combination, in the general
-    kernel's operations and order."""
+    kernel's operations and order.  Scalars in tuples (see "Calls of at most 30
+    arguments"): ``geo = (blk, bsz, n)``, ``stp = (h, blowup, spec_now)``, ``law =
+    (theta, eps, k0, sigma, use_sat)``."""
+    blk, bsz, n = geo
+    h, blowup, spec_now = stp
+    theta, eps, k0, sigma, use_sat = law
     lo = blk * bsz
     hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
@@ -581,9 +595,8 @@ def _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite
 
 @nb.njit(cache=True, error_model="numpy")
 def _block_grid(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, pkind, pg, sa,
-                stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights,
-                pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, fam, e0, e1,
-                e2):  # pragma: no cover
+                stage_pt, carry_pt, ns, A, bw, stp, indptr, indices, weights, pp, pcode, cp,
+                ccode, law, fam, es):  # pragma: no cover
     """:func:`_block` for a step whose only evaluation of the law is at a grid time (point
     ``pg``, ring slot ``sa``; the other points carried or zero): Euler and Heun with the
     delay on the grid.  The same operations in the same order (bitwise the same results),
@@ -595,6 +608,9 @@ def _block_grid(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
     Nodes ``lo .. hi - 1``; the control-effort sums of the step's points continue from
     ``e0, e1, e2`` node by node, so that a block taken in pieces (:func:`_grid_runs`) sums
     in the same order as in one piece."""
+    h, blowup, spec_now = stp  # (scalars in tuples: see "Calls of at most 30 arguments")
+    theta, eps, k0, sigma, use_sat = law
+    e0, e1, e2 = es
     pcode, ccode = _fam_codes(fam, pcode, ccode)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
@@ -657,10 +673,9 @@ def _block_grid(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w2, w3, sg,
-              stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp,
-              ccode, theta, eps, k0, sigma, use_sat, fam, e0, e1,
-              e2):  # pragma: no cover - compiled
+def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, hw, sg, stage_pt, ns, A,
+              bw, stp, indptr, indices, weights, pp, pcode, cp, ccode, law, fam,
+              es):  # pragma: no cover - compiled
     """:func:`_block` for RK4's usual step with the delay on the grid: point 0 (c = 0)
     carried, point 1 (c = 1/2) by cubic Hermite from the ring (slots ``ha``, ``hb``, weights
     ``w0..w3``), point 2 (c = 1) at a grid time (slot ``sg``), whose value is the next
@@ -668,7 +683,14 @@ def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1, w
     same results), without its per-point dispatch; written out for the reason given in
     :func:`_block_grid`.  At 10^6 nodes on one thread 38-42 ns per node-step against
     58-62 ns through :func:`_block` (interleaved runs).  Nodes ``lo .. hi - 1``, the sums
-    continued from ``e0, e1, e2`` (as in :func:`_block_grid`)."""
+    continued from ``es = (e0, e1, e2)`` (as in :func:`_block_grid`).
+
+    Scalars come in tuples (see "Calls of at most 30 arguments"): ``hw = (w0, w1, w2,
+    w3)``, ``stp = (h, blowup, spec_now)``, ``law = (theta, eps, k0, sigma, use_sat)``."""
+    w0, w1, w2, w3 = hw
+    h, blowup, spec_now = stp
+    theta, eps, k0, sigma, use_sat = law
+    e0, e1, e2 = es
     pcode, ccode = _fam_codes(fam, pcode, ccode)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
@@ -1064,10 +1086,10 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
         ra = st_lo[r]
         if ra > a:
             e0, e1, e2, nb_ = _block_grid(a, ra, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite,
-                                          npts, pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h,
-                                          blowup, spec_now, indptr, indices, weights, pp, pcode,
-                                          cp, ccode, theta, eps, k0, sigma, use_sat, fam, e0,
-                                          e1, e2)
+                                          npts, pkind, pg, sa, stage_pt, carry_pt, ns, A, bw,
+                                          (h, blowup, spec_now), indptr, indices, weights, pp,
+                                          pcode, cp, ccode, (theta, eps, k0, sigma, use_sat), fam,
+                                          (e0, e1, e2))
             nbad += nb_
         if D == 2:
             e0, e1, e2, nb_ = _block_grid_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0,
@@ -1089,9 +1111,10 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
         a = st_hi[r]
     if a < hi:
         e0, e1, e2, nb_ = _block_grid(a, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite,
-                                      npts, pkind, pg, sa, stage_pt, carry_pt, ns, A, bw, h,
-                                      blowup, spec_now, indptr, indices, weights, pp, pcode, cp,
-                                      ccode, theta, eps, k0, sigma, use_sat, fam, e0, e1, e2)
+                                      npts, pkind, pg, sa, stage_pt, carry_pt, ns, A, bw,
+                                      (h, blowup, spec_now), indptr, indices, weights, pp, pcode,
+                                      cp, ccode, (theta, eps, k0, sigma, use_sat), fam,
+                                      (e0, e1, e2))
         nbad += nb_
     return e0, e1, e2, nbad
 
@@ -1132,10 +1155,11 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
     for r in range(rfirst, rend):
         ra = st_lo[r]
         if ra > a:
-            e0, e1, e2, nb_ = _block_hg(a, ra, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0,
-                                        w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now,
-                                        indptr, indices, weights, pp, pcode, cp, ccode, theta,
-                                        eps, k0, sigma, use_sat, fam, e0, e1, e2)
+            e0, e1, e2, nb_ = _block_hg(a, ra, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb,
+                                        (w0, w1, w2, w3), sg, stage_pt, ns, A, bw,
+                                        (h, blowup, spec_now), indptr, indices, weights, pp,
+                                        pcode, cp, ccode, (theta, eps, k0, sigma, use_sat), fam,
+                                        (e0, e1, e2))
             nbad += nb_
         if D == 2:
             e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
@@ -1153,10 +1177,10 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
         nbad += nb_
         a = st_hi[r]
     if a < hi:
-        e0, e1, e2, nb_ = _block_hg(a, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, w0, w1,
-                                    w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
-                                    indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
-                                    use_sat, fam, e0, e1, e2)
+        e0, e1, e2, nb_ = _block_hg(a, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb,
+                                    (w0, w1, w2, w3), sg, stage_pt, ns, A, bw,
+                                    (h, blowup, spec_now), indptr, indices, weights, pp, pcode, cp,
+                                    ccode, (theta, eps, k0, sigma, use_sat), fam, (e0, e1, e2))
         nbad += nb_
     return e0, e1, e2, nbad
 
@@ -1791,10 +1815,9 @@ def _block_locate(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, 
     return e0, e1, e2, nbad, ext
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, ha, hb, w0,
-                     w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr, indices,
-                     weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat, sv0, R,
-                     kspec, cs, ecode, ocode, scratch, fam):  # pragma: no cover - compiled
+def _block_locate_hg(geo, ring_x, ring_dx, carry, dx_spec, dx_end, ha, hb, hw, sg, stage_pt, ns,
+                     A, bw, stp, indptr, indices, weights, pp, pcode, cp, ccode, law, loc, cs,
+                     ecode, ocode, scratch, fam):  # pragma: no cover - compiled
     """:func:`_block_locate` for RK4's usual step with the delay on the grid (the points of
     :func:`_block_hg`: carried, Hermite at the midpoint of the delayed interval, grid at its
     end), without the per-point dispatch: the same operations in the same order (bitwise
@@ -1802,7 +1825,15 @@ def _block_locate_hg(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s
     phase 2) and at the grid point (the end, phase 1).  Written out for the reason given in
     :func:`_block_grid`: on a ring where ~6 % of the nodes split their step, most node-steps
     are plain ones and pay :func:`_block_locate`'s dispatch.  Returns ``(e0, e1, e2, nbad,
-    effort of the split nodes)``."""
+    effort of the split nodes)``.  Scalars in tuples (see "Calls of at most 30
+    arguments"): ``geo = (blk, bsz, n, s0, s1)``, ``hw = (w0, w1, w2, w3)``, ``stp = (h,
+    blowup, spec_now)``, ``law = (theta, eps, k0, sigma, use_sat)``, ``loc = (sv0, R,
+    kspec)``."""
+    blk, bsz, n, s0, s1 = geo
+    w0, w1, w2, w3 = hw
+    h, blowup, spec_now = stp
+    theta, eps, k0, sigma, use_sat = law
+    sv0, R, kspec = loc
     pcode, ccode = _fam_codes(fam, pcode, ccode)
     lo = blk * bsz
     hi = min(n, lo + bsz)
@@ -2026,6 +2057,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     k0 = ctrl[3]
     sigma = ctrl[4]
     use_sat = ctrl[5] > 0.5
+    law = (theta, eps, k0, sigma, use_sat)
     fam00 = pcode == 0.0 and ccode == 0.0  # the paper's plant, quadratic costs
     # (0,) built from a run-time zero: a literal (0,) is typed Literal[int] in the serial
     # loop and int64 inside the parallel loop's body, which compiled each block once more
@@ -2232,6 +2264,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
             st_shape = 4
         # a step tile: this step and the next ones of the same shape, up to ntile, which
         # each block advances in turn (see "Step tiles")
+        # the scalars of the block calls in tuples (see "Calls of at most 30 arguments")
+        stp = (h, blowup, spec_now)
+        hw1 = (pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3]) if npts > 1 else (0.0, 0.0, 0.0, 0.0)
         nt = 1
         if ntile > 1 and st_shape == 4:
             nt = _tile_slots(step, min(ntile, nsteps - step), K, frac, zero_hist, hermite, kspec,
@@ -2303,16 +2338,14 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                 elif _GRID_BLOCKS and grid1 and not loc_now and fam00:
                     r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                                  hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
-                                                 ns, A, bw, h, blowup, spec_now, indptr, indices,
-                                                 weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                                 sigma, use_sat, fam1, 0.0, 0.0, 0.0)
+                                                 ns, A, bw, stp, indptr, indices, weights, pp,
+                                                 pcode, cp, ccode, law, fam1, (0.0, 0.0, 0.0))
                     r4 = 0.0
                 elif _GRID_BLOCKS and grid1 and not loc_now:
                     r0, r1, r2, r3 = _block_grid(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                                  hermite, npts, pkind, pg, sag, stage_pt, carry_pt,
-                                                 ns, A, bw, h, blowup, spec_now, indptr, indices,
-                                                 weights, pp, pcode, cp, ccode, theta, eps, k0,
-                                                 sigma, use_sat, (), 0.0, 0.0, 0.0)
+                                                 ns, A, bw, stp, indptr, indices, weights, pp,
+                                                 pcode, cp, ccode, law, (), (0.0, 0.0, 0.0))
                     r4 = 0.0
                 elif _HG_BLOCKS and st_shape == 4 and use_sat:
                     r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
@@ -2332,32 +2365,28 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                     r4 = 0.0
                 elif _HG_BLOCKS and hg and not loc_now and fam00:
                     r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                               psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
-                                               pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
-                                               spec_now, indptr, indices, weights, pp, pcode, cp,
-                                               ccode, theta, eps, k0, sigma, use_sat, fam1, 0.0,
-                                               0.0, 0.0)
+                                               psa[1], psb[1], hw1, psa[2], stage_pt, ns, A, bw,
+                                               stp, indptr, indices, weights, pp, pcode, cp,
+                                               ccode, law, fam1, (0.0, 0.0, 0.0))
                     r4 = 0.0
                 elif _HG_BLOCKS and hg and not loc_now:
                     r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                               psa[1], psb[1], pw[1, 0], pw[1, 1], pw[1, 2],
-                                               pw[1, 3], psa[2], stage_pt, ns, A, bw, h, blowup,
-                                               spec_now, indptr, indices, weights, pp, pcode, cp,
-                                               ccode, theta, eps, k0, sigma, use_sat, (), 0.0, 0.0,
-                                               0.0)
+                                               psa[1], psb[1], hw1, psa[2], stage_pt, ns, A, bw,
+                                               stp, indptr, indices, weights, pp, pcode, cp,
+                                               ccode, law, (), (0.0, 0.0, 0.0))
                     r4 = 0.0
                 elif _LOCATE and _HG_BLOCKS and hg_loc and fam00:
                     r0, r1, r2, r3, r4 = _block_locate_hg(
-                        blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
-                        psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
-                        h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
-                        eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, fam1)
+                        (blk, bsz, n, s0, s1), ring_x, ring_dx, carry, dx_spec, dx_end, psa[1],
+                        psb[1], hw1, psa[2], stage_pt, ns, A, bw, stp, indptr, indices, weights,
+                        pp, pcode, cp, ccode, law, (sv0, R, kspec), cs, ecode, ocode, scratch,
+                        fam1)
                 elif _LOCATE and _HG_BLOCKS and hg_loc:
                     r0, r1, r2, r3, r4 = _block_locate_hg(
-                        blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, psa[1],
-                        psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], psa[2], stage_pt, ns, A, bw,
-                        h, blowup, spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta,
-                        eps, k0, sigma, use_sat, sv0, R, kspec, cs, ecode, ocode, scratch, ())
+                        (blk, bsz, n, s0, s1), ring_x, ring_dx, carry, dx_spec, dx_end, psa[1],
+                        psb[1], hw1, psa[2], stage_pt, ns, A, bw, stp, indptr, indices, weights,
+                        pp, pcode, cp, ccode, law, (sv0, R, kspec), cs, ecode, ocode, scratch,
+                        ())
                 elif _LOCATE and loc_now:
                     r0, r1, r2, r3, r4 = _block_locate(
                         blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
@@ -2365,11 +2394,10 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                         spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
                         sigma, use_sat, pdet, pmid, sv0, R, kspec, cs, ecode, ocode, scratch)
                 else:
-                    r0, r1, r2, r3 = _block(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end,
+                    r0, r1, r2, r3 = _block((blk, bsz, n), ring_x, ring_dx, carry, dx_spec, dx_end,
                                             s0, s1, hermite, npts, pkind, psa, psb, ptau, pw,
-                                            stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
-                                            indptr, indices, weights, pp, pcode, cp, ccode, theta,
-                                            eps, k0, sigma, use_sat)
+                                            stage_pt, carry_pt, ns, A, bw, stp, indptr, indices,
+                                            weights, pp, pcode, cp, ccode, law)
                     r4 = 0.0
                 part[0, blk, 0] = r0
                 part[0, blk, 1] = r1

@@ -16,7 +16,8 @@ sums each node's edge slots from those rows; the stages are combined last, with 
 RK4 tableau written out (no branch on the tableau inside the member loop).  The final
 window's statistics are kept in lane rows of the chunk and written back after the last
 step.  Measured on the 2-core Zen 3 VM (benchmarks/bench_ensemble.py's batch, 1000 members
-of the paper's example, RK4, 60 000 steps): 4.17 s before these three changes, 2.35 s after.
+of the paper's example, RK4, 60 000 steps, two threads): kernel time 3.69 s before these
+three changes, 1.98 s after (the whole call, results included: 4.17 s and 2.35 s).
 
 Members are processed in chunks of :data:`CHUNK` (the chunks on threads, see
 :mod:`sidt._members`).  Each member's arithmetic is exactly the fused kernel's (the same
@@ -43,8 +44,8 @@ from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
 from .kernel_fast import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO, _f_val,
-                          classic_rk4,
-                          _fam_codes, _grad_val, _rk_combine, _stage_coeffs, method_points, point_kind)
+                          _fam_codes, _grad_val, _rk_combine, _stage_coeffs, classic_rk4,
+                          method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
 

@@ -431,10 +431,11 @@ class Network:
     def to_dict(self) -> dict[str, Any]:
         """A JSON/TOML-friendly description (edge list with weights).
 
-        Each undirected edge once, as ``[i, j, w]`` with ``i < j``, in row-major order (the
-        order of the upper triangle of :meth:`adjacency`)."""
+        Each undirected edge once, as ``[i, j, w]`` with ``i < j``: the stored entries above
+        the diagonal in their stored order (row-major, as ``scipy.sparse.triu`` of
+        :meth:`adjacency` lists them)."""
         rows = np.repeat(np.arange(self.n), np.diff(self.indptr))
-        up = self.indices > rows  # (canonical CSR: sorted columns, no self-loops)
+        up = self.indices > rows
         return {
             "n": self.n,
             "edges": [[i, j, w] for i, j, w in zip(rows[up].tolist(), self.indices[up].tolist(),

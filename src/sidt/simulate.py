@@ -455,7 +455,11 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
     ring = slots * alive * n * m * f * (2 if hermite else 1)
     hist = 2 * n_hist * B * n * m * f + B * n * m * f
     saved = n_saved * B * n * m * f
-    per_member = {"general": 16, "fast": 3, "lockstep": 6}[kernel]  # arrays of n x m
+    # arrays of n x m per running member (lock step: per lane; its chunk's three cost
+    # copies, the carried feedback, the history's end derivative and the one at t = d, the
+    # law's values at three points, a point's delayed states, gradient terms and their
+    # magnitudes, the final window's extremes)
+    per_member = {"general": 16, "fast": 3, "lockstep": 14}[kernel]
     work = alive * n * m * f * per_member + 3 * B * n * m * f  # + last state, window min/max
     return {"delay_buffer": ring, "history": hist, "saved": saved, "work": work,
             "total": ring + hist + saved + work}

@@ -90,11 +90,13 @@ def _run_blocks(common, law, rk, stage_pt, where):
                                        False, *law, 2, 1, sv0, R, kspec, cs, arr["ecode"],
                                        arr["ocode"], scratch)
             else:
-                ret = KF._block_locate_hg(blk, bsz, N, arr["ring_x"], arr["ring_dx"],
-                                          arr["carry"], dx_spec.copy(), dx_end, s0, s1, sa, sb,
-                                          w[0], w[1], w[2], w[3], sb, stage_pt, 4, A, bw, H, 1e6,
-                                          False, *law, sv0, R, kspec, cs, arr["ecode"],
-                                          arr["ocode"], scratch, (0,) if variant == "hg00" else ())
+                # (its scalars in tuples: kernel_fast's "Calls of at most 30 arguments")
+                ret = KF._block_locate_hg((blk, bsz, N, s0, s1), arr["ring_x"], arr["ring_dx"],
+                                          arr["carry"], dx_spec.copy(), dx_end, sa, sb,
+                                          (w[0], w[1], w[2], w[3]), sb, stage_pt, 4, A, bw,
+                                          (H, 1e6, False), *law[:7], tuple(law[7:]),
+                                          (sv0, R, kspec), cs, arr["ecode"], arr["ocode"],
+                                          scratch, (0,) if variant == "hg00" else ())
             rets.append(ret)
         outs.append((rets, arr))
     return outs

@@ -66,19 +66,26 @@ def test_chunks_threads_and_other_families_equal_single_runs():
                        np.stack([p.controller.params() for p in probs]), False) is None
 
 
-@pytest.mark.parametrize("method", ["heun", "rk4"])
-def test_general_quadratic_costs_equal_single_runs(method):
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("switch", ["sign", "sat"])
+def test_general_quadratic_costs_weighted_ring_equal_single_runs(method, switch):
     """The third cost family (``costs.quadratic``: its own branch of the law's gradient and
-    of the final window's cost), members differing in the linear terms, one diverging; the
-    final window covers the last half of the run."""
-    n = 5
+    of the final window's cost) on a weighted 6-ring (each node's two edge slots read
+    other nodes' rows, with weights other than 1), members differing in the linear terms,
+    one diverging; the final window covers the last half of the run."""
+    n = 6
     rng = np.random.default_rng(3)
-    probs = [paper(delay=0.01, switch="sat", history=rng.uniform(-4, 4, n)).with_(
-        costs=sidt.costs.quadratic(n, [[2.0]], rng.uniform(-2, 2, (n, 1))), t_end=0.6,
-        final_window=0.3) for _ in range(KL.MIN_BATCH + 1)]
-    probs[4] = probs[4].with_(history=[5e3, -5e3, 5e3, -5e3, 5e3])
+    w = rng.uniform(0.5, 2.0, n)
+    net = sidt.Network.from_edges(n, [(i, (i + 1) % n, w[i]) for i in range(n)])
+    probs = [sidt.Problem(net, sidt.plants.paper(n),
+                          sidt.costs.quadratic(n, [[2.0]], rng.uniform(-2, 2, (n, 1))),
+                          sidt.SIDT(switch=switch, sigma=0.1), delay=0.01,
+                          history=rng.uniform(-3, 3, n), t_end=0.6, final_window=0.3)
+             for _ in range(KL.MIN_BATCH + 1)]
+    probs[4] = probs[4].with_(history=[5e3, -5e3, 5e3, -5e3, 5e3, -5e3])
     got = sidt.simulate_batch(probs, method=method, kernel="lockstep", save_every=3, throw=False)
     assert got[4].status is sidt.Status.DIVERGED
+    assert sum(r.success for r in got) == len(probs) - 1  # (the window metrics are checked)
     for r, p in zip(got, probs):
         assert_same(r, sidt.simulate(p, method=method, kernel="general", save_every=3,
                                      throw=False))

@@ -434,3 +434,23 @@ def small_matrices(draw):
 @given(small_matrices())
 def test_sparse_verdict_matches_dense_random(A):
     check_all_constructors(A)
+
+
+@pytest.mark.parametrize("net", [
+    T.ring(12, k=2, weight=0.5),
+    T.grid2d(4, 5, periodic=True),
+    T.erdos_renyi(60, 0.1, seed=2),
+    Network.from_edges(4, [(2, 0, 1.5), (0, 1, 0.25), (3, 1, 2.0), (2, 3, 1.0)]),
+], ids=["ring_k2", "torus", "gnp", "weighted"])
+def test_to_dict_lists_the_upper_triangle(net):
+    """``Network.to_dict``'s edge list is the upper triangle of the adjacency, in scipy's
+    order and with Python numbers, and it rebuilds the same network."""
+    coo = sp.triu(net.adjacency(), k=1).tocoo()
+    expected = [[int(i), int(j), float(w)] for i, j, w in zip(coo.row, coo.col, coo.data)]
+    d = net.to_dict()
+    assert d["n"] == net.n and d["edges"] == expected
+    assert all(type(i) is int and type(j) is int and type(w) is float for i, j, w in d["edges"])
+    back = Network.from_edges(d["n"], d["edges"])
+    np.testing.assert_array_equal(back.indptr, net.indptr)
+    np.testing.assert_array_equal(back.indices, net.indices)
+    np.testing.assert_array_equal(back.weights, net.weights)
