@@ -45,13 +45,17 @@ formulas and schedule.
 
 Calls of at most 30 arguments
 -----------------------------
-CPython 3.11 compiles a call with more than 30 positional arguments as a call with ``*args``
-(the arguments collected in a list, then a tuple).  numba types that as a tuple built for
-every call: each array in it gets a reference-count increment before the call and a
-decrement after, which its pruning pass does not remove (18 pairs per block call in the
-member loop: ~17 % of a 5-node RK4 run, measured with perf).  The blocks the member loop
-calls for small networks therefore take their scalars in tuples (``law``, ``stp``, ``hw``,
-``es``), which cost nothing to build or unpack.
+CPython (3.11 and later) compiles a call with more than 30 positional arguments as a call
+with ``*args`` (the arguments collected in a list, then a tuple).  numba types that as a
+tuple built for every call: each array in it gets a reference-count increment before the
+call and a decrement after, which its pruning pass does not remove (one pair per array
+argument: 12 for the paper example's RK4 block, ~17 % of a 5-node RK4 run, measured with
+perf).  The blocks that run small networks (:func:`_block`, :func:`_block_grid`,
+:func:`_block_hg`, :func:`_block_locate`, :func:`_block_locate_hg`) therefore take their
+scalars in tuples (``geo``, ``pts``, ``hw``, ``stp``, ``law``, ``loc``, ``es``), which cost
+nothing to build or unpack.  The stencil runs (:func:`_grid_runs`, :func:`_hg_runs` and
+their blocks) still take more than 30; they run networks of at least
+:data:`STENCIL_MIN_RUN` nodes, where the pairs cost ~0.5 % (10^4 nodes, perf).
 
 Why the node loop is written out in one function
 ------------------------------------------------
@@ -606,7 +610,7 @@ def _block_grid(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
     helper taking the ring arrays costs reference counting per node (module docstring).
 
     Nodes ``lo .. hi - 1``; the control-effort sums of the step's points continue from
-    ``e0, e1, e2`` node by node, so that a block taken in pieces (:func:`_grid_runs`) sums
+    ``es = (e0, e1, e2)`` node by node, so that a block taken in pieces (:func:`_grid_runs`) sums
     in the same order as in one piece."""
     h, blowup, spec_now = stp  # (scalars in tuples: see "Calls of at most 30 arguments")
     theta, eps, k0, sigma, use_sat = law
@@ -1653,10 +1657,9 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _block_locate(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
-                  pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup, spec_now,
-                  indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma,
-                  use_sat, pdet, pmid, sv0, R, kspec, cs, ecode, ocode, scratch):  # pragma: no cover
+def _block_locate(geo, ring_x, ring_dx, carry, dx_spec, dx_end, pts, pkind, psa, psb, ptau, pw,
+                  stage_pt, A, bw, stp, indptr, indices, weights, pp, pcode, cp, ccode, law, loc,
+                  cs, ecode, ocode, scratch):  # pragma: no cover
     """:func:`_block` with the corners of each node's input located (``kinks="locate"``).
 
     The law is evaluated at the step's points as in :func:`_block`; at point ``pdet`` (the
@@ -1666,7 +1669,15 @@ def _block_locate(blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, 
     the plain step (the same operations as :func:`_block`); a node with a change takes its
     step in substeps between the located corners (:func:`_split_node`).  With d >= dt the
     substeps are local: a node's stages read only the stored past and its own values.
-    Returns ``(e0, e1, e2, nbad, effort of the split nodes)``."""
+    Returns ``(e0, e1, e2, nbad, effort of the split nodes)``.  Scalars in tuples (see
+    "Calls of at most 30 arguments"): ``geo = (blk, bsz, n, s0, s1)``, ``pts = (hermite,
+    npts, carry_pt, ns, pdet, pmid)``, ``stp = (h, blowup, spec_now)``, ``law = (theta,
+    eps, k0, sigma, use_sat)``, ``loc = (sv0, R, kspec)``."""
+    blk, bsz, n, s0, s1 = geo
+    hermite, npts, carry_pt, ns, pdet, pmid = pts
+    h, blowup, spec_now = stp
+    theta, eps, k0, sigma, use_sat = law
+    sv0, R, kspec = loc
     lo = blk * bsz
     hi = min(n, lo + bsz)
     th = scratch[blk]
@@ -2389,10 +2400,10 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                         ())
                 elif _LOCATE and loc_now:
                     r0, r1, r2, r3, r4 = _block_locate(
-                        blk, bsz, n, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts,
-                        pkind, psa, psb, ptau, pw, stage_pt, carry_pt, ns, A, bw, h, blowup,
-                        spec_now, indptr, indices, weights, pp, pcode, cp, ccode, theta, eps, k0,
-                        sigma, use_sat, pdet, pmid, sv0, R, kspec, cs, ecode, ocode, scratch)
+                        (blk, bsz, n, s0, s1), ring_x, ring_dx, carry, dx_spec, dx_end,
+                        (hermite, npts, carry_pt, ns, pdet, pmid), pkind, psa, psb, ptau, pw,
+                        stage_pt, A, bw, stp, indptr, indices, weights, pp, pcode, cp, ccode, law,
+                        (sv0, R, kspec), cs, ecode, ocode, scratch)
                 else:
                     r0, r1, r2, r3 = _block((blk, bsz, n), ring_x, ring_dx, carry, dx_spec, dx_end,
                                             s0, s1, hermite, npts, pkind, psa, psb, ptau, pw,

@@ -84,10 +84,11 @@ def _run_blocks(common, law, rk, stage_pt, where):
                 ptau = np.array([0.0, 0.5, 0.0])
                 pw = np.zeros((3, 4))
                 pw[1] = w
-                ret = KF._block_locate(blk, bsz, N, arr["ring_x"], arr["ring_dx"],
-                                       arr["carry"], dx_spec.copy(), dx_end, s0, s1, True, 3,
-                                       pkind, psa, psb, ptau, pw, stage_pt, 2, 4, A, bw, H, 1e6,
-                                       False, *law, 2, 1, sv0, R, kspec, cs, arr["ecode"],
+                # (scalars in tuples: kernel_fast's "Calls of at most 30 arguments")
+                ret = KF._block_locate((blk, bsz, N, s0, s1), arr["ring_x"], arr["ring_dx"],
+                                       arr["carry"], dx_spec.copy(), dx_end, (True, 3, 2, 4, 2, 1),
+                                       pkind, psa, psb, ptau, pw, stage_pt, A, bw, (H, 1e6, False),
+                                       *law[:7], tuple(law[7:]), (sv0, R, kspec), cs, arr["ecode"],
                                        arr["ocode"], scratch)
             else:
                 # (its scalars in tuples: kernel_fast's "Calls of at most 30 arguments")
