@@ -125,11 +125,13 @@ def plot_bounds(rows: list, path: str | Path, title: str = "") -> Path:
 def plot_compare(rows: list, metric: str, path: str | Path, title: str = "") -> Path:
     """One metric of a controller comparison against the delay, one line per controller."""
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
+    plotted = False
     for name in dict.fromkeys(r["controller"] for r in rows):
         for kind, style in (("constant", "-"), ("periodic", "--")):
             sel = [r for r in rows if r["controller"] == name and r[metric] is not None
                    and r.get("delay_kind", "constant") == kind]
             if sel:
+                plotted = True
                 ax.plot([r["delay"] for r in sel], [r[metric] for r in sel], style, marker="o",
                         ms=4, label=name + ("" if kind == "constant" else " (d(t) periodic)"))
         for r in rows:
@@ -137,10 +139,14 @@ def plot_compare(rows: list, metric: str, path: str | Path, title: str = "") -> 
                 ax.axvline(r["delay"], color="r", lw=0.5, alpha=0.4)
     ax.set_xlabel("delay d")
     ax.set_ylabel(metric.replace("_", " "))
-    if metric != "band_time":
-        ax.set_yscale("log")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    if plotted:
+        if metric != "band_time":
+            ax.set_yscale("log")
+        ax.legend(fontsize=8)
+    else:  # every run failed or has no value of this metric: say so instead of a blank plot
+        ax.text(0.5, 0.5, f"no run has a value of {metric.replace('_', ' ')}", ha="center",
+                va="center", transform=ax.transAxes)
     if title:
         ax.set_title(title)
     return _save(fig, path)

@@ -115,3 +115,20 @@ def test_compare_all_baselines_with_a_time_varying_delay(tmp_path, capsys):
     assert rc == 0
     out = json.loads(capsys.readouterr().out)
     assert {r["controller"] for r in out["rows"]} == set(sidt.controllers.CONTROLLERS)
+
+
+def test_plot_compare_without_any_value_says_so(tmp_path):
+    """A metric that no run reached (every row None) gives a figure that says so, with no
+    empty-legend warning; rows with values give one line per controller."""
+    import warnings
+
+    from sidt.plots import plot_compare
+
+    rows = [{"controller": "sidt", "delay": d, "status": "diverged", "band_time": None,
+             "delay_kind": "constant"} for d in (0.1, 0.2)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        out = plot_compare(rows, "band_time", tmp_path / "none.png")
+        assert out.exists() and out.stat().st_size > 0
+        rows[0].update(status="success", band_time=3.0)
+        assert plot_compare(rows, "band_time", tmp_path / "one.png").exists()
