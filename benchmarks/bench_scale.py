@@ -204,7 +204,7 @@ def data_layout(sidt, p, kernel: str) -> str:
     if np.any(pp[:, 1] != pp[0, 1]) or np.any(cp[:, 1] != cp[0, 1]):
         return "csr"
     net = p.network
-    _, _, lo, hi = runs(net.indptr, net.indices, int(KF.block_size(net.n)))
+    _, _, lo, hi = runs(net.indptr, net.indices, net.weights, int(KF.block_size(net.n)))
     return "stencil" if int((hi - lo).sum()) >= 0.99 * net.n else "csr"
 
 

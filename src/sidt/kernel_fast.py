@@ -53,8 +53,9 @@ argument: 12 for the paper example's RK4 block, ~17 % of a 5-node RK4 run, measu
 perf).  The blocks that run small networks (:func:`_block`, :func:`_block_grid`,
 :func:`_block_hg`, :func:`_block_locate`, :func:`_block_locate_hg`) therefore take their
 scalars in tuples (``geo``, ``pts``, ``hw``, ``stp``, ``law``, ``loc``, ``es``), which cost
-nothing to build or unpack.  The stencil runs (:func:`_grid_runs`, :func:`_hg_runs` and
-their blocks) still take more than 30; they run networks of at least
+nothing to build or unpack; so does the ring's RK4 stencil copy :func:`_block_hg_st`
+(23 arguments; :func:`_block_hg_st4` has 30).  :func:`_grid_runs`, :func:`_hg_runs` and
+:func:`_block_grid_st` still take more than 30; they run networks of at least
 :data:`STENCIL_MIN_RUN` nodes, where the pairs cost ~0.5 % (10^4 nodes, perf).
 
 Why the node loop is written out in one function
@@ -90,11 +91,16 @@ Bitwise agreement with the general kernel
 The per-node arithmetic is the general kernel's, in the same order (no ``fastmath``, no
 reassociation; division by a gain of exactly 1 is skipped, which is exact), so states,
 saved trajectories, status, failure times and every final-window metric are bitwise equal.
-One exception: the control-effort integral sums ``||u_i||^2`` over the nodes block by
+Two exceptions.  The control-effort integral sums ``||u_i||^2`` over the nodes block by
 block (a partial sum per block, the blocks added in order; within a block's stencil runs in
-eight interleaved lanes, :func:`_sum_efforts`), so that any number of threads gives the
+sixteen interleaved lanes, :func:`_sum_efforts`), so that any number of threads gives the
 same bits.  For ``n <= ONE_BLOCK_MAX`` that is the general kernel's sum exactly; for
 larger n it differs from it by rounding only (tested to 1e-12 relative; ~1e-15 seen).
+And RK4's stencil copy for rings (:func:`_block_hg_st`) computes each edge's consensus
+term once for both ends, which is exact (the terms are antisymmetric to the last bit) but
+for a zero's sign: a law value that is exactly zero may come out as -0.0 where the general
+kernel has +0.0 or the reverse (:func:`_mirror_term`), which compares equal and changes no
+later number.
 
 Located corners (``kinks="locate"``)
 -----------------------------------
@@ -134,13 +140,25 @@ the node loop:
 
 * the neighbours are ``i + offs[s]`` and the D-slot loop (D = ``len(offs)``, 2 or 4, a
   compile-time constant) is unrolled;
-* RK4: the delayed states at the Hermite point and the law's gradient terms of every node
-  from the block's first run's lowest neighbour to its last run's highest (the nodes
-  between runs included) are computed once, into scratch rows (:func:`_hg_scratch`; the
-  CSR blocks recompute a neighbour's per reading edge); per block, not per run: a grid's
-  runs are its rows, and per run the rows above and below were computed again; Euler and
-  Heun recompute the gradient terms where they are read (same operations, same bits: one
-  pass over the block fewer);
+* RK4 with two edge slots (rings, :func:`_block_hg_st`): each edge's consensus term is
+  computed once, at its lower end, for both ends (exact: the terms are antisymmetric; the
+  weights must be mirrored, which :func:`stencil_runs` checks), in a pass that evaluates
+  the delayed states at the Hermite point and the gradient terms of both ends from the
+  ring; with the sat switch two divisions per node and step instead of four.  On the 10^4
+  ring (two threads) this and the balanced blocks and vector lanes below made the RK4 run
+  1.04-1.09x faster (session 16, one process alternating the two versions); before, the
+  separate pass of :func:`_hg_scratch` was ~15 % of the run and the edge terms' divisions
+  bound the law;
+* RK4 with four edge slots (2k-rings, grids, :func:`_block_hg_st4`): the delayed states at
+  the Hermite point and the law's gradient terms of every node from the block's first
+  run's lowest neighbour to its last run's highest (the nodes between runs included) are
+  computed once, into scratch rows (:func:`_hg_scratch`; the CSR blocks recompute a
+  neighbour's per reading edge); per block, not per run: a grid's runs are its rows, and
+  per run the rows above and below were computed again (the ring's form, edge terms
+  computed once, ran 1.39x slower on a 300 x 300 grid, whose vertical edges each run
+  computes for the row above too, and 1.16x on a 2k-ring of 10^5 nodes); Euler and Heun
+  recompute the gradient terms where they are read (same operations, same bits: one pass
+  over the block fewer);
 * two node loops instead of one: the law (at each point the step evaluates) into a scratch
   row per point, then the stages and the combination.  In one loop, the RK4 copy for
   D = 4 (2k-rings, grids) was not vectorised by LLVM (many more pointers the loop both
@@ -149,8 +167,10 @@ the node loop:
   gained ~20 % (RK4) and ~10 % (Euler);
 * the effort terms are stored and summed after the loop (a running floating-point sum
   keeps a loop scalar) by :func:`_sum_efforts`: in node order for a network of one block,
-  in eight interleaved lanes for larger networks (one chain of dependent additions is
-  latency-bound: ~0.8 ns per node, measured by calling the block directly);
+  in sixteen interleaved lanes for larger networks (one chain of dependent additions is
+  latency-bound: ~0.8 ns per node, measured by calling the block directly), added four at
+  a time by :func:`sidt._vector_sum.lane_sums16` (eight scalar lanes were ~7.6 % of the
+  10^4 ring's RK4 run by perf, sixteen in vectors ~4 %);
 * the scratch is indexed unsigned, like the ring (numba's negative-index fix kept the loop
   scalar);
 * the plant coefficient and the quadratic weight are scalars and the linear terms a compact
@@ -173,7 +193,7 @@ and 1.1 ns on two, RK4 6.1 and 3.3 ns (the CSR blocks: 10.7 / 5.9 and 24.0 / 12.
 a Zen 4 VM; on a Zen 3 VM (AVX2, half the flops) Euler 3.6 / 2.0 ns and RK4 10.1 / 5.9 ns
 (benchmarks/README.md, sessions 9 and 10).  The price: the compact copy of
 the linear terms (8 bytes per node), four more compiled blocks per offset count (and
-:func:`_hg_scratch`), and a
+:func:`_hg_scratch`; RK4 has two forms, one per offset count), and a
 third copy of the law's loop (guarded by tests/unit/test_kernel_stencil.py against the
 general kernel, which is written independently).
 
@@ -217,9 +237,11 @@ from typing import Any, Sequence
 
 import numba as nb
 import numpy as np
+import scipy.sparse as sp
 
 from .hetero import _slot, hermite_weights, split_time
 from ._members import compiled_variant, run_members
+from ._vector_sum import lane_sums16
 from .kernel import (N_STATS, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS,
                      STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, S_MAX_CONS, S_MAX_UB,
                      S_SUM_COST, S_WIN_COUNT)
@@ -280,12 +302,19 @@ _J = dict(cache=True, error_model="numpy", inline="always")
 
 @nb.njit(**_J)
 def block_size(n):  # pragma: no cover - compiled (also callable from Python)
-    """Nodes per block of an n-node network: n itself up to :data:`ONE_BLOCK_MAX`,
-    :data:`BIG_BLOCK` from :data:`BIG_BLOCK_MIN` on, else :data:`BLOCK`.  It depends on n
-    only, so every number of threads sums the same blocks."""
+    """Nodes per block of an n-node network: n itself up to :data:`ONE_BLOCK_MAX`; else the
+    network in an even number of blocks of at most :data:`BLOCK` nodes (:data:`BIG_BLOCK`
+    from :data:`BIG_BLOCK_MIN` on), all of one size but the last, which is less than one
+    node per block shorter.  Even and equal: the threads of a node-parallel
+    run take contiguous ranges of blocks, so on two threads each has the same number of
+    nodes (a 10^4 ring: 10 blocks of 1000 nodes; of 1024, one thread had 5120 nodes and the
+    other 4880).  It depends on n only, so every number of threads sums the same blocks."""
     if n <= ONE_BLOCK_MAX:
         return n
-    return BIG_BLOCK if n >= BIG_BLOCK_MIN else BLOCK
+    most = BIG_BLOCK if n >= BIG_BLOCK_MIN else BLOCK
+    nblk = (n + most - 1) // most
+    nblk += nblk % 2
+    return (n + nblk - 1) // nblk
 
 
 @nb.njit(**_J)
@@ -776,44 +805,61 @@ _ST_CW = 4
 
 #: rows of a thread's stencil scratch (``st_scr`` of the member loop): the Hermite states
 #: (RK4), the gradient terms at two points (RK4), the effort terms of three points, the law
-#: at two points
+#: at two points, the edge terms at two points (RK4, two edge slots)
 _SR_YV = 0
 _SR_VG = 1
 _SR_EV = 3
 _SR_UV = 6
-ST_ROWS = 8
+_SR_ET = 8  # (RK4, two edge slots: the edge terms at both points)
+ST_ROWS = 10
 
 #: interleaved partial sums of a stencil run's effort terms (networks of several blocks;
-#: :func:`_lane_sum` is written out for this count)
-EFFORT_LANES = 8
+#: :func:`_lane_sum` and :func:`sidt._vector_sum.lane_sums16` are written out for this count)
+EFFORT_LANES = 16
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _lane_sum(ev, p, m):  # pragma: no cover - compiled
     """``ev[p, 0] + ... + ev[p, m - 1]`` in :data:`EFFORT_LANES` interleaved partial sums
-    (lane l takes the terms q with q mod 8 = l, the last ``m mod 8`` terms go to lane 0), combined
-    pairwise: eight independent chains of additions instead of one."""
-    m8 = m - m % EFFORT_LANES
-    l0 = 0.0
-    l1 = 0.0
-    l2 = 0.0
-    l3 = 0.0
-    l4 = 0.0
-    l5 = 0.0
-    l6 = 0.0
-    l7 = 0.0
-    for q in range(0, m8, EFFORT_LANES):
-        l0 += ev[p, nb.uint64(q)]
-        l1 += ev[p, nb.uint64(q + 1)]
-        l2 += ev[p, nb.uint64(q + 2)]
-        l3 += ev[p, nb.uint64(q + 3)]
-        l4 += ev[p, nb.uint64(q + 4)]
-        l5 += ev[p, nb.uint64(q + 5)]
-        l6 += ev[p, nb.uint64(q + 6)]
-        l7 += ev[p, nb.uint64(q + 7)]
-    for q in range(m8, m):
-        l0 += ev[p, nb.uint64(q)]
-    return ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))
+    (lane l takes the terms q with q mod 16 = l, in order of q), combined pairwise: sixteen
+    independent chains of additions instead of one, in four 4-wide vectors
+    (:func:`sidt._vector_sum.lane_sums16`; the last ``m mod 16`` terms here)."""
+    m16 = m - m % EFFORT_LANES
+    (l0, l1, l2, l3, l4, l5, l6, l7, l8, l9, l10, l11, l12, l13, l14,
+     l15) = lane_sums16(ev, p, m16)
+    t = m - m16
+    if t > 0:
+        l0 += ev[p, nb.uint64(m16)]
+    if t > 1:
+        l1 += ev[p, nb.uint64(m16 + 1)]
+    if t > 2:
+        l2 += ev[p, nb.uint64(m16 + 2)]
+    if t > 3:
+        l3 += ev[p, nb.uint64(m16 + 3)]
+    if t > 4:
+        l4 += ev[p, nb.uint64(m16 + 4)]
+    if t > 5:
+        l5 += ev[p, nb.uint64(m16 + 5)]
+    if t > 6:
+        l6 += ev[p, nb.uint64(m16 + 6)]
+    if t > 7:
+        l7 += ev[p, nb.uint64(m16 + 7)]
+    if t > 8:
+        l8 += ev[p, nb.uint64(m16 + 8)]
+    if t > 9:
+        l9 += ev[p, nb.uint64(m16 + 9)]
+    if t > 10:
+        l10 += ev[p, nb.uint64(m16 + 10)]
+    if t > 11:
+        l11 += ev[p, nb.uint64(m16 + 11)]
+    if t > 12:
+        l12 += ev[p, nb.uint64(m16 + 12)]
+    if t > 13:
+        l13 += ev[p, nb.uint64(m16 + 13)]
+    if t > 14:
+        l14 += ev[p, nb.uint64(m16 + 14)]
+    return ((((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7)))
+            + (((l8 + l9) + (l10 + l11)) + ((l12 + l13) + (l14 + l15))))
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -956,12 +1002,172 @@ def _law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover
     return vp if dk > 0.0 else (vm if dk < 0.0 else out)
 
 
+@nb.njit(**_J)
+def _edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - compiled
+    """The term :func:`_law_edge` adds to node i's sum for its edge slot to j: ``out +
+    _edge_term(...)`` is ``_law_edge(out, ...)`` bit for bit (sign switch: -0.0 where
+    ``yj == yi``, which leaves every sum as it is)."""
+    nj = abs(vj)
+    wp = eps * (ni + nj)
+    dk = yj - yi
+    if use_sat:
+        nrm = abs(dk)
+        c = wp / (sigma if nrm < sigma else nrm)
+        return ta * dk + c * dk
+    t = ta * dk
+    return (t + wp) if dk > 0.0 else ((t - wp) if dk < 0.0 else -0.0)
+
+
+@nb.njit(**_J)
+def _mirror_term(g, use_sat):  # pragma: no cover - compiled
+    """The term of the edge's other end from :func:`_edge_term`'s ``g`` of one end (the
+    consensus terms are antisymmetric: a_ij = a_ji, y_i - y_j = -(y_j - y_i) and |v_i| +
+    |v_j| = |v_j| + |v_i| exactly, so the other end's term is exactly ``-g``).  Only a zero's
+    sign needs care: sat: ``0.0 - g`` (the other end's ``ta * dk + c * dk`` at ``dk = 0`` is
+    +0.0); sign: -0.0 stays -0.0 (both ends leave their sums as they are).  What remains is a
+    zero's sign in a law value that is exactly zero (e.g. y_j = -0.0, y_i = +0.0), which no
+    later operation of the step turns into a different number."""
+    if use_sat:
+        return 0.0 - g
+    return g if g == 0.0 else -g
+
+
 @nb.njit(cache=True, error_model="numpy")
-def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, ns, A, bw, h,
-                 blowup, spec_now, indptr, weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
-                 lanes, offs, yv, vg, base, ev, uv):  # pragma: no cover - compiled
-    """:func:`_block_hg` for a run of stencil nodes, arranged as :func:`_block_grid_st`
-    (bitwise the same results): the delayed states at the cubic Hermite point and the law's
+def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
+                 spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
+                 scr):  # pragma: no cover - compiled
+    """:func:`_block_hg` for a run of stencil nodes with two edge slots (``offs = (-o, o)``:
+    rings), arranged as :func:`_block_grid_st` (bitwise the same results, a zero's sign
+    aside: :func:`_mirror_term`).  ``sl`` the slots ``(s0, s1, ha, hb, sg)``, ``hw`` the
+    Hermite weights, ``stp = (h, blowup)``, ``cf = (pc, ca, theta, eps, k0, sigma)``,
+    ``es`` the running effort sums, ``scr`` the thread's scratch (:data:`ST_ROWS` rows, as
+    in :func:`_hg_runs`).
+
+    Each edge's consensus term is computed once, at its lower end j (node j + o takes
+    :func:`_mirror_term` of it; the weights are mirrored, which :func:`stencil_runs`
+    checks), into the rows ``et``.  That pass also evaluates, from the ring, both ends'
+    delayed states at the cubic Hermite point (point 1) and their gradient terms at both
+    points (point 2 is a grid time, read in place), and keeps the lower ends' in the rows
+    ``yv`` and ``vg`` for the law: in a pass of their own (:func:`_hg_scratch`, as
+    :func:`_block_hg_st4` still has) they were ~15 % of an RK4 run on a 10^4 ring, and
+    evaluated twice here they fill the time of the edge terms' divisions.  Then the law
+    sums the terms per node in CSR order, and the stages and the combination follow, each
+    pass a vectorised node loop (see "Stencil runs" in the module docstring for the
+    measurements).  The combination is :func:`_rk_combine`'s for the classic RK4
+    tableau with its zeros and stage points written out (the member loop takes this copy
+    only for that tableau): with them as run-time values the vector loop kept their selects
+    (~12 % of the block, D = 2, in cache)."""
+    pcode = 0.0  # the paper's plant, quadratic costs (only)
+    ccode = 0.0
+    s0, s1, ha, hb, sg = sl
+    w0, w1, w2, w3 = hw
+    h, blowup = stp
+    pc, ca, theta, eps, k0, sigma = cf
+    e0, e1, e2 = es
+    o = offs[1]
+    m = hi - lo
+    yv = scr[_SR_YV]
+    vg = scr[_SR_VG:_SR_VG + 2]
+    ev = scr[_SR_EV:_SR_EV + 3]
+    uv = scr[_SR_UV:_SR_UV + 2]
+    et = scr[_SR_ET:_SR_ET + 2]
+    a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
+        A, bw, stage_pt, ns, h)
+    eb = indptr[lo]
+    # the edge terms: et[q, j - lo + o] is the term of node j's edge to j + o at point
+    # q + 1, for j from lo - o (the lower ends of the run's lower edges) to hi - 1, with
+    # the weight of node j's slot 1, or for j < lo of node j + o's slot 0 (mirrored: the
+    # same value); yv, vg at j - lo + o: node j's state at point 1 and gradient terms at
+    # both points
+    for part in range(2):
+        # the lower ends below the run (weights from node j + o's row), then the run's nodes
+        ja = lo - o if part == 0 else lo
+        jb = min(lo, hi - o) if part == 0 else hi
+        wo = o if part == 0 else 0
+        ws = 0 if part == 0 else 1
+        for jj in range(ja, jb):
+            j = nb.uint64(jj)
+            k = nb.uint64(jj + o)
+            ya = (w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j]
+                  + w3 * ring_dx[hb, j])
+            yb = (w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k]
+                  + w3 * ring_dx[hb, k])
+            ga = ring_x[sg, j]
+            gb = ring_x[sg, k]
+            va = -k0 * _grad_val(ccode, ya, ca, 0.0, cb[j])
+            ua = -k0 * _grad_val(ccode, ga, ca, 0.0, cb[j])
+            vb = -k0 * _grad_val(ccode, yb, ca, 0.0, cb[k])
+            ub = -k0 * _grad_val(ccode, gb, ca, 0.0, cb[k])
+            ta = theta * weights[nb.uint64(eb + 2 * (jj + wo - lo) + ws)]
+            q = nb.uint64(jj - lo + o)
+            et[0, q] = _edge_term(abs(va), ya, yb, vb, ta, eps, sigma, use_sat)
+            et[1, q] = _edge_term(abs(ua), ga, gb, ub, ta, eps, sigma, use_sat)
+            yv[q] = ya
+            vg[0, q] = va
+            vg[1, q] = ua
+    # the law at both points into ``uv`` (point 1: the past by cubic Hermite; point 2: at
+    # a grid time, the ring; slot 0 the edge to i - o, slot 1 to i + o), then the stages
+    # and the combination
+    for ii in range(lo, hi):
+        q = nb.uint64(ii - lo + o)
+        r = nb.uint64(ii - lo)  # (= q - o: node i - o's edge to i)
+        o1 = vg[0, q]
+        o2 = vg[1, q]
+        o1 += _mirror_term(et[0, r], use_sat)
+        o2 += _mirror_term(et[1, r], use_sat)
+        o1 += et[0, q]
+        o2 += et[1, q]
+        uv[0, r] = o1 - _f_val(pcode, pc, yv[q])  # (g = 1: no division)
+        uv[1, r] = o2 - _f_val(pcode, pc, ring_x[sg, nb.uint64(ii)])
+    nbad = 0
+    for ii in range(lo, hi):
+        i = nb.uint64(ii)
+        gi = 1.0
+        ci = pc
+        q0 = nb.uint64(ii - lo)
+        xi0 = carry[i]
+        xi1 = uv[0, q0]
+        xi2 = uv[1, q0]
+        ev[0, q0] = xi0 * xi0
+        ev[1, q0] = xi1 * xi1
+        ev[2, q0] = xi2 * xi2
+        x = ring_x[s0, i]
+        # (the classic RK4 tableau written out: a20 = a30 = a31 = 0, points 0, 1, 1, 2)
+        k_0 = _f_val(pcode, ci, x)
+        k_0 += gi * xi0
+        acc = x
+        acc += hb0 * k_0
+        ys = x
+        ys += h * a10 * k_0
+        k_1 = _f_val(pcode, ci, ys)
+        k_1 += gi * xi1
+        acc += hb1 * k_1
+        ys = x
+        ys += h * a21 * k_1
+        k_2 = _f_val(pcode, ci, ys)
+        k_2 += gi * xi1
+        acc += hb2 * k_2
+        ys = x
+        ys += h * a32 * k_2
+        k_3 = _f_val(pcode, ci, ys)
+        k_3 += gi * xi2
+        acc += hb3 * k_3
+        ring_dx[s0, i] = k_0
+        ring_x[s1, i] = acc
+        nbad += 0 if abs(acc) <= blowup else 1
+        carry[i] = xi2
+        if spec_now:
+            dx_spec[i] = _f_val(pcode, ci, acc)
+    e0, e1, e2 = _sum_efforts(ev, m, 3, lanes, e0, e1, e2)
+    return e0, e1, e2, float(nbad)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _block_hg_st4(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, ns, A, bw, h,
+                  blowup, spec_now, indptr, weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
+                  lanes, offs, base, scr):  # pragma: no cover - compiled
+    """:func:`_block_hg` for a run of stencil nodes with four edge slots (2k-rings, grids),
+    arranged as :func:`_block_grid_st` (bitwise the same results): the delayed states at the cubic Hermite point and the law's
     gradient terms at both evaluated points (the Hermite one and the grid one, whose states
     are read from the ring in place) of every node the run reads are read from the scratch
     rows ``yv`` (states) and ``vg`` (gradient terms) that :func:`_hg_scratch` filled for the
@@ -969,9 +1175,15 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt, 
     vectorised node loops.  The combination is :func:`_rk_combine`'s for the classic RK4
     tableau with its zeros and stage points written out (the member loop takes this copy
     only for that tableau): with them as run-time values the vector loop kept their
-    selects (~12 % of the block, D = 2, in cache).  ``ev`` (3, >= m) and ``uv`` (2, >= m)
-    are scratch rows, as in :func:`_block_grid_st`."""
+    selects (~12 % of the block, D = 2, in cache).  ``scr`` is the thread's scratch
+    (:data:`ST_ROWS` rows, as in :func:`_hg_runs`).  (For D = 2 :func:`_block_hg_st`
+    computes each edge's term once; in that form D = 4 ran slower: on a 300 x 300 grid
+    and on a 2k-ring of 10^5 nodes, two threads, 1.39x and 1.16x the time of this copy.)"""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
+    yv = scr[_SR_YV]
+    vg = scr[_SR_VG:_SR_VG + 2]
+    ev = scr[_SR_EV:_SR_EV + 3]
+    uv = scr[_SR_UV:_SR_UV + 2]
     D = len(offs)
     m = hi - lo
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
@@ -1134,23 +1346,20 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
     D = st_off.shape[0]
     lanes = bsz < n  # several blocks: the runs' effort terms are summed in lanes
 
-    # the scratch rows of the block's runs (:func:`_hg_scratch`), from the first run's
-    # lowest neighbour to the last run's highest
     rfirst = st_ptr[blk]
     rend = st_ptr[blk + 1]
+    # D = 4: the scratch rows of the block's runs (:func:`_hg_scratch`), from the first
+    # run's lowest neighbour to the last run's highest
     base = 0
-    nv = 0
-    if rend > rfirst:
+    if D != 2 and rend > rfirst:
         omin = 0
         omax = 0
         for s in range(D):
             omin = min(omin, st_off[s])
             omax = max(omax, st_off[s])
         base = st_lo[rfirst] + omin
-        nv = st_hi[rend - 1] + omax - base
-    yv = scr[_SR_YV]
-    vg = scr[_SR_VG:_SR_VG + 2]
-    _hg_scratch(base, nv, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, ca, cb, k0, yv, vg)
+        _hg_scratch(base, st_hi[rend - 1] + omax - base, ring_x, ring_dx, ha, hb, w0, w1, w2, w3,
+                    sg, ca, cb, k0, scr[_SR_YV], scr[_SR_VG:_SR_VG + 2])
     e0 = 0.0
     e1 = 0.0
     e2 = 0.0
@@ -1166,18 +1375,18 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
                                         (e0, e1, e2))
             nbad += nb_
         if D == 2:
-            e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                           sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
-                                           weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
-                                           lanes, (st_off[0], st_off[1]), yv, vg,
-                                           base, scr[_SR_EV:_SR_EV + 3], scr[_SR_UV:_SR_UV + 2])
+            e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
+                                           (s0, s1, ha, hb, sg), (w0, w1, w2, w3), stage_pt,
+                                           ns, A, bw, (h, blowup), spec_now, indptr, weights,
+                                           (pc, ca, theta, eps, k0, sigma), cb, use_sat,
+                                           (e0, e1, e2), lanes, (st_off[0], st_off[1]), scr)
         else:
-            e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0, s1,
-                                           sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
-                                           weights, pc, theta, eps, sigma, use_sat, e0, e1, e2,
-                                           lanes, (st_off[0], st_off[1], st_off[2], st_off[3]),
-                                           yv, vg, base, scr[_SR_EV:_SR_EV + 3],
-                                           scr[_SR_UV:_SR_UV + 2])
+            e0, e1, e2, nb_ = _block_hg_st4(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0,
+                                            s1, sg, stage_pt, ns, A, bw, h, blowup, spec_now,
+                                            indptr, weights, pc, theta, eps, sigma, use_sat, e0,
+                                            e1, e2, lanes,
+                                            (st_off[0], st_off[1], st_off[2], st_off[3]), base,
+                                            scr)
         nbad += nb_
         a = st_hi[r]
     if a < hi:
@@ -1189,12 +1398,16 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
     return e0, e1, e2, nbad
 
 
-def stencil_runs(indptr: np.ndarray, indices: np.ndarray,
+def stencil_runs(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
                  bsz: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The stencil runs of a network for the fused blocks, per block of ``bsz`` nodes.
 
     A *stencil node* i has the CSR row ``i + off[0], ..., i + off[D - 1]`` (in CSR order)
-    for one offset pattern ``off`` of the network, with D in :data:`STENCIL_DEGREES`: the
+    for one offset pattern ``off`` of the network, with D in :data:`STENCIL_DEGREES`, and
+    each of its edge weights equal to the mirrored one (a_ij = a_ji exactly: RK4's stencil
+    copy computes each edge's consensus term once, for both ends; a network built with
+    ``validate=False`` may lack it); the pattern is symmetric (``off[D - 1 - s] = -off[s]``),
+    else there are no runs.  The
     interior of a ring (``off = (-1, 1)``), of a 2k-regular ring with k = 2, of a row-major
     2-D grid (``(-W, -1, 1, W)``; its runs end at the border columns, so a grid needs more
     than ``STENCIL_MIN_RUN + 1`` columns).  The pattern is that of the one of a few nodes in
@@ -1233,9 +1446,21 @@ def stencil_runs(indptr: np.ndarray, indices: np.ndarray,
             ok &= indices[start + s] == node + c_off[s]
         if best_ok is None or ok.sum() > best_ok.sum():
             best_ok, off = ok, c_off
-    if best_ok is None:
+    if best_ok is None or not np.array_equal(off, -off[::-1]):
         return none
-    ok = best_ok
+    # the mirrored weight of every stored entry (the position of entry (j, i) for (i, j)),
+    # by a counting-sort transpose of the entry positions; O(n + nnz)
+    pos = sp.csr_matrix((np.arange(1, indices.size + 1, dtype=np.int64), indices, indptr),
+                        shape=(n, n)).T.tocsr()
+    pos.sort_indices()
+    if not (np.array_equal(pos.indptr, indptr) and np.array_equal(pos.indices, indices)):
+        return none  # (not a symmetric pattern: validate=False)
+    mirrored = weights[pos.data - 1] == weights
+    ok = best_ok.copy()
+    D = off.size
+    start = np.minimum(indptr[:-1], max(indices.size - D, 0))
+    for s in range(D):
+        ok &= mirrored[start + s]
     edges = np.diff(np.concatenate(([0], ok.view(np.int8), [0])))
     r_lo = np.flatnonzero(edges == 1)
     r_hi = np.flatnonzero(edges == -1)
@@ -2627,6 +2852,7 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
     # members on threads, or one member at a time with its node blocks on numba's threads
     threads, nthr = (1, nb.get_num_threads()) if entry == "nodes" else (nb.get_num_threads(), 1)
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
+                                                network.weights,
                                                 int(block_size.py_func(network.n)))
     return run_batch_fast(loop, threads, nthr, TILE_STEPS, hist_x[..., 0], hist_dx[..., 0],
                           dx_end[..., 0], network.indptr, network.indices, network.weights,

@@ -166,3 +166,28 @@ def test_fused_window_pass_equals_general_accumulate(case, calls):
     for key in ref:  # bit for bit (assert_array_equal would take -0.0 for 0.0)
         np.testing.assert_array_equal(got[key].view(np.int64), ref[key].view(np.int64),
                                       err_msg=key)
+
+
+@SETTINGS
+@given(st.lists(st.floats(-50, 50, **finite) | st.sampled_from([0.0, -0.0, 1.5]), min_size=5,
+                max_size=5),
+       st.floats(0.0, 10.0, **finite), st.floats(0.0, 20.0, **finite),
+       st.floats(1e-6, 10.0, **finite), st.sampled_from([True, False]))
+@example([1.5, 1.5, 0.0, 0.0, -0.0], 1.0, 4.0, 0.3, True)
+@example([0.0, -0.0, 2.0, -2.0, 0.25], 1.0, 4.0, 0.3, False)
+def test_an_edge_term_and_its_mirror_are_the_law_at_both_ends(vals, ta, eps, sigma, use_sat):
+    """The consensus terms are antisymmetric to the last bit: the term of the edge's lower
+    end (``_edge_term``) added to that end's sum, and its mirror (``_mirror_term``) added
+    to the other end's, equal the law's per-slot update there (``_law_edge``, the CSR
+    blocks' operations), as the ring's RK4 stencil copy uses them; only a zero's sign may
+    differ, where the sum itself is zero."""
+    from sidt import kernel_fast as KF
+
+    yi, yj, vi, vj, out = vals
+    ni, nj = abs(vi), abs(vj)
+    g = KF._edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat)
+    lower = KF._law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat)
+    assert out + g == lower  # (equal floats have equal bits, but for a zero's sign)
+    upper = KF._law_edge(out, nj, yj, yi, vi, ta, eps, sigma, use_sat)
+    mirrored = out + KF._mirror_term(g, use_sat)
+    assert mirrored == upper

@@ -138,10 +138,27 @@ def test_other_families(method):
         assert_same(gen[0], fast[0])
 
 
+def test_block_sizes_are_even_and_equal():
+    """Above ONE_BLOCK_MAX a network is an even number of blocks of at most BLOCK (BIG_BLOCK
+    from BIG_BLOCK_MIN on) nodes, all of one size but a last one shorter by less than one
+    node per block: two threads, which take contiguous halves of the blocks, get equal
+    shares of the nodes."""
+    for n in (KF.ONE_BLOCK_MAX + 1, 5157, 10_000, 10_240, 99_999, KF.BIG_BLOCK_MIN - 1,
+              KF.BIG_BLOCK_MIN, 10**6, 10**7 + 3):
+        bsz = KF.block_size(n)
+        nblk = -(-n // bsz)
+        most = KF.BIG_BLOCK if n >= KF.BIG_BLOCK_MIN else KF.BLOCK
+        last = n - (nblk - 1) * bsz
+        assert bsz <= most and nblk % 2 == 0 and bsz - nblk < last <= bsz, n
+        half = (nblk // 2) * bsz
+        assert abs(half - (n - half)) < nblk, n  # the two threads' shares
+    assert KF.block_size(10_000) == 1000 and KF.block_size(KF.ONE_BLOCK_MAX) == KF.ONE_BLOCK_MAX
+
+
 @pytest.mark.parametrize("method", ["euler", "rk4"])
 def test_threads_and_blocks_equal_serial(method):
-    n = KF.ONE_BLOCK_MAX + KF.BLOCK + 37  # six blocks, the last of 37 nodes
-    assert KF.block_size(n) == KF.BLOCK and KF.block_size(KF.ONE_BLOCK_MAX) == KF.ONE_BLOCK_MAX
+    n = KF.ONE_BLOCK_MAX + KF.BLOCK + 37  # six blocks of 860 nodes, the last of 857
+    assert -(-n // KF.block_size(n)) == 6 and KF.block_size(KF.ONE_BLOCK_MAX) == KF.ONE_BLOCK_MAX
     p = ring_problem(n, t_end=0.05)
     serial = sidt.simulate(p, method=method, kernel="fast", parallel="serial", save_every=10)
     for mode in ("nodes", "members", "auto"):
@@ -230,7 +247,7 @@ def test_big_blocks_threads_equal_serial(method):
     cost is amortised over more nodes): the threads still give the serial bits, and the
     general kernel's states (its effort to rounding)."""
     n = KF.BIG_BLOCK_MIN + 11
-    assert KF.block_size(n) == KF.BIG_BLOCK and KF.block_size(n - 12) == KF.BLOCK
+    assert KF.block_size(n) > KF.BLOCK >= KF.block_size(n - 12)
     p = ring_problem(n, t_end=0.05)
     serial = sidt.simulate(p, method=method, kernel="fast", parallel="serial", save_every=10)
     assert_same(serial, sidt.simulate(p, method=method, kernel="fast", parallel="nodes",

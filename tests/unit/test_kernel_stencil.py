@@ -5,7 +5,7 @@ run in vectorised copies of the dispatch-free blocks.  The copies perform the CS
 operations in the same order, so every run must stay *equal* to the general kernel's
 (states, metrics and, for networks of at most ``ONE_BLOCK_MAX`` nodes, the control effort:
 the stencil copies store the effort terms and add them after the loop, in node order; on
-larger networks in eight interleaved lanes, so the effort agrees to rounding there).
+larger networks in sixteen interleaved lanes, so the effort agrees to rounding there).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from .test_kernel_fast import assert_same
 
 
 def _runs(net: sidt.Network):
-    return KF.stencil_runs(net.indptr, net.indices, int(KF.block_size(net.n)))
+    return KF.stencil_runs(net.indptr, net.indices, net.weights, int(KF.block_size(net.n)))
 
 
 def test_stencil_runs_of_rings_grids_and_other_graphs():
@@ -31,9 +31,11 @@ def test_stencil_runs_of_rings_grids_and_other_graphs():
     n = 5000
     off, ptr, lo, hi = _runs(sidt.topologies.ring(n, k=2))
     bsz = KF.block_size(n)
-    assert off.tolist() == [-2, -1, 1, 2] and ptr.tolist() == [0, 1, 2, 3, 4, 5]
-    assert lo.tolist() == [2, bsz, 2 * bsz, 3 * bsz, 4 * bsz]
-    assert hi.tolist() == [bsz, 2 * bsz, 3 * bsz, 4 * bsz, n - 2]
+    nblk = -(-n // bsz)
+    assert nblk == 6
+    assert off.tolist() == [-2, -1, 1, 2] and ptr.tolist() == list(range(nblk + 1))
+    assert lo.tolist() == [2] + [b * bsz for b in range(1, nblk)]
+    assert hi.tolist() == [b * bsz for b in range(1, nblk)] + [n - 2]
     # a grid's interior, row by row (the border nodes have degree 3 and take the CSR block)
     off, ptr, lo, hi = _runs(sidt.topologies.grid2d(12, 80))
     assert off.tolist() == [-80, -1, 1, 80]
@@ -58,6 +60,33 @@ def test_stencil_runs_of_rings_grids_and_other_graphs():
     for net in (sidt.topologies.erdos_renyi(500, 0.02, seed=1), sidt.topologies.ring(40)):
         off, ptr, lo, hi = _runs(net)
         assert off.size == 0 and lo.size == 0 and not ptr.any()
+
+
+def test_stencil_nodes_need_mirrored_weights_and_a_symmetric_pattern():
+    """RK4's stencil copy computes each edge's consensus term once, for both of its ends,
+    so a stencil node's weights must equal the mirrored ones exactly.  A network built with
+    ``validate=False`` may break that: the nodes at such an edge leave the runs (and take
+    the CSR blocks, with the general kernel's bits)."""
+    ring = sidt.topologies.ring(300)
+    w = ring.weights.copy()
+    e = int(ring.indptr[150]) + 1  # node 150's entry for node 151
+    assert ring.indices[e] == 151
+    w[e] = 2.0
+    net = sidt.Network.from_csr(ring.indptr, ring.indices, w, validate=False)
+    off, ptr, lo, hi = _runs(net)
+    assert off.tolist() == [-1, 1]
+    assert (lo.tolist(), hi.tolist()) == ([1, 152], [150, 299])
+    for method in ("rk4", "heun"):
+        p = _problem(net, method, "sat")
+        assert_same(sidt.simulate(p, kernel="general", save_every=5),
+                    sidt.simulate(p, kernel="fast", save_every=5))
+    # a pattern that is not symmetric: no runs
+    n = 400
+    rows = [sorted({(i - 1) % n, (i + 3) % n}) for i in range(n)]
+    indptr = np.arange(0, 2 * n + 1, 2)
+    one_way = sidt.Network.from_csr(indptr, np.array(rows).ravel(), np.ones(2 * n),
+                                    validate=False)
+    assert _runs(one_way)[2].size == 0
 
 
 def _problem(net, method, switch, a=1.0, coefficient=1.0):
@@ -97,24 +126,22 @@ def test_stencil_needs_uniform_weight_and_coefficient():
 
 
 def _lane_reference(v: np.ndarray) -> float:
-    """The lane sum as documented (lane l takes the q with q mod 8 = l, the tail goes to lane 0,
+    """The lane sum as documented (lane l takes the q with q mod 16 = l, in order of q, the
     lanes combined pairwise), written out in Python floats."""
-    m = v.size
-    m8 = m - m % 8
-    lanes = [0.0] * 8
-    for q in range(m8):
-        lanes[q % 8] += float(v[q])
-    for q in range(m8, m):
-        lanes[0] += float(v[q])
-    l0, l1, l2, l3, l4, l5, l6, l7 = lanes
-    return ((l0 + l1) + (l2 + l3)) + ((l4 + l5) + (l6 + l7))
+    lanes = [0.0] * KF.EFFORT_LANES
+    for q in range(v.size):
+        lanes[q % KF.EFFORT_LANES] += float(v[q])
+    while len(lanes) > 1:
+        lanes = [lanes[k] + lanes[k + 1] for k in range(0, len(lanes), 2)]
+    return lanes[0]
 
 
-@pytest.mark.parametrize("m", [5, 64, 1021, 1024])
+@pytest.mark.parametrize("m", [5, 16, 64, 1021, 1024, 1039])
 def test_effort_sums_in_node_order_or_lanes(m):
     """A stencil run's effort terms: in node order for a network of one block (the general
-    kernel's sum, bit for bit), in eight interleaved lanes for networks of several blocks
-    (the fused kernel's own order, documented; close to the exact sum)."""
+    kernel's sum, bit for bit), in sixteen interleaved lanes for networks of several blocks
+    (the fused kernel's own order, documented; close to the exact sum).  The lengths take
+    every tail of the vector loop (m mod 16 = 5, 0, 13, 15)."""
     import math
 
     rng = np.random.default_rng(m)
@@ -133,13 +160,9 @@ def test_effort_sums_in_node_order_or_lanes(m):
             assert got[p] == ordered
             assert lanes[p] == start[p] + _lane_reference(ev[p])
             assert lanes[p] == pytest.approx(math.fsum([start[p], *ev[p]]), rel=1e-14)
-    # the two orders do differ on such data (so the checks above can tell them apart);
-    # below 8 terms every term goes to lane 0, node order again
-    if m >= 8:
+    # the two orders do differ on such data (so the checks above can tell them apart)
+    if m >= 64:
         assert KF._sum_efforts(ev, m, 3, False, 0.0, 0.0, 0.0) != \
-            KF._sum_efforts(ev, m, 3, True, 0.0, 0.0, 0.0)
-    else:
-        assert KF._sum_efforts(ev, m, 3, False, 0.0, 0.0, 0.0) == \
             KF._sum_efforts(ev, m, 3, True, 0.0, 0.0, 0.0)
 
 
