@@ -14,14 +14,18 @@ t in [0, ``--t-end``] (default 20).
   ``kinks="locate"`` (each node's step split at the corners of its own input, found in the
   stored past: the fused kernel's per-node splits; also at dt = 2.5e-3, 1.5625e-3 and
   1.25e-3), and Heun + locate at dt = 2.5e-3 (the cheapest run below the loosest peer's
-  error), best of 2 calls after warm-up (``perf_counter`` around ``simulate``), with
+  error), after warm-up (``perf_counter`` around ``simulate``; the repeats: below), with
   ``parallel=--parallel`` (default ``nodes``: the node blocks on numba's threads, all the
-  cores; ``serial`` for one core).  The locate rows at dt >= 1e-3 are also run serial, once
-  each, so the table shows what the second core buys.
+  cores; ``serial`` for one core).  The locate rows at dt >= 1e-3 are also run serial, so
+  the table shows what the second core buys.
 * **solve-dde** 1.0.1 (``pip install solve-dde --no-deps``; it needs numpy, scipy,
   matplotlib): its RK23 method (cubic Hermite for the past) at rtol = atol = ``--tols``, the
-  right-hand side vectorised with numpy over the edge list, one run each (they take tens of
-  seconds at 10^4 nodes).
+  right-hand side vectorised with numpy over the edge list.
+* **Repeats**, the same rule for both solvers: a run is timed ``--repeats`` times (default
+  3) and the best taken when its first call took less than ``REPEAT_BELOW_S`` = 20 s,
+  else once (solve-dde at tol 1e-5 and 1e-6, ~40 and ~100 s, and the slowest located sidt
+  row).  Until session 16 sidt took the best of 2 and solve-dde one run, which favoured
+  sidt on this shared, noisy machine.
 * **Memory**: each solve-dde run is spawned in its own process with its address space
   capped (``--peer-mem-gb``, default 80% of the available memory); a run that needs more
   is reported as not finished (it keeps every step's dense output: at n = 10^4 and
@@ -58,6 +62,8 @@ D, SIGMA, THETA, EPS, K0 = 0.05, 0.05, 0.1, 11.0, 0.1
 # the plain-step plateau rows: dt = D / K (t = 0.5 k on every grid)
 PLATEAU_K_HEUN = (18, 19, 20, 21, 22, 24, 26)
 PLATEAU_K_RK4 = (18, 19, 20, 21, 22, 24, 30, 36, 42, 48)
+# runs whose first call is shorter than this are repeated (--repeats), the best taken
+REPEAT_BELOW_S = 20.0
 
 
 def make_problem(n: int, t_end: float):
@@ -140,6 +146,9 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--ref-dt", type=float, default=1e-4, help="reference step (default 1e-4)")
     ap.add_argument("--parallel", default="nodes",
                     help="sidt.simulate(parallel=...) of the sidt rows (default nodes: all cores)")
+    ap.add_argument("--repeats", type=int, default=3,
+                    help="timed calls of each run shorter than REPEAT_BELOW_S, best taken "
+                         "(default 3; both solvers)")
     ap.add_argument("--peer-mem-gb", type=float, default=None,
                     help="address-space cap of each solve-dde run (default 80%% of the memory "
                          "available at the start)")
@@ -182,18 +191,17 @@ def main(argv: list[str] | None = None) -> dict:
     print(f"n = {n}, t in [0, {t_end:g}]; reference rk4+locate dt {args.ref_dt:g} "
           f"(vs dt {2 * args.ref_dt:g}: {ref_check:.2g}); {time.perf_counter() - t0:.1f} s")
     rows = []
-    # (method, kinks, dt, parallel, repeats); t = 0.5 k lies on every grid
-    cases = [("heun", "locate", 2.5e-3, args.parallel, 2)]
-    cases += [("rk4", "step", dt, args.parallel, 2) for dt in (2e-3, 1e-3, 5e-4, 2.5e-4)]
-    cases += [("rk4", "locate", dt, args.parallel, 2)
+    # (method, kinks, dt, parallel); t = 0.5 k lies on every grid
+    cases = [("heun", "locate", 2.5e-3, args.parallel)]
+    cases += [("rk4", "step", dt, args.parallel) for dt in (2e-3, 1e-3, 5e-4, 2.5e-4)]
+    cases += [("rk4", "locate", dt, args.parallel)
               for dt in (2.5e-3, 2e-3, 1.5625e-3, 1.25e-3, 1e-3, 5e-4, 2.5e-4)]
     if threads > 1:
-        cases += [("rk4", "locate", dt, "serial", 1) for dt in (2.5e-3, 2e-3, 1.5625e-3, 1e-3)]
-    for method, kinks, dt, par, repeats in cases:
-        best, r = np.inf, None
-        for _ in range(repeats):
-            r, w = run(dt, kinks, method, par)
-            best = min(best, w)
+        cases += [("rk4", "locate", dt, "serial") for dt in (2.5e-3, 2e-3, 1.5625e-3, 1e-3)]
+    for method, kinks, dt, par in cases:
+        r, best = run(dt, kinks, method, par)
+        for _ in range(args.repeats - 1 if best < REPEAT_BELOW_S else 0):
+            best = min(best, run(dt, kinks, method, par)[1])
         err = float(np.abs(r.states - ref.states).max())
         name = f"{method}{'+locate' if kinks == 'locate' else ''} dt {dt:g}"
         nthr = threads if par == args.parallel else 1
@@ -221,6 +229,11 @@ def main(argv: list[str] | None = None) -> dict:
         limit = int(args.peer_mem_gb * 2 ** 30) if args.peer_mem_gb else int(0.8 * avail)
         for tol in tols:
             got = peer_run(limit, n, c, x0, t_end, ts, tol)
+            for _ in range(args.repeats - 1 if got is not None and got[1] < REPEAT_BELOW_S
+                           else 0):
+                again = peer_run(limit, n, c, x0, t_end, ts, tol)
+                if again is not None and again[1] < got[1]:
+                    got = again
             if got is None:
                 print(f"solve-dde tol {tol:g}: out of memory (address space capped at "
                       f"{limit / 2 ** 30:.1f} GiB): it keeps every step's dense output")
