@@ -463,6 +463,34 @@ def _rk_combine(x, u0, u1, u2, pcode, ci, gi, h, ns, a10, a20, a21, a30, a31, a3
     return acc, k_0
 
 @nb.njit(**_J)
+def _rk4_classic(x, u0, u1, u2, pcode, ci, gi, h, a10, a21, a32, hb0, hb1, hb2,
+                 hb3):  # pragma: no cover - compiled
+    """:func:`_rk_combine` for the classic RK4 tableau, its zeros and stage points (0, 1, 1,
+    2) written out: ``(x(t + h), k_0)`` with the same operations in the same order, and no
+    selects on the tableau left in a vectorised node loop (the RK4 stencil copies)."""
+    k_0 = _f_val(pcode, ci, x)
+    k_0 += gi * u0
+    acc = x
+    acc += hb0 * k_0
+    ys = x
+    ys += h * a10 * k_0
+    k_1 = _f_val(pcode, ci, ys)
+    k_1 += gi * u1
+    acc += hb1 * k_1
+    ys = x
+    ys += h * a21 * k_1
+    k_2 = _f_val(pcode, ci, ys)
+    k_2 += gi * u1
+    acc += hb2 * k_2
+    ys = x
+    ys += h * a32 * k_2
+    k_3 = _f_val(pcode, ci, ys)
+    k_3 += gi * u2
+    acc += hb3 * k_3
+    return acc, k_0
+
+
+@nb.njit(**_J)
 def point_kind(c, step, K, frac, have_carry, zero_hist, hermite,
                kspec):  # pragma: no cover - compiled
     """How a step reads u_i at its point ``c`` (the delayed time ``step + c - K - frac``
@@ -986,27 +1014,10 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
 
 
 @nb.njit(**_J)
-def _law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - compiled
-    """The law's sum ``out`` after node i's edge slot to j (gradient term ``vj``, weight term
-    ``ta`` = theta a_ij): the CSR blocks' operations in their order (``ni`` = |v_i|)."""
-    nj = abs(vj)
-    wp = eps * (ni + nj)
-    dk = yj - yi
-    if use_sat:
-        nrm = abs(dk)
-        c = wp / (sigma if nrm < sigma else nrm)
-        return out + (ta * dk + c * dk)
-    t = ta * dk
-    vp = out + (t + wp)
-    vm = out + (t - wp)
-    return vp if dk > 0.0 else (vm if dk < 0.0 else out)
-
-
-@nb.njit(**_J)
 def _edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - compiled
-    """The term :func:`_law_edge` adds to node i's sum for its edge slot to j: ``out +
-    _edge_term(...)`` is ``_law_edge(out, ...)`` bit for bit (sign switch: -0.0 where
-    ``yj == yi``, which leaves every sum as it is)."""
+    """The term node i's law adds for its edge slot to j (gradient term ``vj``, weight term
+    ``ta`` = theta a_ij, ``ni`` = |v_i|): the CSR blocks' operations in their order (sign
+    switch: -0.0 where ``yj == yi``, which leaves every sum as it is)."""
     nj = abs(vj)
     wp = eps * (ni + nj)
     dk = yj - yi
@@ -1016,6 +1027,14 @@ def _edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - c
         return ta * dk + c * dk
     t = ta * dk
     return (t + wp) if dk > 0.0 else ((t - wp) if dk < 0.0 else -0.0)
+
+
+@nb.njit(**_J)
+def _law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - compiled
+    """The law's sum ``out`` after node i's edge slot to j: ``out +`` :func:`_edge_term`,
+    the CSR blocks' value bit for bit (their sign switch leaves ``out`` as it is where
+    ``yj == yi``; adding -0.0 does the same to every ``out``)."""
+    return out + _edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat)
 
 
 @nb.njit(**_J)
@@ -1131,27 +1150,8 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, 
         ev[0, q0] = xi0 * xi0
         ev[1, q0] = xi1 * xi1
         ev[2, q0] = xi2 * xi2
-        x = ring_x[s0, i]
-        # (the classic RK4 tableau written out: a20 = a30 = a31 = 0, points 0, 1, 1, 2)
-        k_0 = _f_val(pcode, ci, x)
-        k_0 += gi * xi0
-        acc = x
-        acc += hb0 * k_0
-        ys = x
-        ys += h * a10 * k_0
-        k_1 = _f_val(pcode, ci, ys)
-        k_1 += gi * xi1
-        acc += hb1 * k_1
-        ys = x
-        ys += h * a21 * k_1
-        k_2 = _f_val(pcode, ci, ys)
-        k_2 += gi * xi1
-        acc += hb2 * k_2
-        ys = x
-        ys += h * a32 * k_2
-        k_3 = _f_val(pcode, ci, ys)
-        k_3 += gi * xi2
-        acc += hb3 * k_3
+        acc, k_0 = _rk4_classic(ring_x[s0, i], xi0, xi1, xi2, pcode, ci, gi, h, a10, a21, a32,
+                                hb0, hb1, hb2, hb3)
         ring_dx[s0, i] = k_0
         ring_x[s1, i] = acc
         nbad += 0 if abs(acc) <= blowup else 1
@@ -1226,27 +1226,8 @@ def _block_hg_st4(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt,
         ev[0, q0] = xi0 * xi0
         ev[1, q0] = xi1 * xi1
         ev[2, q0] = xi2 * xi2
-        x = ring_x[s0, i]
-        # (the classic RK4 tableau written out: a20 = a30 = a31 = 0, points 0, 1, 1, 2)
-        k_0 = _f_val(pcode, ci, x)
-        k_0 += gi * xi0
-        acc = x
-        acc += hb0 * k_0
-        ys = x
-        ys += h * a10 * k_0
-        k_1 = _f_val(pcode, ci, ys)
-        k_1 += gi * xi1
-        acc += hb1 * k_1
-        ys = x
-        ys += h * a21 * k_1
-        k_2 = _f_val(pcode, ci, ys)
-        k_2 += gi * xi1
-        acc += hb2 * k_2
-        ys = x
-        ys += h * a32 * k_2
-        k_3 = _f_val(pcode, ci, ys)
-        k_3 += gi * xi2
-        acc += hb3 * k_3
+        acc, k_0 = _rk4_classic(ring_x[s0, i], xi0, xi1, xi2, pcode, ci, gi, h, a10, a21, a32,
+                                hb0, hb1, hb2, hb3)
         ring_dx[s0, i] = k_0
         ring_x[s1, i] = acc
         nbad += 0 if abs(acc) <= blowup else 1
@@ -1456,7 +1437,7 @@ def stencil_runs(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray,
     if not (np.array_equal(pos.indptr, indptr) and np.array_equal(pos.indices, indices)):
         return none  # (not a symmetric pattern: validate=False)
     mirrored = weights[pos.data - 1] == weights
-    ok = best_ok.copy()
+    ok = best_ok
     D = off.size
     start = np.minimum(indptr[:-1], max(indices.size - D, 0))
     for s in range(D):

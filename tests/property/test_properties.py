@@ -178,16 +178,27 @@ def test_fused_window_pass_equals_general_accumulate(case, calls):
 def test_an_edge_term_and_its_mirror_are_the_law_at_both_ends(vals, ta, eps, sigma, use_sat):
     """The consensus terms are antisymmetric to the last bit: the term of the edge's lower
     end (``_edge_term``) added to that end's sum, and its mirror (``_mirror_term``) added
-    to the other end's, equal the law's per-slot update there (``_law_edge``, the CSR
-    blocks' operations), as the ring's RK4 stencil copy uses them; only a zero's sign may
-    differ, where the sum itself is zero."""
+    to the other end's, equal the law's per-slot update there (the CSR blocks' operations,
+    written out below in Python floats), as the ring's RK4 stencil copy uses them; only a
+    zero's sign may differ, where the sum itself is zero."""
     from sidt import kernel_fast as KF
+
+    def slot(out, ni, yi, yj, vj):  # kernel_fast._block's edge-slot update, as written there
+        wp = eps * (ni + abs(vj))
+        dk = yj - yi
+        if use_sat:
+            nrm = abs(dk)
+            c = wp / (sigma if nrm < sigma else nrm)
+            return out + (ta * dk + c * dk)
+        t = ta * dk
+        return out + (t + wp) if dk > 0.0 else (out + (t - wp) if dk < 0.0 else out)
 
     yi, yj, vi, vj, out = vals
     ni, nj = abs(vi), abs(vj)
     g = KF._edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat)
-    lower = KF._law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat)
+    lower = slot(out, ni, yi, yj, vj)
+    assert KF._law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat) == lower
     assert out + g == lower  # (equal floats have equal bits, but for a zero's sign)
-    upper = KF._law_edge(out, nj, yj, yi, vi, ta, eps, sigma, use_sat)
+    upper = slot(out, nj, yj, yi, vi)
     mirrored = out + KF._mirror_term(g, use_sat)
     assert mirrored == upper
