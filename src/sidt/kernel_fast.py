@@ -140,15 +140,23 @@ the node loop:
 
 * the neighbours are ``i + offs[s]`` and the D-slot loop (D = ``len(offs)``, 2 or 4, a
   compile-time constant) is unrolled;
-* RK4 with two edge slots (rings, :func:`_block_hg_st`): each edge's consensus term is
-  computed once, at its lower end, for both ends (exact: the terms are antisymmetric; the
-  weights must be mirrored, which :func:`stencil_runs` checks), in a pass that evaluates
+* RK4 with two edge slots (rings, ``offs = (-1, 1)``, :func:`_block_hg_st`): each edge's
+  consensus term is computed once, for both ends (exact: the terms are antisymmetric; the
+  weights must be mirrored, which :func:`stencil_runs` checks): node i computes its edge
+  to i + 1 and carries it to node i + 1 in the vectorised node loop, which also evaluates
   the delayed states at the Hermite point and the gradient terms of both ends from the
-  ring; with the sat switch two divisions per node and step instead of four.  On the 10^4
-  ring (two threads) this and the balanced blocks and vector lanes below made the RK4 run
-  1.04-1.09x faster (session 16, one process alternating the two versions); before, the
-  separate pass of :func:`_hg_scratch` was ~15 % of the run and the edge terms' divisions
-  bound the law;
+  ring and sums the law; with the sat switch two divisions per node and step instead of
+  four.  On the 10^4 ring (two threads) the edge terms once, the balanced blocks and the
+  vector lanes below made the RK4 run 1.04-1.09x faster (session 16, one process
+  alternating the two versions); before, the separate pass of :func:`_hg_scratch` was
+  ~15 % of the run and the edge terms' divisions bound the law.  Carrying the edge term
+  instead of writing it to a scratch row for a law pass: 1.03x (two threads), 1.06x (one;
+  session 17).  Other two-slot patterns (``i +- o``, o > 1) take the CSR block in RK4;
+* RK4's point-0 effort sum (the carried feedback, squared and added) is the previous
+  step's point-2 sum of the same block, bit for bit (the same values, the same order), so
+  the copies do not compute it: :func:`_hg_runs` takes it from the member loop (see
+  there).  With the carried edge term, 1.05-1.24x on the 10^4 ring, two threads (median
+  of four alternating runs 1.13x), 1.11x on one (session 17);
 * RK4 with four edge slots (2k-rings, grids, :func:`_block_hg_st4`): the delayed states at
   the Hermite point and the law's gradient terms of every node from the block's first
   run's lowest neighbour to its last run's highest (the nodes between runs included) are
@@ -832,14 +840,13 @@ _ST_CW = 4
 
 
 #: rows of a thread's stencil scratch (``st_scr`` of the member loop): the Hermite states
-#: (RK4), the gradient terms at two points (RK4), the effort terms of three points, the law
-#: at two points, the edge terms at two points (RK4, two edge slots)
+#: (RK4, four edge slots), the gradient terms at two points (the same), the effort terms of
+#: three points, the law at two points
 _SR_YV = 0
 _SR_VG = 1
 _SR_EV = 3
 _SR_UV = 6
-_SR_ET = 8  # (RK4, two edge slots: the edge terms at both points)
-ST_ROWS = 10
+ST_ROWS = 8
 
 #: interleaved partial sums of a stencil run's effort terms (networks of several blocks;
 #: :func:`_lane_sum` and :func:`sidt._vector_sum.lane_sums16` are written out for this count)
@@ -1055,27 +1062,28 @@ def _mirror_term(g, use_sat):  # pragma: no cover - compiled
 def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
                  spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
                  scr):  # pragma: no cover - compiled
-    """:func:`_block_hg` for a run of stencil nodes with two edge slots (``offs = (-o, o)``:
-    rings), arranged as :func:`_block_grid_st` (bitwise the same results, a zero's sign
+    """:func:`_block_hg` for a run of stencil nodes with two edge slots ``offs = (-1, 1)``
+    (rings), arranged as :func:`_block_grid_st` (bitwise the same results, a zero's sign
     aside: :func:`_mirror_term`).  ``sl`` the slots ``(s0, s1, ha, hb, sg)``, ``hw`` the
     Hermite weights, ``stp = (h, blowup)``, ``cf = (pc, ca, theta, eps, k0, sigma)``,
-    ``es`` the running effort sums, ``scr`` the thread's scratch (:data:`ST_ROWS` rows, as
-    in :func:`_hg_runs`).
+    ``es`` the running effort sums (``e0`` is passed through: see :func:`_hg_runs`),
+    ``scr`` the thread's scratch (:data:`ST_ROWS` rows, as in :func:`_hg_runs`).
 
-    Each edge's consensus term is computed once, at its lower end j (node j + o takes
-    :func:`_mirror_term` of it; the weights are mirrored, which :func:`stencil_runs`
-    checks), into the rows ``et``.  That pass also evaluates, from the ring, both ends'
-    delayed states at the cubic Hermite point (point 1) and their gradient terms at both
-    points (point 2 is a grid time, read in place), and keeps the lower ends' in the rows
-    ``yv`` and ``vg`` for the law: in a pass of their own (:func:`_hg_scratch`, as
-    :func:`_block_hg_st4` still has) they were ~15 % of an RK4 run on a 10^4 ring, and
-    evaluated twice here they fill the time of the edge terms' divisions.  Then the law
-    sums the terms per node in CSR order, and the stages and the combination follow, each
-    pass a vectorised node loop (see "Stencil runs" in the module docstring for the
-    measurements).  The combination is :func:`_rk_combine`'s for the classic RK4
-    tableau with its zeros and stage points written out (the member loop takes this copy
-    only for that tableau): with them as run-time values the vector loop kept their selects
-    (~12 % of the block, D = 2, in cache)."""
+    Each edge's consensus term is computed once: node i computes its edge to i + 1 and
+    takes its edge to i - 1 from node i - 1's iteration (:func:`_mirror_term` of it; the
+    weights are mirrored, which :func:`stencil_runs` checks), a value carried from one
+    iteration of the vectorised node loop to the next.  The same loop evaluates both
+    ends' delayed states at the cubic Hermite point (point 1) and their gradient terms at
+    both points (point 2 is a grid time, read in place) straight from the ring, and sums
+    the law per node in CSR order: in a pass of their own (:func:`_hg_scratch`, as
+    :func:`_block_hg_st4` still has) these were ~15 % of an RK4 run on a 10^4 ring, and
+    evaluated twice here they fill the time of the edge terms' divisions; the edge terms
+    in scratch rows, read by a separate law pass, cost 3-6 % more (session 17).  The
+    stages and the combination follow in a second node loop (see "Stencil runs" in the
+    module docstring for the measurements).  The combination is :func:`_rk_combine`'s for
+    the classic RK4 tableau with its zeros and stage points written out (the member loop
+    takes this copy only for that tableau): with them as run-time values the vector loop
+    kept their selects (~12 % of the block, D = 2, in cache)."""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
     ccode = 0.0
     s0, s1, ha, hb, sg = sl
@@ -1083,61 +1091,54 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, 
     h, blowup = stp
     pc, ca, theta, eps, k0, sigma = cf
     e0, e1, e2 = es
-    o = offs[1]
     m = hi - lo
-    yv = scr[_SR_YV]
-    vg = scr[_SR_VG:_SR_VG + 2]
-    ev = scr[_SR_EV:_SR_EV + 3]
+    ev = scr[_SR_EV + 1:_SR_EV + 3]  # (points 1 and 2; point 0's sum: see _hg_runs)
     uv = scr[_SR_UV:_SR_UV + 2]
-    et = scr[_SR_ET:_SR_ET + 2]
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
     eb = indptr[lo]
-    # the edge terms: et[q, j - lo + o] is the term of node j's edge to j + o at point
-    # q + 1, for j from lo - o (the lower ends of the run's lower edges) to hi - 1, with
-    # the weight of node j's slot 1, or for j < lo of node j + o's slot 0 (mirrored: the
-    # same value); yv, vg at j - lo + o: node j's state at point 1 and gradient terms at
-    # both points
-    for part in range(2):
-        # the lower ends below the run (weights from node j + o's row), then the run's nodes
-        ja = lo - o if part == 0 else lo
-        jb = min(lo, hi - o) if part == 0 else hi
-        wo = o if part == 0 else 0
-        ws = 0 if part == 0 else 1
-        for jj in range(ja, jb):
-            j = nb.uint64(jj)
-            k = nb.uint64(jj + o)
-            ya = (w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j]
-                  + w3 * ring_dx[hb, j])
-            yb = (w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k]
-                  + w3 * ring_dx[hb, k])
-            ga = ring_x[sg, j]
-            gb = ring_x[sg, k]
-            va = -k0 * _grad_val(ccode, ya, ca, 0.0, cb[j])
-            ua = -k0 * _grad_val(ccode, ga, ca, 0.0, cb[j])
-            vb = -k0 * _grad_val(ccode, yb, ca, 0.0, cb[k])
-            ub = -k0 * _grad_val(ccode, gb, ca, 0.0, cb[k])
-            ta = theta * weights[nb.uint64(eb + 2 * (jj + wo - lo) + ws)]
-            q = nb.uint64(jj - lo + o)
-            et[0, q] = _edge_term(abs(va), ya, yb, vb, ta, eps, sigma, use_sat)
-            et[1, q] = _edge_term(abs(ua), ga, gb, ub, ta, eps, sigma, use_sat)
-            yv[q] = ya
-            vg[0, q] = va
-            vg[1, q] = ua
+    # the edge (lo - 1, lo) at both points: the terms of its lower end, with node lo's
+    # slot-0 weight (mirrored: the same value)
+    j = nb.uint64(lo - 1)
+    k = nb.uint64(lo)
+    ya = w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j] + w3 * ring_dx[hb, j]
+    yb = w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k] + w3 * ring_dx[hb, k]
+    ga = ring_x[sg, j]
+    gb = ring_x[sg, k]
+    ta = theta * weights[nb.uint64(eb)]
+    t1 = _edge_term(abs(-k0 * _grad_val(ccode, ya, ca, 0.0, cb[j])), ya, yb,
+                    -k0 * _grad_val(ccode, yb, ca, 0.0, cb[k]), ta, eps, sigma, use_sat)
+    t2 = _edge_term(abs(-k0 * _grad_val(ccode, ga, ca, 0.0, cb[j])), ga, gb,
+                    -k0 * _grad_val(ccode, gb, ca, 0.0, cb[k]), ta, eps, sigma, use_sat)
     # the law at both points into ``uv`` (point 1: the past by cubic Hermite; point 2: at
-    # a grid time, the ring; slot 0 the edge to i - o, slot 1 to i + o), then the stages
-    # and the combination
+    # a grid time, the ring), node by node: node i's edge to i + 1 is computed here, and
+    # its edge to i - 1 is the previous node's (``t1``, ``t2``, mirrored); both ends'
+    # states and gradient terms are evaluated from the ring
     for ii in range(lo, hi):
-        q = nb.uint64(ii - lo + o)
-        r = nb.uint64(ii - lo)  # (= q - o: node i - o's edge to i)
-        o1 = vg[0, q]
-        o2 = vg[1, q]
-        o1 += _mirror_term(et[0, r], use_sat)
-        o2 += _mirror_term(et[1, r], use_sat)
-        o1 += et[0, q]
-        o2 += et[1, q]
-        uv[0, r] = o1 - _f_val(pcode, pc, yv[q])  # (g = 1: no division)
-        uv[1, r] = o2 - _f_val(pcode, pc, ring_x[sg, nb.uint64(ii)])
+        i = nb.uint64(ii)
+        k = nb.uint64(ii + 1)
+        ya = w0 * ring_x[ha, i] + w1 * ring_dx[ha, i] + w2 * ring_x[hb, i] + w3 * ring_dx[hb, i]
+        yb = w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k] + w3 * ring_dx[hb, k]
+        ga = ring_x[sg, i]
+        gb = ring_x[sg, k]
+        va = -k0 * _grad_val(ccode, ya, ca, 0.0, cb[i])
+        vb = -k0 * _grad_val(ccode, yb, ca, 0.0, cb[k])
+        ua = -k0 * _grad_val(ccode, ga, ca, 0.0, cb[i])
+        ub = -k0 * _grad_val(ccode, gb, ca, 0.0, cb[k])
+        ta = theta * weights[nb.uint64(eb + 2 * (ii - lo) + 1)]
+        n1 = _edge_term(abs(va), ya, yb, vb, ta, eps, sigma, use_sat)
+        n2 = _edge_term(abs(ua), ga, gb, ub, ta, eps, sigma, use_sat)
+        o1 = va
+        o2 = ua
+        o1 += _mirror_term(t1, use_sat)
+        o2 += _mirror_term(t2, use_sat)
+        o1 += n1
+        o2 += n2
+        r = nb.uint64(ii - lo)
+        uv[0, r] = o1 - _f_val(pcode, pc, ya)  # (g = 1: no division)
+        uv[1, r] = o2 - _f_val(pcode, pc, ga)
+        t1 = n1
+        t2 = n2
     nbad = 0
     for ii in range(lo, hi):
         i = nb.uint64(ii)
@@ -1147,9 +1148,8 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, 
         xi0 = carry[i]
         xi1 = uv[0, q0]
         xi2 = uv[1, q0]
-        ev[0, q0] = xi0 * xi0
-        ev[1, q0] = xi1 * xi1
-        ev[2, q0] = xi2 * xi2
+        ev[0, q0] = xi1 * xi1
+        ev[1, q0] = xi2 * xi2
         acc, k_0 = _rk4_classic(ring_x[s0, i], xi0, xi1, xi2, pcode, ci, gi, h, a10, a21, a32,
                                 hb0, hb1, hb2, hb3)
         ring_dx[s0, i] = k_0
@@ -1158,7 +1158,7 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, 
         carry[i] = xi2
         if spec_now:
             dx_spec[i] = _f_val(pcode, ci, acc)
-    e0, e1, e2 = _sum_efforts(ev, m, 3, lanes, e0, e1, e2)
+    e1, e2, _ = _sum_efforts(ev, m, 2, lanes, e1, e2, 0.0)
     return e0, e1, e2, float(nbad)
 
 
@@ -1176,13 +1176,14 @@ def _block_hg_st4(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt,
     tableau with its zeros and stage points written out (the member loop takes this copy
     only for that tableau): with them as run-time values the vector loop kept their
     selects (~12 % of the block, D = 2, in cache).  ``scr`` is the thread's scratch
-    (:data:`ST_ROWS` rows, as in :func:`_hg_runs`).  (For D = 2 :func:`_block_hg_st`
+    (:data:`ST_ROWS` rows, as in :func:`_hg_runs`); ``e0`` is passed through (see
+    :func:`_hg_runs`).  (For D = 2 :func:`_block_hg_st`
     computes each edge's term once; in that form D = 4 ran slower: on a 300 x 300 grid
     and on a 2k-ring of 10^5 nodes, two threads, 1.39x and 1.16x the time of this copy.)"""
     pcode = 0.0  # the paper's plant, quadratic costs (only)
     yv = scr[_SR_YV]
     vg = scr[_SR_VG:_SR_VG + 2]
-    ev = scr[_SR_EV:_SR_EV + 3]
+    ev = scr[_SR_EV + 1:_SR_EV + 3]  # (points 1 and 2; point 0's sum: see _hg_runs)
     uv = scr[_SR_UV:_SR_UV + 2]
     D = len(offs)
     m = hi - lo
@@ -1223,9 +1224,8 @@ def _block_hg_st4(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt,
         xi0 = carry[i]
         xi1 = uv[0, q0]
         xi2 = uv[1, q0]
-        ev[0, q0] = xi0 * xi0
-        ev[1, q0] = xi1 * xi1
-        ev[2, q0] = xi2 * xi2
+        ev[0, q0] = xi1 * xi1
+        ev[1, q0] = xi2 * xi2
         acc, k_0 = _rk4_classic(ring_x[s0, i], xi0, xi1, xi2, pcode, ci, gi, h, a10, a21, a32,
                                 hb0, hb1, hb2, hb3)
         ring_dx[s0, i] = k_0
@@ -1234,7 +1234,7 @@ def _block_hg_st4(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt,
         carry[i] = xi2
         if spec_now:
             dx_spec[i] = _f_val(pcode, ci, acc)
-    e0, e1, e2 = _sum_efforts(ev, m, 3, lanes, e0, e1, e2)
+    e1, e2, _ = _sum_efforts(ev, m, 2, lanes, e1, e2, 0.0)
     return e0, e1, e2, float(nbad)
 
 
@@ -1317,11 +1317,50 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry, scr):  # pragma: no cover
+    """Block ``blk``'s control-effort sum at point 0 of an RK4 step of :func:`_hg_runs`:
+    the squares of the carried feedback ``carry`` (point 0 is carried) added in the order
+    the block's pieces add their point-2 terms (the CSR nodes one by one, each run through
+    :func:`_sum_efforts`, in lanes if the network has several blocks), so that it is
+    bitwise the previous step's point-2 sum of the same block (``carry`` holds that
+    step's point-2 law values).  Called before the block's step writes ``carry``."""
+    lo = blk * bsz
+    hi = min(n, lo + bsz)
+    lanes = bsz < n
+    csr_runs = st_off.shape[0] == 2 and st_off[1] != 1  # (see _hg_runs)
+    ev = scr[_SR_EV:_SR_EV + 1]
+    e0 = 0.0
+    a = lo
+    for r in range(st_ptr[blk], st_ptr[blk + 1]):
+        if csr_runs:
+            break
+        ra = st_lo[r]
+        for ii in range(a, ra):
+            x = carry[nb.uint64(ii)]
+            e0 += x * x
+        m = st_hi[r] - ra
+        for q in range(m):
+            x = carry[nb.uint64(ra + q)]
+            ev[0, nb.uint64(q)] = x * x
+        e0, _, _ = _sum_efforts(ev, m, 1, lanes, e0, 0.0, 0.0)
+        a = st_hi[r]
+    for ii in range(a, hi):
+        x = carry[nb.uint64(ii)]
+        e0 += x * x
+    return e0
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring_dx, carry, dx_spec, s0, s1,
              ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
              indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat,
-             fam, scr):  # pragma: no cover - compiled
-    """:func:`_grid_runs` for :func:`_block_hg` / :func:`_block_hg_st` (``scr``: the same)."""
+             fam, scr, e0):  # pragma: no cover - compiled
+    """:func:`_grid_runs` for :func:`_block_hg` / :func:`_block_hg_st` (``scr``: the same).
+
+    The block's point-0 effort sum is not added here: it is the previous step's point-2
+    sum of the block, bit for bit (point 0 is carried from point 2), which the member loop
+    passes as ``e0`` (from its last step in a step tile, else :func:`_carry_effort`) and
+    gets back.  Squaring and summing it again was ~4 % of an RK4 block on a ring."""
     lo = blk * bsz
     hi = min(n, lo + bsz)
     D = st_off.shape[0]
@@ -1329,6 +1368,10 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
 
     rfirst = st_ptr[blk]
     rend = st_ptr[blk + 1]
+    if D == 2 and st_off[1] != 1:
+        # a two-slot pattern other than a ring's (i +- o, o > 1): the CSR block, the same
+        # bits (:func:`_block_hg_st` carries the edge to i - 1 from node i - 1)
+        rend = rfirst
     # D = 4: the scratch rows of the block's runs (:func:`_hg_scratch`), from the first
     # run's lowest neighbour to the last run's highest
     base = 0
@@ -1341,7 +1384,7 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
         base = st_lo[rfirst] + omin
         _hg_scratch(base, st_hi[rend - 1] + omax - base, ring_x, ring_dx, ha, hb, w0, w1, w2, w3,
                     sg, ca, cb, k0, scr[_SR_YV], scr[_SR_VG:_SR_VG + 2])
-    e0 = 0.0
+    # (the pieces' point-0 sums are left at zero: see above)
     e1 = 0.0
     e2 = 0.0
     nbad = 0.0
@@ -1349,32 +1392,32 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
     for r in range(rfirst, rend):
         ra = st_lo[r]
         if ra > a:
-            e0, e1, e2, nb_ = _block_hg(a, ra, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb,
-                                        (w0, w1, w2, w3), sg, stage_pt, ns, A, bw,
-                                        (h, blowup, spec_now), indptr, indices, weights, pp,
-                                        pcode, cp, ccode, (theta, eps, k0, sigma, use_sat), fam,
-                                        (e0, e1, e2))
+            _, e1, e2, nb_ = _block_hg(a, ra, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb,
+                                       (w0, w1, w2, w3), sg, stage_pt, ns, A, bw,
+                                       (h, blowup, spec_now), indptr, indices, weights, pp,
+                                       pcode, cp, ccode, (theta, eps, k0, sigma, use_sat), fam,
+                                       (0.0, e1, e2))
             nbad += nb_
         if D == 2:
-            e0, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
-                                           (s0, s1, ha, hb, sg), (w0, w1, w2, w3), stage_pt,
-                                           ns, A, bw, (h, blowup), spec_now, indptr, weights,
-                                           (pc, ca, theta, eps, k0, sigma), cb, use_sat,
-                                           (e0, e1, e2), lanes, (st_off[0], st_off[1]), scr)
+            _, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
+                                          (s0, s1, ha, hb, sg), (w0, w1, w2, w3), stage_pt,
+                                          ns, A, bw, (h, blowup), spec_now, indptr, weights,
+                                          (pc, ca, theta, eps, k0, sigma), cb, use_sat,
+                                          (0.0, e1, e2), lanes, (st_off[0], st_off[1]), scr)
         else:
-            e0, e1, e2, nb_ = _block_hg_st4(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0,
-                                            s1, sg, stage_pt, ns, A, bw, h, blowup, spec_now,
-                                            indptr, weights, pc, theta, eps, sigma, use_sat, e0,
-                                            e1, e2, lanes,
-                                            (st_off[0], st_off[1], st_off[2], st_off[3]), base,
-                                            scr)
+            _, e1, e2, nb_ = _block_hg_st4(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0,
+                                           s1, sg, stage_pt, ns, A, bw, h, blowup, spec_now,
+                                           indptr, weights, pc, theta, eps, sigma, use_sat, 0.0,
+                                           e1, e2, lanes,
+                                           (st_off[0], st_off[1], st_off[2], st_off[3]), base,
+                                           scr)
         nbad += nb_
         a = st_hi[r]
     if a < hi:
-        e0, e1, e2, nb_ = _block_hg(a, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb,
-                                    (w0, w1, w2, w3), sg, stage_pt, ns, A, bw,
-                                    (h, blowup, spec_now), indptr, indices, weights, pp, pcode, cp,
-                                    ccode, (theta, eps, k0, sigma, use_sat), fam, (e0, e1, e2))
+        _, e1, e2, nb_ = _block_hg(a, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb,
+                                   (w0, w1, w2, w3), sg, stage_pt, ns, A, bw,
+                                   (h, blowup, spec_now), indptr, indices, weights, pp, pcode, cp,
+                                   ccode, (theta, eps, k0, sigma, use_sat), fam, (0.0, e1, e2))
         nbad += nb_
     return e0, e1, e2, nbad
 
@@ -2498,7 +2541,10 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                 blo = blk * bsz
                 bhi = min(n, blo + bsz)
                 if _HG_BLOCKS and nt > 1:
-                    # the tile's steps, one after the other for this block
+                    # the tile's steps, one after the other for this block; the point-0
+                    # effort sum of a step is the previous one's point-2 sum (_hg_runs)
+                    e2p = _carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry,
+                                        st_scr[tid])
                     for j in range(nt):
                         if use_sat:
                             r0, r1, r2, r3 = _hg_runs(
@@ -2506,14 +2552,15 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                 ring_dx, carry, dx_spec, tsl[j, 0], tsl[j, 1], tsl[j, 2], tsl[j, 3],
                                 pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], tsl[j, 4], stage_pt, 4, A,
                                 bw, h, blowup, False, indptr, indices, weights, pp, pcode, cp,
-                                ccode, theta, eps, k0, sigma, True, fam1, st_scr[tid])
+                                ccode, theta, eps, k0, sigma, True, fam1, st_scr[tid], e2p)
                         else:
                             r0, r1, r2, r3 = _hg_runs(
                                 blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb, ring_x,
                                 ring_dx, carry, dx_spec, tsl[j, 0], tsl[j, 1], tsl[j, 2], tsl[j, 3],
                                 pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], tsl[j, 4], stage_pt, 4, A,
                                 bw, h, blowup, False, indptr, indices, weights, pp, pcode, cp,
-                                ccode, theta, eps, k0, sigma, False, fam1, st_scr[tid])
+                                ccode, theta, eps, k0, sigma, False, fam1, st_scr[tid], e2p)
+                        e2p = r2
                         part[j, blk, 0] = r0
                         part[j, blk, 1] = r1
                         part[j, blk, 2] = r2
@@ -2565,20 +2612,24 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                                  pcode, cp, ccode, law, (), (0.0, 0.0, 0.0))
                     r4 = 0.0
                 elif _HG_BLOCKS and st_shape == 4 and use_sat:
+                    e2p = _carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry,
+                                        st_scr[tid])
                     r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                               cb, ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1],
                                               psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3],
                                               psa[2], stage_pt, 4, A, bw, h, blowup, False, indptr,
                                               indices, weights, pp, pcode, cp, ccode, theta, eps,
-                                              k0, sigma, True, fam1, st_scr[tid])
+                                              k0, sigma, True, fam1, st_scr[tid], e2p)
                     r4 = 0.0
                 elif _HG_BLOCKS and st_shape == 4:
+                    e2p = _carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry,
+                                        st_scr[tid])
                     r0, r1, r2, r3 = _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u,
                                               cb, ring_x, ring_dx, carry, dx_spec, s0, s1, psa[1],
                                               psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3],
                                               psa[2], stage_pt, 4, A, bw, h, blowup, False, indptr,
                                               indices, weights, pp, pcode, cp, ccode, theta, eps,
-                                              k0, sigma, False, fam1, st_scr[tid])
+                                              k0, sigma, False, fam1, st_scr[tid], e2p)
                     r4 = 0.0
                 elif _HG_BLOCKS and hg and not loc_now and fam00:
                     r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,

@@ -89,6 +89,21 @@ def test_stencil_nodes_need_mirrored_weights_and_a_symmetric_pattern():
     assert _runs(one_way)[2].size == 0
 
 
+def test_two_slot_patterns_other_than_a_ring():
+    """A circulant graph i ~ i +- 2 has the two-slot pattern (-2, 2).  Euler and Heun take
+    its stencil runs; RK4's ring copy carries the edge to i - 1 from node i - 1, so RK4
+    takes the CSR blocks there.  Either way the general kernel's results, bit for bit."""
+    n = 301  # (odd: i ~ i +- 2 is connected)
+    net = _circulant(n, 2)
+    off, ptr, lo, hi = _runs(net)
+    assert off.tolist() == [-2, 2] and (lo.tolist(), hi.tolist()) == ([2], [n - 2])
+    for method in ("euler", "heun", "rk4"):
+        for switch in ("sat", "sign"):
+            p = _problem(net, method, switch)
+            assert_same(sidt.simulate(p, kernel="general", save_every=5),
+                        sidt.simulate(p, kernel="fast", save_every=5))
+
+
 def _problem(net, method, switch, a=1.0, coefficient=1.0):
     n = net.n
     rng = np.random.default_rng(7)
@@ -166,6 +181,91 @@ def test_effort_sums_in_node_order_or_lanes(m):
             KF._sum_efforts(ev, m, 3, True, 0.0, 0.0, 0.0)
 
 
+def _circulant(n: int, o: int) -> sidt.Network:
+    rows = [sorted({(i - o) % n, (i + o) % n}) for i in range(n)]
+    return sidt.Network.from_csr(np.arange(0, 2 * n + 1, 2), np.array(rows).ravel(),
+                                 np.ones(2 * n))
+
+
+def _effort_chain(v: np.ndarray, lo: int, hi: int, runs, lanes: bool) -> float:
+    """The documented order of a block's point sum: its CSR nodes one by one, each stencil
+    run's terms by :func:`_lane_reference` (several blocks) or one by one, in node order."""
+    e = 0.0
+    a = lo
+    for ra, rb in runs:
+        for i in range(a, ra):
+            e += float(v[i]) * float(v[i])
+        if lanes:
+            e += _lane_reference(v[ra:rb] * v[ra:rb])
+        else:
+            for i in range(ra, rb):
+                e += float(v[i]) * float(v[i])
+        a = rb
+    for i in range(a, hi):
+        e += float(v[i]) * float(v[i])
+    return e
+
+
+@pytest.mark.parametrize("case", ["ring", "ring-blocks", "2k-ring-blocks", "circulant-blocks"])
+def test_point0_effort_is_the_previous_steps_point2_sum(case):
+    """RK4's stencil steps do not square and add the carried feedback (point 0) again: the
+    member loop hands :func:`sidt.kernel_fast._hg_runs` the block's point-2 sum of the step
+    before (inside a step tile) or :func:`sidt.kernel_fast._carry_effort`'s sum of the carry
+    (one step at a time, a tile's first step).  Both must be the same bits.  Called directly
+    on random ring contents: each block's step returns the ``e0`` it was given and a point-2
+    sum equal to ``_carry_effort`` of the carry it leaves, and both follow the documented
+    order (CSR nodes one by one, runs in lanes on networks of several blocks; the
+    circulant's runs take the CSR block in RK4).  (The effort of a whole run cannot show
+    this: a last-bit difference per step is far below the ulp of the integral.)"""
+    big = KF.ONE_BLOCK_MAX + 900
+    net = {"ring": lambda: sidt.topologies.ring(300),
+           "ring-blocks": lambda: sidt.topologies.ring(big),
+           "2k-ring-blocks": lambda: sidt.topologies.ring(big, k=2, weight=0.7),
+           "circulant-blocks": lambda: _circulant(big | 1, 2)}[case]()
+    n = net.n
+    bsz = int(KF.block_size(n))
+    nblk = -(-n // bsz)
+    assert (nblk > 1) == (case != "ring")
+    st_off, st_ptr, st_lo, st_hi = _runs(net)
+    assert st_lo.size > 0
+    csr_runs = st_off.size == 2 and st_off[1] != 1
+    assert csr_runs == (case == "circulant-blocks")
+    rng = np.random.default_rng(5)
+    R = 7
+    ring_x = rng.uniform(-2.0, 2.0, (R, n))
+    ring_dx = rng.uniform(-3.0, 3.0, (R, n))
+    carry = rng.uniform(-40.0, 40.0, n)
+    cb = rng.uniform(1.0, 5.0, n)
+    pp = np.column_stack([np.zeros(n), np.ones(n)])  # the paper's plant, coefficient 1
+    cp = np.column_stack([np.zeros(n), np.ones(n), np.zeros(n), cb])  # x^2 + cb x
+    from sidt.integrators import RK4
+    A = np.ascontiguousarray(RK4.A, float)
+    bw = np.asarray(RK4.b, float)
+    _, _, stage_pt, _ = KF.method_points(RK4)
+    w = (0.5, 1.25e-4, 0.5, -1.25e-4)
+    scr = np.zeros((KF.ST_ROWS, bsz + 1 + int(np.abs(st_off).sum())))
+    for blk in range(nblk):
+        lo, hi = blk * bsz, min(n, blk * bsz + bsz)
+        runs = [(int(st_lo[r]), int(st_hi[r])) for r in range(st_ptr[blk], st_ptr[blk + 1])]
+        before = KF._carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry, scr)
+        assert before == _effort_chain(carry, lo, hi, [] if csr_runs else runs, nblk > 1)
+        e0, e1, e2, nbad = KF._hg_runs(
+            blk, bsz, n, st_off, st_ptr, st_lo, st_hi, 1.0, 1.0, cb, ring_x, ring_dx, carry,
+            np.zeros(1), 0, 1, 2, 3, *w, 4, stage_pt, 4, A, bw, 1e-3, 1e6, False, net.indptr,
+            net.indices, net.weights, pp, 0.0, cp, 0.0, 0.1, 11.0, 0.1, 0.05, True, (0,), scr,
+            before)
+        assert e0 == before and nbad == 0.0
+        after = KF._carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry, scr)
+        assert e2 == after
+        assert after == _effort_chain(carry, lo, hi, [] if csr_runs else runs, nblk > 1)
+        assert after != before  # (the step did write the carry)
+    # the two orders differ on such data, so the checks above can tell them apart
+    lo, hi = 0, bsz
+    runs = [(int(st_lo[r]), int(st_hi[r])) for r in range(st_ptr[0], st_ptr[1])]
+    if nblk > 1 and not csr_runs:
+        assert _effort_chain(carry, lo, hi, runs, True) != _effort_chain(carry, lo, hi, runs, False)
+
+
 @pytest.mark.parametrize("method", ["euler", "heun", "rk4"])
 def test_stencil_runs_of_several_blocks_agree_with_the_general_kernel(method):
     """Networks of several blocks, where the runs are cut at the block boundaries and add
@@ -238,13 +338,16 @@ def test_step_tiles_equal_one_step_at_a_time(monkeypatch, switch, history_input)
                 assert_same(runs[0], r)
     # several blocks (their effort terms summed in lanes, per block and step), threads;
     # tile 50 takes the cap K - 1 = 9, where a tile step reads what other blocks wrote
-    # just before the tile
-    net = sidt.topologies.ring(KF.ONE_BLOCK_MAX + 900, k=2, weight=0.7)
-    p = _problem(net, "rk4", "sat")
-    ref = _tile_runs(monkeypatch, p, tiles=(1,), save_every=5)[0]
-    for par in ("serial", "nodes"):
-        for r in _tile_runs(monkeypatch, p, tiles=(4, 8, 50), save_every=5, parallel=par):
-            assert_same(ref, r)
+    # just before the tile.  A tile's steps take their point-0 effort sum from the step
+    # before, one step at a time computes it from the carried feedback (_carry_effort):
+    # the two must agree bit for bit, with two edge slots and with four
+    for net in (sidt.topologies.ring(KF.ONE_BLOCK_MAX + 900),
+                sidt.topologies.ring(KF.ONE_BLOCK_MAX + 900, k=2, weight=0.7)):
+        p = _problem(net, "rk4", "sat")
+        ref = _tile_runs(monkeypatch, p, tiles=(1,), save_every=5)[0]
+        for par in ("serial", "nodes"):
+            for r in _tile_runs(monkeypatch, p, tiles=(4, 8, 50), save_every=5, parallel=par):
+                assert_same(ref, r)
 
 
 def test_step_tiles_stop_at_a_divergence(monkeypatch):
