@@ -43,6 +43,11 @@ t in [0, ``--t-end``] (default 20).
 * **Reference check**: the reference's own error (against twice its step) must be below 1/4
   of every error that decides a match (the peers' and their matched sidt runs'); sidt rows
   more accurate than 4x the check are flagged as at the reference's resolution.
+* **Second core**: the located rows run on both threads and on one; their time ratio is
+  printed (and written as ``located_two_thread_scaling``).  Far below 2 it means another
+  process held a core during the run, so the two-thread rows (and the matches they decide)
+  were slowed: in session 17 one run scaled 1.02-1.97x and matched 8.3x at tol 1e-3, a
+  later one 1.87-2.17x and 11.1x, the same code.  The verdict is kept as measured.
 
 ``--quick``: n = 1000 and two tolerances.
 """
@@ -283,6 +288,18 @@ def main(argv: list[str] | None = None) -> dict:
                   f"{best['setting']} ({best['error']:.2g}, {best['seconds']:.3f} s): {ratio:.1f}x")
         return found
 
+    # how much of the second core the sidt rows got: the located rows run on both threads
+    # and on one (a scaling far below 2 means another process held a core, and the matched
+    # ratios of the two-thread rows understate sidt; the verdict is kept as measured)
+    scaling = [one["seconds"] / two["seconds"]
+               for one in rows if one["threads"] == 1 and one["setting"].startswith("rk4+locate")
+               for two in rows if two["threads"] > 1
+               and two["setting"].split(" (")[0] == one["setting"].split(" (")[0]]
+    if scaling:
+        print(f"two-thread scaling of the located rows: {min(scaling):.2f} ... "
+              f"{max(scaling):.2f}x (one thread / {threads} threads"
+              + ("; below 1.6: a core was busy, the two-thread rows are slow" if
+                 min(scaling) < 1.6 else "") + ")")
     matches = match(rows, "any sidt run")
     serial_rows = [r for r in rows if r["threads"] == 1]
     matches_serial = match(serial_rows, "sidt on one thread") if len(serial_rows) < len(rows) \
@@ -302,6 +319,7 @@ def main(argv: list[str] | None = None) -> dict:
         "n": n, "t_end": t_end, "reference_check": ref_check, "sidt": rows, "peers": peers,
         "plateau": plateau,
         "matches": matches, "matches_one_thread": matches_serial, "threads": threads,
+        "located_two_thread_scaling": scaling,
     }
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(out, indent=2))

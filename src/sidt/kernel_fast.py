@@ -1033,7 +1033,12 @@ def _edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - c
         c = wp / (sigma if nrm < sigma else nrm)
         return ta * dk + c * dk
     t = ta * dk
-    return (t + wp) if dk > 0.0 else ((t - wp) if dk < 0.0 else -0.0)
+    # both sums, then the selects: written as nested conditional sums, the ring copy's
+    # node loop (which carries this term to the next node) was not vectorised (2x slower)
+    tp = t + wp
+    tm = t - wp
+    r = tm if dk < 0.0 else -0.0
+    return tp if dk > 0.0 else r
 
 
 @nb.njit(**_J)
