@@ -46,8 +46,9 @@ t in [0, ``--t-end``] (default 20).
 * **Second core**: the located rows run on both threads and on one; their time ratio is
   printed (and written as ``located_two_thread_scaling``).  Far below 2 it means another
   process held a core during the run, so the two-thread rows (and the matches they decide)
-  were slowed: in session 17 one run scaled 1.02-1.97x and matched 8.3x at tol 1e-3, a
-  later one 1.87-2.17x and 11.1x, the same code.  The verdict is kept as measured.
+  were slowed: in session 17 one run scaled 1.02-1.97x and matched 8.3x at tol 1e-3, two
+  later ones 1.87-2.17x (11.1x) and 1.70-1.89x (9.0x), the same code.  The verdict is kept
+  as measured.
 
 ``--quick``: n = 1000 and two tolerances.
 """
