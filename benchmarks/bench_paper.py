@@ -47,10 +47,12 @@ Run ``python benchmarks/bench_paper.py [--json PATH] [--quick]`` or ``python ben
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
 import sys
+import tempfile
 import time
 import warnings
 from pathlib import Path
@@ -139,7 +141,12 @@ def jitcdde_build():
         f.append(y(i) ** 2 + ubar - yd[i] ** 2)      # f(x) + g (ubar - f(y)) / g, g = 1
     t0 = time.perf_counter()
     dde = jitcdde(f, delays=[DELAY], max_delay=DELAY, verbose=False)
-    dde.compile_C(simplify=False, verbose=False)
+    # compiled from an empty working directory: jitcdde builds its C module with setuptools,
+    # which reads a pyproject.toml in the working directory, and the virtual environment's
+    # setuptools (65) rejects sidt's (an SPDX license string needs setuptools >= 77, which
+    # only sidt's own build asks for): from the repository root the compile failed
+    with tempfile.TemporaryDirectory() as empty, contextlib.chdir(empty):
+        dde.compile_C(simplify=False, verbose=False)
     return dde, time.perf_counter() - t0
 
 
