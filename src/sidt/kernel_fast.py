@@ -1321,6 +1321,15 @@ def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ri
     return e0, e1, e2, nbad
 
 
+@nb.njit(**_J)
+def _rk4_runs_csr(st_off):  # pragma: no cover - compiled
+    """Whether RK4 takes the CSR block for the stencil runs of pattern ``st_off``: a
+    two-slot pattern other than a ring's (i +- o, o > 1), since :func:`_block_hg_st`
+    carries the edge to i - 1 from node i - 1.  One predicate for :func:`_hg_runs` and
+    :func:`_carry_effort`, whose orders of the effort sums must agree."""
+    return st_off.shape[0] == 2 and st_off[1] != 1
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry, scr):  # pragma: no cover
     """Block ``blk``'s control-effort sum at point 0 of an RK4 step of :func:`_hg_runs`:
@@ -1332,7 +1341,7 @@ def _carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry, scr):  # pra
     lo = blk * bsz
     hi = min(n, lo + bsz)
     lanes = bsz < n
-    csr_runs = st_off.shape[0] == 2 and st_off[1] != 1  # (see _hg_runs)
+    csr_runs = _rk4_runs_csr(st_off)
     ev = scr[_SR_EV:_SR_EV + 1]
     e0 = 0.0
     a = lo
@@ -1373,10 +1382,8 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
 
     rfirst = st_ptr[blk]
     rend = st_ptr[blk + 1]
-    if D == 2 and st_off[1] != 1:
-        # a two-slot pattern other than a ring's (i +- o, o > 1): the CSR block, the same
-        # bits (:func:`_block_hg_st` carries the edge to i - 1 from node i - 1)
-        rend = rfirst
+    if _rk4_runs_csr(st_off):
+        rend = rfirst  # (the CSR block for all the block's nodes: the same bits)
     # D = 4: the scratch rows of the block's runs (:func:`_hg_scratch`), from the first
     # run's lowest neighbour to the last run's highest
     base = 0
