@@ -91,7 +91,9 @@ Bitwise agreement with the general kernel
 The per-node arithmetic is the general kernel's, in the same order (no ``fastmath``, no
 reassociation; division by a gain of exactly 1 is skipped, which is exact), so states,
 saved trajectories, status, failure times and every final-window metric are bitwise equal.
-Two exceptions.  The control-effort integral sums ``||u_i||^2`` over the nodes block by
+Three exceptions.  On networks of several blocks (``n > ONE_BLOCK_MAX``), the ring's RK4
+stencil copy contracts multiply-adds into fused ones (see "Fused multiply-adds" below):
+there the states agree with the general kernel to rounding, not bit for bit.  The control-effort integral sums ``||u_i||^2`` over the nodes block by
 block (a partial sum per block, the blocks added in order; within a block's stencil runs in
 sixteen interleaved lanes, :func:`_sum_efforts`), so that any number of threads gives the
 same bits.  For ``n <= ONE_BLOCK_MAX`` that is the general kernel's sum exactly; for
@@ -101,6 +103,41 @@ term once for both ends, which is exact (the terms are antisymmetric to the last
 for a zero's sign: a law value that is exactly zero may come out as -0.0 where the general
 kernel has +0.0 or the reverse (:func:`_mirror_term`), which compares equal and changes no
 later number.
+
+Fused multiply-adds
+-------------------
+On networks of several blocks (``n > ONE_BLOCK_MAX``) RK4's stencil runs of a ring take
+:func:`_block_hg_st_fma`: the same source as :func:`_block_hg_st` (both call the inlined
+:func:`_block_hg_st_ops`), compiled with ``fastmath={"contract"}``, the one fast-math flag
+that lets LLVM fuse a multiply and the add of its product into one FMA instruction (where
+the CPU has one; no reassociation, no assumptions on NaN or infinities).  A fused pair
+rounds once instead of twice, so each step's states differ from the uncontracted copy's in
+the last bits, and the run's from the general kernel's by rounding that the dynamics carry
+on: a few ulps on smooth (sat) runs of the tests' lengths; with the sign switch, where two
+neighbours' states lie within rounding of each other a last bit can flip a sign decision,
+and from there two runs differ by up to the chattering's size (both are runs of the same
+discrete scheme; neither is more accurate).  The effort terms are squared and summed
+as before, in the same order (:func:`_sum_efforts` is compiled on its own, uncontracted),
+and every other block is unchanged.  Why there, and only there:
+
+* measured on the 10^4 ring (RK4, dt 1e-3, one process alternating both versions, best of
+  8-10 each; 2-core Zen 3 VM, session 18): 1.10-1.15x on two threads and on one, both
+  switches; the copy's ~100 floating-point vector operations per four nodes include ~30
+  multiply-add pairs.  This is the run issue 4's peer benchmark matches at its loosest
+  tolerance (benchmarks/bench_peers_ring.py);
+* networks of one block keep the general kernel's bits exactly (the effort included): the
+  lock-step batches (:mod:`sidt.kernel_lockstep`, networks of one block) equal single runs
+  of the fused kernel bit for bit, and so do all the tests that compare the two kernels
+  on small networks.  On several blocks batched members and single runs, and any number of
+  threads, still take the same compiled copy: equal bit for bit;
+* the other stencil copies stay uncontracted: the same flag on them gave 1.01-1.06x on
+  Euler and Heun rings of 10^4 nodes (within this VM's noise), and on the four-slot RK4
+  copy 1.19x / 1.00x on a 2k-ring of 10^4 nodes but 0.81x / 1.08x on a 200 x 200 grid
+  (sat / sign; slower with sat), same process alternating, session 18.
+
+The copy's operations are still the CSR block's in the same order: tests/unit/
+test_kernel_stencil.py compares the uncontracted copy with the CSR block bit for bit on the
+same buffers, and the contracted one to rounding.
 
 Located corners (``kinks="locate"``)
 -----------------------------------
@@ -1067,6 +1104,32 @@ def _mirror_term(g, use_sat):  # pragma: no cover - compiled
 def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
                  spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
                  scr):  # pragma: no cover - compiled
+    """:func:`_block_hg_st_ops` as written: the CSR blocks' operations in their order, the
+    general kernel's bits (networks of one block)."""
+    return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
+                            bw, stp, spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
+                            scr)
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
+def _block_hg_st_fma(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw,
+                     stp, spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
+                     scr):  # pragma: no cover - compiled
+    """:func:`_block_hg_st_ops` with LLVM free to contract each multiply and the add that
+    takes its product into one fused multiply-add (``fastmath={"contract"}``, nothing
+    else): each contracted pair rounds once instead of twice, so the states differ from
+    :func:`_block_hg_st`'s in the last bits.  Networks of several blocks only (see "Fused
+    multiply-adds" in the module docstring): 1.10-1.15x on the 10^4 ring (RK4, both
+    switches, one and two threads; session 18)."""
+    return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
+                            bw, stp, spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
+                            scr)
+
+
+@nb.njit(**_J)
+def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
+                     spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
+                     scr):  # pragma: no cover - compiled
     """:func:`_block_hg` for a run of stencil nodes with two edge slots ``offs = (-1, 1)``
     (rings), arranged as :func:`_block_grid_st` (bitwise the same results, a zero's sign
     aside: :func:`_mirror_term`).  ``sl`` the slots ``(s0, s1, ha, hb, sg)``, ``hw`` the
@@ -1410,7 +1473,13 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
                                        pcode, cp, ccode, (theta, eps, k0, sigma, use_sat), fam,
                                        (0.0, e1, e2))
             nbad += nb_
-        if D == 2:
+        if D == 2 and lanes:  # several blocks: the contracted copy (see "Fused multiply-adds")
+            _, e1, e2, nb_ = _block_hg_st_fma(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
+                                              (s0, s1, ha, hb, sg), (w0, w1, w2, w3), stage_pt,
+                                              ns, A, bw, (h, blowup), spec_now, indptr, weights,
+                                              (pc, ca, theta, eps, k0, sigma), cb, use_sat,
+                                              (0.0, e1, e2), lanes, (st_off[0], st_off[1]), scr)
+        elif D == 2:
             _, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
                                           (s0, s1, ha, hb, sg), (w0, w1, w2, w3), stage_pt,
                                           ns, A, bw, (h, blowup), spec_now, indptr, weights,

@@ -53,6 +53,31 @@ def assert_same(a: sidt.Result, b: sidt.Result, effort_rtol: float = 0.0) -> Non
             np.testing.assert_array_equal(np.asarray(va), np.asarray(vb), err_msg=key)
 
 
+def assert_close(a: sidt.Result, b: sidt.Result, rtol: float) -> None:
+    """:func:`assert_same` to rounding: the same status and times, states and every numeric
+    metric within ``rtol`` (relative to the largest state, for the states)."""
+    assert a.status == b.status and a.t_fail == b.t_fail and a.last_time == b.last_time
+    np.testing.assert_array_equal(a.times, b.times)
+    scale = np.abs(a.states).max()
+    np.testing.assert_allclose(b.states, a.states, rtol=rtol, atol=rtol * scale)
+    assert a.metrics.keys() == b.metrics.keys()
+    for key, va in a.metrics.items():
+        vb = b.metrics[key]
+        if va is None or vb is None or isinstance(va, str):
+            assert va == vb, key
+        else:
+            np.testing.assert_allclose(np.asarray(vb, float), np.asarray(va, float), rtol=rtol,
+                                       atol=rtol * scale, err_msg=key)
+
+
+def host_has_fma() -> bool:
+    """Whether this CPU has fused multiply-add instructions (LLVM's host features), so that
+    the fused kernel's contracted copy (``kernel_fast._block_hg_st_fma``) rounds otherwise."""
+    import llvmlite.binding as llvm
+
+    return bool(llvm.get_host_cpu_features().get("fma", False))
+
+
 def both(problems, **kw):
     gen = sidt.simulate_batch(problems, kernel="general", throw=False, **kw)
     fast = sidt.simulate_batch(problems, kernel="fast", throw=False, **kw)
@@ -165,7 +190,10 @@ def test_threads_and_blocks_equal_serial(method):
         assert_same(serial, sidt.simulate(p, method=method, kernel="fast", parallel=mode,
                                           save_every=10))
     gen = sidt.simulate(p, method=method, kernel="general", parallel="serial", save_every=10)
-    assert_same(gen, serial, effort_rtol=1e-12)  # effort summed per block beyond ONE_BLOCK_MAX
+    if method == "rk4":  # a ring of several blocks: the contracted copy (kernel_fast, FMA)
+        assert_close(gen, serial, rtol=1e-12)
+    else:
+        assert_same(gen, serial, effort_rtol=1e-12)  # effort summed per block
     # members in parallel == one at a time
     probs = [paper(delay=0.02, history=np.random.default_rng(i).uniform(-5, 5, 5))
              for i in range(7)]
@@ -245,7 +273,8 @@ def test_member_loops_compile_once_per_variant_without_literals():
 def test_big_blocks_threads_equal_serial(method):
     """Networks of at least BIG_BLOCK_MIN nodes take BIG_BLOCK-node blocks (a block's fixed
     cost is amortised over more nodes): the threads still give the serial bits, and the
-    general kernel's states (its effort to rounding)."""
+    general kernel's states (its effort to rounding; RK4's states too, see
+    :func:`assert_close`)."""
     n = KF.BIG_BLOCK_MIN + 11
     assert KF.block_size(n) > KF.BLOCK >= KF.block_size(n - 12)
     p = ring_problem(n, t_end=0.05)
@@ -254,4 +283,7 @@ def test_big_blocks_threads_equal_serial(method):
                                       save_every=10))
     # (the general kernel serial: its node-parallel copy would be compiled for this test alone)
     gen = sidt.simulate(p, method=method, kernel="general", parallel="serial", save_every=10)
-    assert_same(gen, serial, effort_rtol=1e-12)
+    if method == "rk4":  # the ring's contracted RK4 copy (kernel_fast, "Fused multiply-adds")
+        assert_close(gen, serial, rtol=1e-12)
+    else:
+        assert_same(gen, serial, effort_rtol=1e-12)

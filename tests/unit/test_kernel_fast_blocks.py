@@ -130,25 +130,31 @@ def test_located_rk4_without_corners_equals_the_plain_step_bitwise():
     (which runs ``_block_locate_hg`` for RK4 with the delay on the grid) must give the
     plain step's bits (``_block_hg``; its stencil copy, whose effort terms are summed in
     another order).  A slip in the dispatch or in the slots, weights
-    or carry passed to the located block shows here."""
+    or carry passed to the located block shows here.  On a 2k-ring (k = 2), bit for bit;
+    on a plain ring of several blocks, whose plain RK4 steps take the contracted stencil
+    copy (``kernel_fast``, "Fused multiply-adds"), to rounding."""
     n = KF.ONE_BLOCK_MAX + KF.BLOCK + 37  # several blocks
     rng = np.random.default_rng(7)
     c = rng.uniform(1.0, 5.0, n)
-    p = sidt.Problem(sidt.topologies.ring(n), sidt.plants.paper(n),
-                     sidt.costs.quadratic_scalar(n, 1.0, c),
-                     sidt.SIDT(eps=4.0, switch="sat", sigma=100.0), delay=0.01,
-                     history=rng.uniform(3.0, 4.0, n), t_end=0.2, final_window=0.05)
-    for parallel in ("serial", "nodes"):
+    hist = rng.uniform(3.0, 4.0, n)
+    for net, parallel in [(sidt.topologies.ring(n, k=2), "serial"),
+                          (sidt.topologies.ring(n, k=2), "nodes"),
+                          (sidt.topologies.ring(n), "serial")]:
+        p = sidt.Problem(net, sidt.plants.paper(n), sidt.costs.quadratic_scalar(n, 1.0, c),
+                         sidt.SIDT(eps=4.0, switch="sat", sigma=100.0), delay=0.01,
+                         history=hist, t_end=0.2, final_window=0.05)
         step = sidt.simulate(p, method="rk4", dt=1e-3, kernel="fast", kinks="step",
                              parallel=parallel, save_every=10)
         loc = sidt.simulate(p, method="rk4", dt=1e-3, kernel="fast", kinks="locate",
                             parallel=parallel, save_every=10)
         assert step.success and loc.success
+        assert np.all(loc.states > 0.0)  # the gradients 2 x + c_i keep their sign
+        if net.indptr[1] == 2:  # the plain ring: the contracted copy
+            np.testing.assert_allclose(step.states, loc.states, rtol=1e-13)
+            continue
         np.testing.assert_array_equal(step.states, loc.states)
         # the effort's sum order differs (the plain step's stencil runs add their terms
         # in lanes on networks of several blocks; the located block node by node)
         ms, ml = dict(step.metrics), dict(loc.metrics)
         assert ms.pop("control_effort") == pytest.approx(ml.pop("control_effort"), rel=1e-12)
         assert ms == ml
-        # the states stay where the gradients 2 x + c_i keep their sign
-        assert np.all(loc.states > 0.0)

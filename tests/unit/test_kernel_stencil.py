@@ -16,7 +16,7 @@ import pytest
 import sidt
 from sidt import kernel_fast as KF
 
-from .test_kernel_fast import assert_same
+from .test_kernel_fast import assert_close, assert_same, host_has_fma
 
 
 def _runs(net: sidt.Network):
@@ -206,6 +206,24 @@ def _effort_chain(v: np.ndarray, lo: int, hi: int, runs, lanes: bool) -> float:
     return e
 
 
+def _random_rk4_step(n: int, seed: int):
+    """Random contents of an RK4 ring (7 slots: ``s0, s1, ha, hb, sg`` = 0 .. 4) and carry,
+    the paper's plant (coefficient 1) with costs x^2 + cb x as parameter rows, the classic
+    tableau and Hermite weights: the arguments of a block called directly."""
+    rng = np.random.default_rng(seed)
+    R = 7
+    bufs = (rng.uniform(-2.0, 2.0, (R, n)), rng.uniform(-3.0, 3.0, (R, n)),
+            rng.uniform(-40.0, 40.0, n))
+    cb = rng.uniform(1.0, 5.0, n)
+    pp = np.column_stack([np.zeros(n), np.ones(n)])
+    cp = np.column_stack([np.zeros(n), np.ones(n), np.zeros(n), cb])
+    from sidt.integrators import RK4
+    _, _, stage_pt, _ = KF.method_points(RK4)
+    tableau = (np.ascontiguousarray(RK4.A, float), np.asarray(RK4.b, float), stage_pt,
+               (0.5, 1.25e-4, 0.5, -1.25e-4))
+    return bufs, cb, pp, cp, tableau
+
+
 @pytest.mark.parametrize("case", ["ring", "ring-blocks", "2k-ring-blocks", "circulant-blocks"])
 def test_point0_effort_is_the_previous_steps_point2_sum(case):
     """RK4's stencil steps do not square and add the carried feedback (point 0) again: the
@@ -230,19 +248,7 @@ def test_point0_effort_is_the_previous_steps_point2_sum(case):
     assert st_lo.size > 0
     csr_runs = st_off.size == 2 and st_off[1] != 1
     assert csr_runs == (case == "circulant-blocks")
-    rng = np.random.default_rng(5)
-    R = 7
-    ring_x = rng.uniform(-2.0, 2.0, (R, n))
-    ring_dx = rng.uniform(-3.0, 3.0, (R, n))
-    carry = rng.uniform(-40.0, 40.0, n)
-    cb = rng.uniform(1.0, 5.0, n)
-    pp = np.column_stack([np.zeros(n), np.ones(n)])  # the paper's plant, coefficient 1
-    cp = np.column_stack([np.zeros(n), np.ones(n), np.zeros(n), cb])  # x^2 + cb x
-    from sidt.integrators import RK4
-    A = np.ascontiguousarray(RK4.A, float)
-    bw = np.asarray(RK4.b, float)
-    _, _, stage_pt, _ = KF.method_points(RK4)
-    w = (0.5, 1.25e-4, 0.5, -1.25e-4)
+    (ring_x, ring_dx, carry), cb, pp, cp, (A, bw, stage_pt, w) = _random_rk4_step(n, 5)
     scr = np.zeros((KF.ST_ROWS, bsz + 1 + int(np.abs(st_off).sum())))
     for blk in range(nblk):
         lo, hi = blk * bsz, min(n, blk * bsz + bsz)
@@ -266,6 +272,48 @@ def test_point0_effort_is_the_previous_steps_point2_sum(case):
         assert _effort_chain(carry, lo, hi, runs, True) != _effort_chain(carry, lo, hi, runs, False)
 
 
+@pytest.mark.parametrize("use_sat", [True, False])
+def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat):
+    """The ring's RK4 stencil copy comes compiled twice from one source: as written
+    (:func:`_block_hg_st`, networks of one block) and with multiply-adds contracted
+    (:func:`_block_hg_st_fma`, networks of several blocks).  Called directly on the same
+    random ring contents as the CSR block :func:`_block_hg`: the uncontracted copy gives the
+    CSR block's states, derivatives, carried feedback and effort sums bit for bit (its
+    operations, in their order); the contracted one the same to rounding, and, on a CPU with
+    FMA instructions, not the same bits (the flag does act)."""
+    n = 700
+    net = sidt.topologies.ring(n)
+    lo, hi = 1, n - 1  # (nodes 0 and n - 1 wrap around: the runs leave them out)
+    start, cb, pp, cp, (A, bw, stage_pt, w) = _random_rk4_step(n, 11)
+    theta, eps, k0, sigma = 0.1, 11.0, 0.1, 0.05
+    out = {}
+    for name in ("csr", "exact", "fma"):
+        ring_x, ring_dx, carry = (a.copy() for a in start)
+        dx_spec = np.zeros(1)
+        if name == "csr":
+            _, e1, e2, nbad = KF._block_hg(
+                lo, hi, ring_x, ring_dx, carry, dx_spec, 0, 1, 2, 3, w, 4, stage_pt, 4, A, bw,
+                (1e-3, 1e6, False), net.indptr, net.indices, net.weights, pp, 0.0, cp, 0.0,
+                (theta, eps, k0, sigma, use_sat), (0,), (0.0, 0.0, 0.0))
+        else:
+            block = KF._block_hg_st if name == "exact" else KF._block_hg_st_fma
+            scr = np.zeros((KF.ST_ROWS, n + 3))
+            _, e1, e2, nbad = block(
+                lo, hi, ring_x, ring_dx, carry, dx_spec, (0, 1, 2, 3, 4), w, stage_pt, 4, A, bw,
+                (1e-3, 1e6), False, net.indptr, net.weights, (1.0, 1.0, theta, eps, k0, sigma),
+                cb, use_sat, (0.0, 0.0, 0.0), False, (-1, 1), scr)
+        assert nbad == 0.0
+        out[name] = (ring_x[1], ring_dx[0], carry, np.array([e1, e2]))
+    for a, b in zip(out["csr"], out["exact"]):
+        np.testing.assert_array_equal(a, b)
+    differs = False
+    for a, b in zip(out["csr"], out["fma"]):
+        np.testing.assert_allclose(b, a, rtol=1e-13, atol=1e-13 * np.abs(a).max())
+        differs |= not np.array_equal(a, b)
+    assert differs == host_has_fma()
+    assert not np.array_equal(out["csr"][0], start[0][1])  # (the step did write)
+
+
 @pytest.mark.parametrize("method", ["euler", "heun", "rk4"])
 def test_stencil_runs_of_several_blocks_agree_with_the_general_kernel(method):
     """Networks of several blocks, where the runs are cut at the block boundaries and add
@@ -279,6 +327,31 @@ def test_stencil_runs_of_several_blocks_agree_with_the_general_kernel(method):
         fast = sidt.simulate(p, kernel="fast", save_every=5)
         assert_same(gen, fast, effort_rtol=1e-12)
         assert_same(fast, sidt.simulate(p, kernel="fast", parallel="nodes", save_every=5))
+
+
+@pytest.mark.parametrize("switch", ["sat", "sign"])
+def test_rings_of_several_blocks_and_the_contracted_rk4_copy(switch):
+    """A ring of several blocks: Euler and Heun give the general kernel's states bit for
+    bit; RK4 takes the contracted copy (:func:`sidt.kernel_fast._block_hg_st_fma`, "Fused
+    multiply-adds"), whose states agree with it to rounding and, on a CPU with FMA
+    instructions, are not its bits.  Node-parallel runs equal serial ones bit for bit, and
+    so does a batch member its single run."""
+    net = sidt.topologies.ring(KF.ONE_BLOCK_MAX + 900)
+    assert _runs(net)[2].size > 0
+    for method in ("euler", "heun", "rk4"):
+        p = _problem(net, method, switch)
+        gen = sidt.simulate(p, kernel="general", save_every=5)
+        fast = sidt.simulate(p, kernel="fast", save_every=5)
+        if method == "rk4":
+            assert_close(gen, fast, rtol=1e-12)
+            assert np.array_equal(gen.states, fast.states) != host_has_fma()
+        else:
+            assert_same(gen, fast, effort_rtol=1e-12)
+        assert_same(fast, sidt.simulate(p, kernel="fast", parallel="nodes", save_every=5))
+    q = p.with_(history=np.asarray(p.history.value)[::-1].copy())
+    batch = sidt.simulate_batch([p, q], kernel="fast", save_every=5)
+    assert_same(batch[0], fast)
+    assert_same(batch[1], sidt.simulate(q, kernel="fast", save_every=5))
 
 
 def test_rk4_stencil_copy_is_taken_for_the_classic_tableau_only():
