@@ -88,12 +88,14 @@ a wrapper block: a wrapper's extra call per block and step made the 5-node paper
 
 Bitwise agreement with the general kernel
 -----------------------------------------
-The per-node arithmetic is the general kernel's, in the same order (no ``fastmath``, no
-reassociation; division by a gain of exactly 1 is skipped, which is exact), so states,
+The per-node arithmetic is the general kernel's, in the same order (no ``fastmath`` but
+the one copy below, no reassociation; division by a gain of exactly 1 is skipped, which is
+exact), so states,
 saved trajectories, status, failure times and every final-window metric are bitwise equal.
 Three exceptions.  On networks of several blocks (``n > ONE_BLOCK_MAX``), the ring's RK4
 stencil copy contracts multiply-adds into fused ones (see "Fused multiply-adds" below):
-there the states agree with the general kernel to rounding, not bit for bit.  The control-effort integral sums ``||u_i||^2`` over the nodes block by
+there states, saves, metrics and effort agree with the general kernel's to rounding, not
+bit for bit.  The control-effort integral sums ``||u_i||^2`` over the nodes block by
 block (a partial sum per block, the blocks added in order; within a block's stencil runs in
 sixteen interleaved lanes, :func:`_sum_efforts`), so that any number of threads gives the
 same bits.  For ``n <= ONE_BLOCK_MAX`` that is the general kernel's sum exactly; for
@@ -113,12 +115,18 @@ that lets LLVM fuse a multiply and the add of its product into one FMA instructi
 the CPU has one; no reassociation, no assumptions on NaN or infinities).  A fused pair
 rounds once instead of twice, so each step's states differ from the uncontracted copy's in
 the last bits, and the run's from the general kernel's by rounding that the dynamics carry
-on: a few ulps on smooth (sat) runs of the tests' lengths; with the sign switch, where two
+on: at most ~1e-15 relative in the tests' short runs (asserted: 1e-12), the saves and
+final-window metrics likewise (a run at the blow-up threshold could even end a step
+apart); with the sign switch, where two
 neighbours' states lie within rounding of each other a last bit can flip a sign decision,
 and from there two runs differ by up to the chattering's size (both are runs of the same
-discrete scheme; neither is more accurate).  The effort terms are squared and summed
-as before, in the same order (:func:`_sum_efforts` is compiled on its own, uncontracted),
-and every other block is unchanged.  Why there, and only there:
+discrete scheme; neither is more accurate).  It applies to every run of the pattern
+``offs = (-1, 1)`` (a ring, or any network whose CSR rows have it, e.g. a path from
+:meth:`sidt.Network.from_csr`).  The effort terms are squared in the copy and summed as
+before, in the same order, by :func:`_sum_efforts`, which (like :func:`_stage_coeffs`, the
+other compiled function the copy calls) pins ``fastmath=False``: a callee without its
+own flag inherits its first caller's, and numba's cache keys a compiled function by its
+signature only.  Every other block is unchanged.  Why there, and only there:
 
 * measured on the 10^4 ring (RK4, dt 1e-3, one process alternating both versions, best of
   8-10 each; 2-core Zen 3 VM, session 18): 1.10-1.15x on two threads and on one, both
@@ -171,7 +179,8 @@ quadratic weight; only the linear terms vary per node) those runs take stencil c
 two dispatch-free blocks, :func:`_block_grid_st` and :func:`_block_hg_st`, through
 :func:`_grid_runs` / :func:`_hg_runs` (the nodes between runs take the CSR blocks, in node
 order, the effort sums carried from piece to piece).  The copies perform the CSR blocks'
-operations in the same order (bitwise the same states; the effort too on networks of one
+operations in the same order (bitwise the same states, the ring's RK4 copy on networks
+of several blocks aside: "Fused multiply-adds"; the effort too on networks of one
 block, see below), arranged so that LLVM vectorises
 the node loop:
 
@@ -440,7 +449,7 @@ def classic_rk4(ns, A, stage_pt):  # pragma: no cover - compiled (also callable 
             and stage_pt[3] == 2)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath=False)  # (see "Fused multiply-adds")
 def _stage_coeffs(A, bw, stage_pt, ns, h):  # pragma: no cover - compiled
     """The RK tableau as the scalars :func:`_rk_combine` takes (once per block or chunk,
     not per node): ``(a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2,
@@ -934,7 +943,7 @@ def _lane_sum(ev, p, m):  # pragma: no cover - compiled
             + (((l8 + l9) + (l10 + l11)) + ((l12 + l13) + (l14 + l15))))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", fastmath=False)  # (see "Fused multiply-adds")
 def _sum_efforts(ev, m, npts, lanes, e0, e1, e2):  # pragma: no cover - compiled
     """Add a stencil run's stored effort terms ``ev[p, :m]`` (p < ``npts``) to the running
     sums ``e0, e1, e2``.
@@ -1132,7 +1141,8 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
                      scr):  # pragma: no cover - compiled
     """:func:`_block_hg` for a run of stencil nodes with two edge slots ``offs = (-1, 1)``
     (rings), arranged as :func:`_block_grid_st` (bitwise the same results, a zero's sign
-    aside: :func:`_mirror_term`).  ``sl`` the slots ``(s0, s1, ha, hb, sg)``, ``hw`` the
+    aside: :func:`_mirror_term`, when compiled as written, :func:`_block_hg_st`; to
+    rounding as :func:`_block_hg_st_fma`).  ``sl`` the slots ``(s0, s1, ha, hb, sg)``, ``hw`` the
     Hermite weights, ``stp = (h, blowup)``, ``cf = (pc, ca, theta, eps, k0, sigma)``,
     ``es`` the running effort sums (``e0`` is passed through: see :func:`_hg_runs`),
     ``scr`` the thread's scratch (:data:`ST_ROWS` rows, as in :func:`_hg_runs`).
@@ -1432,7 +1442,9 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
              ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
              indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat,
              fam, scr, e0):  # pragma: no cover - compiled
-    """:func:`_grid_runs` for :func:`_block_hg` / :func:`_block_hg_st` (``scr``: the same).
+    """:func:`_grid_runs` for :func:`_block_hg` / :func:`_block_hg_st` (``scr``: the same;
+    on networks of several blocks the rings' runs take :func:`_block_hg_st_fma`, whose
+    states agree with the block in one piece to rounding: "Fused multiply-adds").
 
     The block's point-0 effort sum is not added here: it is the previous step's point-2
     sum of the block, bit for bit (point 0 is carried from point 2), which the member loop

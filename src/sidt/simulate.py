@@ -118,10 +118,12 @@ def simulate(
         Use of the cores (see :func:`simulate_batch`); results do not depend on it.
     kernel : {"auto", "fast", "lockstep", "general"}
         Which compiled kernel runs (see :func:`simulate_batch`); results do not depend on it
-        (bitwise), except with ``kinks="locate"``: the fast kernel splits each node's step
-        at that node's corners, the general kernel splits the whole network's step at every
-        corner (the same located points, both to the method's order; they differ by
-        truncation error).
+        (bitwise), except on networks of more than ``kernel_fast.ONE_BLOCK_MAX`` nodes
+        (the fast kernel's control effort, and RK4 on rings, whose fast copy uses fused
+        multiply-adds: equal to rounding) and with ``kinks="locate"``: the fast kernel
+        splits each node's step at that node's corners, the general kernel splits the whole
+        network's step at every corner (the same located points, both to the method's
+        order; they differ by truncation error).
     kinks : {"step", "locate"}, optional
         Default ``problem.solver.kinks`` (``step``).  ``locate`` splits steps at the points
         where the SIDT law is not smooth (found in the stored past), which restores the
@@ -210,9 +212,12 @@ def simulate_batch(
     ``kernel_fast.ONE_BLOCK_MAX`` nodes sharing the delay and the switch, with ``kinks="step"``;
     bitwise the fused kernel's results.  ``general`` is the kernel for everything.
     ``auto`` (default) takes ``lockstep``, else ``fast``, else ``general``, as they apply.  With
-    ``kinks="step"`` both give the same results, bit for bit, except the control effort of
-    networks larger than ``sidt.kernel_fast.ONE_BLOCK_MAX`` nodes, which the fast kernel sums block
-    by block (rounding differences only).  With ``kinks="locate"`` the fast kernel splits
+    ``kinks="step"`` both give the same results, bit for bit, except on networks larger than
+    ``sidt.kernel_fast.ONE_BLOCK_MAX`` nodes: the control effort, which the fast kernel sums
+    block by block, and RK4 on rings (node i linked to i +- 1), whose stencil copy the fast
+    kernel compiles with fused multiply-adds there (``sidt.kernel_fast``, "Fused
+    multiply-adds"): rounding differences only, which with the sign switch can grow to the
+    chattering's size.  With ``kinks="locate"`` the fast kernel splits
     each node's step at its own corners and the general kernel the whole network's step
     (equal to truncation error; see ``docs/accuracy.md``).
     """

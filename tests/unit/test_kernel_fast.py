@@ -2,9 +2,11 @@
 
 Tolerance: none.  The fused step performs the general kernel's floating-point operations
 per node in the same order, so states, times, final states, status, failure times and all
-metrics must be *equal* (``np.array_equal``; NaN padding compared as equal).  The one
-documented exception is the control effort of networks larger than
-``sidt.kernel_fast.ONE_BLOCK_MAX`` nodes (summed block by block): checked to 1e-12 relative there.
+metrics must be *equal* (``np.array_equal``; NaN padding compared as equal).  The
+documented exceptions, on networks larger than ``sidt.kernel_fast.ONE_BLOCK_MAX`` nodes: the
+control effort (summed block by block), checked to 1e-12 relative there; and RK4 on rings,
+whose stencil copy there is compiled with fused multiply-adds (``kernel_fast``, "Fused
+multiply-adds"): states and metrics checked to 1e-12 (:func:`assert_close`).
 Small t_end keeps the file fast; both kernels load from the numba cache after the first run.
 """
 
@@ -71,11 +73,17 @@ def assert_close(a: sidt.Result, b: sidt.Result, rtol: float) -> None:
 
 
 def host_has_fma() -> bool:
-    """Whether this CPU has fused multiply-add instructions (LLVM's host features), so that
-    the fused kernel's contracted copy (``kernel_fast._block_hg_st_fma``) rounds otherwise."""
-    import llvmlite.binding as llvm
+    """Whether numba's target contracts ``a * b + c`` into a fused multiply-add, so that the
+    fused kernel's contracted copy (``kernel_fast._block_hg_st_fma``) rounds otherwise:
+    found by doing it (with a = 1 + 2^-30, b = 1 - 2^-30, c = -1 the product rounds to 1,
+    and only the fused form keeps -2^-60), which holds for any CPU and ``NUMBA_CPU_NAME``."""
+    import numba
 
-    return bool(llvm.get_host_cpu_features().get("fma", False))
+    @numba.njit(fastmath={"contract"})
+    def mul_add(a, b, c):  # pragma: no cover - compiled
+        return a * b + c
+
+    return mul_add(1.0 + 2.0 ** -30, 1.0 - 2.0 ** -30, -1.0) != 0.0
 
 
 def both(problems, **kw):

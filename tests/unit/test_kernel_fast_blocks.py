@@ -23,6 +23,8 @@ from sidt import kernel_fast as KF
 from sidt.hetero import hermite_weights
 from sidt.integrators import get_method
 
+from .test_kernel_fast import assert_close
+
 N, K, STEP, H = 60, 4, 9, 0.01
 
 
@@ -139,7 +141,7 @@ def test_located_rk4_without_corners_equals_the_plain_step_bitwise():
     hist = rng.uniform(3.0, 4.0, n)
     for net, parallel in [(sidt.topologies.ring(n, k=2), "serial"),
                           (sidt.topologies.ring(n, k=2), "nodes"),
-                          (sidt.topologies.ring(n), "serial")]:
+                          (sidt.topologies.ring(n), "nodes")]:
         p = sidt.Problem(net, sidt.plants.paper(n), sidt.costs.quadratic_scalar(n, 1.0, c),
                          sidt.SIDT(eps=4.0, switch="sat", sigma=100.0), delay=0.01,
                          history=hist, t_end=0.2, final_window=0.05)
@@ -149,8 +151,8 @@ def test_located_rk4_without_corners_equals_the_plain_step_bitwise():
                             parallel=parallel, save_every=10)
         assert step.success and loc.success
         assert np.all(loc.states > 0.0)  # the gradients 2 x + c_i keep their sign
-        if net.indptr[1] == 2:  # the plain ring: the contracted copy
-            np.testing.assert_allclose(step.states, loc.states, rtol=1e-13)
+        if net.indptr[1] == 2:  # the plain ring: the contracted copy, to rounding
+            assert_close(step, loc, rtol=1e-12)
             continue
         np.testing.assert_array_equal(step.states, loc.states)
         # the effort's sum order differs (the plain step's stencil runs add their terms

@@ -6,6 +6,9 @@ operations in the same order, so every run must stay *equal* to the general kern
 (states, metrics and, for networks of at most ``ONE_BLOCK_MAX`` nodes, the control effort:
 the stencil copies store the effort terms and add them after the loop, in node order; on
 larger networks in sixteen interleaved lanes, so the effort agrees to rounding there).
+One exception: on networks of several blocks the ring's RK4 copy is compiled with fused
+multiply-adds, so its runs agree with the general kernel to rounding; its uncontracted
+build is compared with the CSR block bit for bit, on the same buffers.
 """
 
 from __future__ import annotations
