@@ -12,6 +12,8 @@ Small t_end keeps the file fast; both kernels load from the numba cache after th
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -72,6 +74,7 @@ def assert_close(a: sidt.Result, b: sidt.Result, rtol: float) -> None:
                                        atol=rtol * scale, err_msg=key)
 
 
+@functools.cache
 def host_has_fma() -> bool:
     """Whether numba's target contracts ``a * b + c`` into a fused multiply-add, so that the
     fused kernel's contracted copy (``kernel_fast._block_hg_st_fma``) rounds otherwise:

@@ -249,7 +249,7 @@ def test_point0_effort_is_the_previous_steps_point2_sum(case):
     assert (nblk > 1) == (case != "ring")
     st_off, st_ptr, st_lo, st_hi = _runs(net)
     assert st_lo.size > 0
-    csr_runs = st_off.size == 2 and st_off[1] != 1
+    csr_runs = KF._rk4_runs_csr(st_off)  # (the circulant's runs take the CSR block in RK4)
     assert csr_runs == (case == "circulant-blocks")
     (ring_x, ring_dx, carry), cb, pp, cp, (A, bw, stage_pt, w) = _random_rk4_step(n, 5)
     scr = np.zeros((KF.ST_ROWS, bsz + 1 + int(np.abs(st_off).sum())))
