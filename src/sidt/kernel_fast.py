@@ -30,7 +30,9 @@ Layout
 State dimension ``m = 1`` only: the ring is ``(K + 3, n)`` (states) plus, for RK4, the same
 for derivatives, and the carry is ``(n,)``; where RK4 runs in step tiles both rings have
 ``K + 2 + min(TILE_STEPS, K - 1)`` slots (see "Step tiles").  Those are the only arrays of size n the kernel
-allocates.  Nodes are processed in blocks (:func:`block_size`: the whole network up to
+allocates, but for the stencil runs' compact copies (``cb``, and ``tw`` for the ring's RK4
+copy: n floats each; see "Stencil runs").  Nodes are processed in blocks (:func:`block_size`:
+the whole network up to
 :data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each, :data:`BIG_BLOCK` from
 :data:`BIG_BLOCK_MIN` nodes on); a parallel run
 (a ``nodes`` loop of :data:`MEMBER_LOOPS`) hands blocks to numba's threads, one parallel
@@ -88,14 +90,16 @@ a wrapper block: a wrapper's extra call per block and step made the 5-node paper
 
 Bitwise agreement with the general kernel
 -----------------------------------------
-The per-node arithmetic is the general kernel's, in the same order (no ``fastmath`` but
-the one copy below, no reassociation; division by a gain of exactly 1 is skipped, which is
+The per-node arithmetic is the general kernel's, in the same order (no ``fastmath`` and
+no reassociation but in the one copy below; division by a gain of exactly 1 is skipped, and
+so is multiplication by a plant coefficient of exactly 1 in the ring's RK4 copy, both
 exact), so states,
 saved trajectories, status, failure times and every final-window metric are bitwise equal.
 Three exceptions.  On networks of several blocks (``n > ONE_BLOCK_MAX``), the ring's RK4
-stencil copy contracts multiply-adds into fused ones (see "Fused multiply-adds" below):
-there states, saves, metrics and effort agree with the general kernel's to rounding, not
-bit for bit.  The control-effort integral sums ``||u_i||^2`` over the nodes block by
+stencil copy contracts multiply-adds into fused ones and sums each node's law terms in
+another order (see "Fused multiply-adds" below): there states, saves, metrics and effort
+agree with the general kernel's to rounding, not bit for bit.  The control-effort integral
+sums ``||u_i||^2`` over the nodes block by
 block (a partial sum per block, the blocks added in order; within a block's stencil runs in
 sixteen interleaved lanes, :func:`_sum_efforts`), so that any number of threads gives the
 same bits.  For ``n <= ONE_BLOCK_MAX`` that is the general kernel's sum exactly; for
@@ -112,10 +116,14 @@ On networks of several blocks (``n > ONE_BLOCK_MAX``) RK4's stencil runs of a ri
 :func:`_block_hg_st_fma`: the same source as :func:`_block_hg_st` (both call the inlined
 :func:`_block_hg_st_ops`), compiled with ``fastmath={"contract"}``, the one fast-math flag
 that lets LLVM fuse a multiply and the add of its product into one FMA instruction (where
-the CPU has one; no reassociation, no assumptions on NaN or infinities).  A fused pair
-rounds once instead of twice, so each step's states differ from the uncontracted copy's in
-the last bits, and the run's from the general kernel's by rounding that the dynamics carry
-on: at most ~1e-15 relative in the tests' short runs (asserted: 1e-12), the saves and
+the CPU has one; no reassociation, no assumptions on NaN or infinities), and with one sum
+written in another order (``reassoc``): node i's law adds its two edge terms as
+``(v_i + g_{i,i+1}) - g_{i-1,i}`` instead of ``(v_i + (0 - g_{i-1,i})) + g_{i,i+1}``
+(the same terms; a zero's sign aside, the same value up to rounding).  A fused pair rounds
+once instead of twice, so each step's states differ from the uncontracted copy's in the
+last bits, and the run's from the general kernel's by rounding that the dynamics carry on:
+at most ~1e-15 relative in the tests' short runs (asserted: 1e-12), ~1e-11 absolute after
+20 000 steps of the 10^4 ring (benchmarks/bench_peers_ring.py's workload), the saves and
 final-window metrics likewise (a run at the blow-up threshold could even end a step
 apart); with the sign switch, where two
 neighbours' states lie within rounding of each other a last bit can flip a sign decision,
@@ -129,9 +137,12 @@ own flag inherits its first caller's, and numba's cache keys a compiled function
 signature only.  Every other block is unchanged.  Why there, and only there:
 
 * measured on the 10^4 ring (RK4, dt 1e-3, one process alternating both versions, best of
-  8-10 each; 2-core Zen 3 VM, session 18): 1.10-1.15x on two threads and on one, both
-  switches; the copy's ~100 floating-point vector operations per four nodes include ~30
-  multiply-add pairs.  This is the run issue 4's peer benchmark matches at its loosest
+  8-10 each; 2-core Zen 3 VM): the contraction 1.10-1.15x on two threads and on one, both
+  switches (session 18; the copy's ~100 floating-point vector operations per four nodes
+  include ~30 multiply-add pairs); the reassociated sum, with the two exact changes below,
+  1.13-1.15x (sat) and 1.20x (sign) more (session 19; the reassociation alone ~4 % of the
+  copy called directly, in cache: it shortens the chain of dependent additions after the
+  edge terms' division).  This is the run issue 4's peer benchmark matches at its loosest
   tolerance (benchmarks/bench_peers_ring.py);
 * networks of one block keep the general kernel's bits exactly (the effort included): the
   lock-step batches (:mod:`sidt.kernel_lockstep`, networks of one block) equal single runs
@@ -143,9 +154,17 @@ signature only.  Every other block is unchanged.  Why there, and only there:
   copy 1.19x / 1.00x on a 2k-ring of 10^4 nodes but 0.81x / 1.08x on a 200 x 200 grid
   (sat / sign; slower with sat), same process alternating, session 18.
 
-The copy's operations are still the CSR block's in the same order: tests/unit/
-test_kernel_stencil.py compares the uncontracted copy with the CSR block bit for bit on the
-same buffers, and the contracted one to rounding.
+Two changes to both copies are exact (session 19; bitwise the same states): each wrapper
+inlines the copy twice, once with the plant coefficient the constant 1.0 (the paper's
+``x^2``), where LLVM drops the multiplications by it (``1 * y`` is ``y`` exactly): 13 % of
+the copy called directly; and the copy reads ``theta a_{i, i+1}`` from a compact copy
+``tw`` (n floats, the same products, made once per run by the member loop) instead of
+every other CSR weight (strided reads, four scalar loads and two inserts per four nodes):
+7 % of the copy.
+
+The copies' operations are still the CSR block's: tests/unit/test_kernel_stencil.py
+compares the uncontracted copy with the CSR block bit for bit on the same buffers (for the
+plant coefficient 1 and another, random edge weights), and the contracted one to rounding.
 
 Located corners (``kinks="locate"``)
 -----------------------------------
@@ -230,7 +249,8 @@ the node loop:
 * the plant coefficient and the quadratic weight are scalars and the linear terms a compact
   copy (``cb``, n floats): reading them from the parameter rows, the strided reads became
   gathers, and at 10^6 nodes the copy was then *slower* than the CSR block (9.9-11 against
-  8.2-9.0 ns per node-step);
+  8.2-9.0 ns per node-step); the ring's RK4 copy reads its edge weights times theta from
+  one more (``tw``, n floats; see "Fused multiply-adds");
 * the step's shape (Euler, Heun, RK4; sat or sign) is passed as literal constants, one
   call site each in the member loop: with the shape as run-time values the vectorised loop
   was ~2.5x slower (9 against 3.3 ns at 10^5 nodes, one thread), its branches not removed;
@@ -1111,41 +1131,59 @@ def _mirror_term(g, use_sat):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, error_model="numpy")
 def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
-                 spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
+                 spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs,
                  scr):  # pragma: no cover - compiled
     """:func:`_block_hg_st_ops` as written: the CSR blocks' operations in their order, the
-    general kernel's bits (networks of one block)."""
+    general kernel's bits (networks of one block); inlined twice, once with the plant
+    coefficient the constant 1.0, whose multiplications LLVM drops (exact: "Fused
+    multiply-adds" in the module docstring)."""
+    if cf[0] == 1.0:
+        return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns,
+                                A, bw, stp, spec_now, indptr, weights, tw,
+                                (1.0, cf[1], cf[2], cf[3], cf[4], cf[5]), cb, use_sat, es, lanes,
+                                offs, scr, False)
     return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
-                            bw, stp, spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
-                            scr)
+                            bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
+                            offs, scr, False)
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
 def _block_hg_st_fma(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw,
-                     stp, spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
+                     stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs,
                      scr):  # pragma: no cover - compiled
     """:func:`_block_hg_st_ops` with LLVM free to contract each multiply and the add that
     takes its product into one fused multiply-add (``fastmath={"contract"}``, nothing
-    else): each contracted pair rounds once instead of twice, so the states differ from
-    :func:`_block_hg_st`'s in the last bits.  Networks of several blocks only (see "Fused
-    multiply-adds" in the module docstring): 1.10-1.15x on the 10^4 ring (RK4, both
-    switches, one and two threads; session 18)."""
+    else), and its law's edge terms summed in another order (``reassoc``): each contracted
+    pair rounds once instead of twice, so the states differ from :func:`_block_hg_st`'s in
+    the last bits.  Networks of several blocks only (see "Fused multiply-adds" in the
+    module docstring): 1.10-1.15x on the 10^4 ring (RK4, both switches, one and two
+    threads; session 18), the reassociation 1.13-1.20x more with the exact changes
+    (session 19).  A copy for the plant coefficient 1, as :func:`_block_hg_st`."""
+    if cf[0] == 1.0:
+        return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns,
+                                A, bw, stp, spec_now, indptr, weights, tw,
+                                (1.0, cf[1], cf[2], cf[3], cf[4], cf[5]), cb, use_sat, es, lanes,
+                                offs, scr, True)
     return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
-                            bw, stp, spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
-                            scr)
+                            bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
+                            offs, scr, True)
 
 
 @nb.njit(**_J)
 def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
-                     spec_now, indptr, weights, cf, cb, use_sat, es, lanes, offs,
-                     scr):  # pragma: no cover - compiled
+                     spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs, scr,
+                     reassoc):  # pragma: no cover - compiled
     """:func:`_block_hg` for a run of stencil nodes with two edge slots ``offs = (-1, 1)``
     (rings), arranged as :func:`_block_grid_st` (bitwise the same results, a zero's sign
     aside: :func:`_mirror_term`, when compiled as written, :func:`_block_hg_st`; to
     rounding as :func:`_block_hg_st_fma`).  ``sl`` the slots ``(s0, s1, ha, hb, sg)``, ``hw`` the
     Hermite weights, ``stp = (h, blowup)``, ``cf = (pc, ca, theta, eps, k0, sigma)``,
-    ``es`` the running effort sums (``e0`` is passed through: see :func:`_hg_runs`),
-    ``scr`` the thread's scratch (:data:`ST_ROWS` rows, as in :func:`_hg_runs`).
+    ``tw`` theta times each node's CSR slot-1 weight (n,: the member loop's compact copy;
+    node ``lo``'s slot-0 weight is read from ``weights``), ``es`` the running effort sums
+    (``e0`` is passed through: see :func:`_hg_runs`), ``scr`` the thread's scratch
+    (:data:`ST_ROWS` rows, as in :func:`_hg_runs`), ``reassoc`` (a constant) whether the
+    law's edge terms are summed as the CSR block does or in the shorter order of the
+    contracted copy.
 
     Each edge's consensus term is computed once: node i computes its edge to i + 1 and
     takes its edge to i - 1 from node i - 1's iteration (:func:`_mirror_term` of it; the
@@ -1203,15 +1241,21 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
         vb = -k0 * _grad_val(ccode, yb, ca, 0.0, cb[k])
         ua = -k0 * _grad_val(ccode, ga, ca, 0.0, cb[i])
         ub = -k0 * _grad_val(ccode, gb, ca, 0.0, cb[k])
-        ta = theta * weights[nb.uint64(eb + 2 * (ii - lo) + 1)]
+        ta = tw[i]  # (theta a_{i, i+1}: weights[eb + 2 (ii - lo) + 1] times theta)
         n1 = _edge_term(abs(va), ya, yb, vb, ta, eps, sigma, use_sat)
         n2 = _edge_term(abs(ua), ga, gb, ub, ta, eps, sigma, use_sat)
-        o1 = va
-        o2 = ua
-        o1 += _mirror_term(t1, use_sat)
-        o2 += _mirror_term(t2, use_sat)
-        o1 += n1
-        o2 += n2
+        if reassoc:
+            # (the edge terms' sum in another order, equal to rounding and for a zero's
+            # sign: ~4 % of the block, session 19)
+            o1 = (va + n1) - t1
+            o2 = (ua + n2) - t2
+        else:
+            o1 = va
+            o2 = ua
+            o1 += _mirror_term(t1, use_sat)
+            o2 += _mirror_term(t2, use_sat)
+            o1 += n1
+            o2 += n2
         r = nb.uint64(ii - lo)
         uv[0, r] = o1 - _f_val(pcode, pc, ya)  # (g = 1: no division)
         uv[1, r] = o2 - _f_val(pcode, pc, ga)
@@ -1441,7 +1485,7 @@ def _carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry, scr):  # pra
 def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring_dx, carry, dx_spec, s0, s1,
              ha, hb, w0, w1, w2, w3, sg, stage_pt, ns, A, bw, h, blowup, spec_now, indptr,
              indices, weights, pp, pcode, cp, ccode, theta, eps, k0, sigma, use_sat,
-             fam, scr, e0):  # pragma: no cover - compiled
+             fam, scr, e0, tw):  # pragma: no cover - compiled
     """:func:`_grid_runs` for :func:`_block_hg` / :func:`_block_hg_st` (``scr``: the same;
     on networks of several blocks the rings' runs take :func:`_block_hg_st_fma`, whose
     states agree with the block in one piece to rounding: "Fused multiply-adds").
@@ -1488,13 +1532,13 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
         if D == 2 and lanes:  # several blocks: the contracted copy (see "Fused multiply-adds")
             _, e1, e2, nb_ = _block_hg_st_fma(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
                                               (s0, s1, ha, hb, sg), (w0, w1, w2, w3), stage_pt,
-                                              ns, A, bw, (h, blowup), spec_now, indptr, weights,
+                                              ns, A, bw, (h, blowup), spec_now, indptr, weights, tw,
                                               (pc, ca, theta, eps, k0, sigma), cb, use_sat,
                                               (0.0, e1, e2), lanes, (st_off[0], st_off[1]), scr)
         elif D == 2:
             _, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
                                           (s0, s1, ha, hb, sg), (w0, w1, w2, w3), stage_pt,
-                                          ns, A, bw, (h, blowup), spec_now, indptr, weights,
+                                          ns, A, bw, (h, blowup), spec_now, indptr, weights, tw,
                                           (pc, ca, theta, eps, k0, sigma), cb, use_sat,
                                           (0.0, e1, e2), lanes, (st_off[0], st_off[1]), scr)
         else:
@@ -2433,6 +2477,13 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     if st_on:
         for i in nb.prange(n):
             cb[i] = cp[i, 3]
+    # the ring's RK4 copy reads theta a_{i, i+1} (the weight of CSR slot 1) from a compact
+    # copy too: the strided reads were ~7 % of the copy (session 19); the same products
+    tw = np.zeros(n if (st_on and st_off.shape[0] == 2 and rk4_classic) else 1)
+    if st_on and st_off.shape[0] == 2 and rk4_classic:
+        for i in nb.prange(n):
+            if indptr[i + 1] - indptr[i] >= 2:
+                tw[i] = theta * weights[indptr[i] + 1]
     # step tiles (RK4 stencil steps with the delay on the grid only; see "Step tiles"): a
     # block may run up to ntile steps ahead of the others, so the ring keeps ntile - 1 more
     # slots than the K + 3 a step needs; a tile step's latest delayed read (x' at step
@@ -2645,14 +2696,14 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                 ring_dx, carry, dx_spec, tsl[j, 0], tsl[j, 1], tsl[j, 2], tsl[j, 3],
                                 pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], tsl[j, 4], stage_pt, 4, A,
                                 bw, h, blowup, False, indptr, indices, weights, pp, pcode, cp,
-                                ccode, theta, eps, k0, sigma, True, fam1, st_scr[tid], e2p)
+                                ccode, theta, eps, k0, sigma, True, fam1, st_scr[tid], e2p, tw)
                         else:
                             r0, r1, r2, r3 = _hg_runs(
                                 blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc_u, ca_u, cb, ring_x,
                                 ring_dx, carry, dx_spec, tsl[j, 0], tsl[j, 1], tsl[j, 2], tsl[j, 3],
                                 pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3], tsl[j, 4], stage_pt, 4, A,
                                 bw, h, blowup, False, indptr, indices, weights, pp, pcode, cp,
-                                ccode, theta, eps, k0, sigma, False, fam1, st_scr[tid], e2p)
+                                ccode, theta, eps, k0, sigma, False, fam1, st_scr[tid], e2p, tw)
                         e2p = r2
                         part[j, blk, 0] = r0
                         part[j, blk, 1] = r1
@@ -2712,7 +2763,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                               psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3],
                                               psa[2], stage_pt, 4, A, bw, h, blowup, False, indptr,
                                               indices, weights, pp, pcode, cp, ccode, theta, eps,
-                                              k0, sigma, True, fam1, st_scr[tid], e2p)
+                                              k0, sigma, True, fam1, st_scr[tid], e2p, tw)
                     r4 = 0.0
                 elif _HG_BLOCKS and st_shape == 4:
                     e2p = _carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry,
@@ -2722,7 +2773,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                               psb[1], pw[1, 0], pw[1, 1], pw[1, 2], pw[1, 3],
                                               psa[2], stage_pt, 4, A, bw, h, blowup, False, indptr,
                                               indices, weights, pp, pcode, cp, ccode, theta, eps,
-                                              k0, sigma, False, fam1, st_scr[tid], e2p)
+                                              k0, sigma, False, fam1, st_scr[tid], e2p, tw)
                     r4 = 0.0
                 elif _HG_BLOCKS and hg and not loc_now and fam00:
                     r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,

@@ -215,8 +215,9 @@ def simulate_batch(
     ``kinks="step"`` both give the same results, bit for bit, except on networks larger than
     ``sidt.kernel_fast.ONE_BLOCK_MAX`` nodes: the control effort, which the fast kernel sums
     block by block, and RK4 on rings (node i linked to i +- 1), whose stencil copy the fast
-    kernel compiles with fused multiply-adds there (``sidt.kernel_fast``, "Fused
-    multiply-adds"): rounding differences only, which with the sign switch can grow to the
+    kernel compiles with fused multiply-adds and one sum reordered there
+    (``sidt.kernel_fast``, "Fused multiply-adds"): rounding differences only, which with the
+    sign switch can grow to the
     chattering's size.  With ``kinks="locate"`` the fast kernel splits
     each node's step at its own corners and the general kernel the whole network's step
     (equal to truncation error; see ``docs/accuracy.md``).

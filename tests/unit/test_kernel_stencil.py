@@ -209,6 +209,15 @@ def _effort_chain(v: np.ndarray, lo: int, hi: int, runs, lanes: bool) -> float:
     return e
 
 
+def _theta_slot1(net, theta: float) -> np.ndarray:
+    """The member loop's compact copy for the ring's RK4 copy: theta times the weight of each
+    node's CSR slot 1 (0 for rows of fewer entries)."""
+    tw = np.zeros(net.n)
+    long = np.diff(net.indptr) >= 2
+    tw[long] = theta * net.weights[net.indptr[:-1][long] + 1]
+    return tw
+
+
 def _random_rk4_step(n: int, seed: int):
     """Random contents of an RK4 ring (7 slots: ``s0, s1, ha, hb, sg`` = 0 .. 4) and carry,
     the paper's plant (coefficient 1) with costs x^2 + cb x as parameter rows, the classic
@@ -262,7 +271,7 @@ def test_point0_effort_is_the_previous_steps_point2_sum(case):
             blk, bsz, n, st_off, st_ptr, st_lo, st_hi, 1.0, 1.0, cb, ring_x, ring_dx, carry,
             np.zeros(1), 0, 1, 2, 3, *w, 4, stage_pt, 4, A, bw, 1e-3, 1e6, False, net.indptr,
             net.indices, net.weights, pp, 0.0, cp, 0.0, 0.1, 11.0, 0.1, 0.05, True, (0,), scr,
-            before)
+            before, _theta_slot1(net, 0.1))
         assert e0 == before and nbad == 0.0
         after = KF._carry_effort(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, carry, scr)
         assert e2 == after
@@ -276,18 +285,24 @@ def test_point0_effort_is_the_previous_steps_point2_sum(case):
 
 
 @pytest.mark.parametrize("use_sat", [True, False])
-def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat):
+@pytest.mark.parametrize("pc", [1.0, 0.7])
+def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat, pc):
     """The ring's RK4 stencil copy comes compiled twice from one source: as written
     (:func:`_block_hg_st`, networks of one block) and with multiply-adds contracted
     (:func:`_block_hg_st_fma`, networks of several blocks).  Called directly on the same
     random ring contents as the CSR block :func:`_block_hg`: the uncontracted copy gives the
     CSR block's states, derivatives, carried feedback and effort sums bit for bit (its
     operations, in their order); the contracted one the same to rounding, and, on a CPU with
-    FMA instructions, not the same bits (the flag does act)."""
+    FMA instructions, not the same bits (the flag does act).  Both for the plant coefficient
+    1 (each wrapper's own inlined copy, its multiplications by the coefficient dropped) and
+    another, on a ring of random edge weights (the compact copy of theta a_{i, i+1})."""
     n = 700
-    net = sidt.topologies.ring(n)
+    rng = np.random.default_rng(5)
+    net = sidt.Network.from_edges(n, [(i, (i + 1) % n) for i in range(n)],
+                                  weights=rng.uniform(0.5, 2.0, n))
     lo, hi = 1, n - 1  # (nodes 0 and n - 1 wrap around: the runs leave them out)
     start, cb, pp, cp, (A, bw, stage_pt, w) = _random_rk4_step(n, 11)
+    pp[:, 1] = pc
     theta, eps, k0, sigma = 0.1, 11.0, 0.1, 0.05
     out = {}
     for name in ("csr", "exact", "fma"):
@@ -303,8 +318,9 @@ def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat):
             scr = np.zeros((KF.ST_ROWS, n + 3))
             _, e1, e2, nbad = block(
                 lo, hi, ring_x, ring_dx, carry, dx_spec, (0, 1, 2, 3, 4), w, stage_pt, 4, A, bw,
-                (1e-3, 1e6), False, net.indptr, net.weights, (1.0, 1.0, theta, eps, k0, sigma),
-                cb, use_sat, (0.0, 0.0, 0.0), False, (-1, 1), scr)
+                (1e-3, 1e6), False, net.indptr, net.weights, _theta_slot1(net, theta),
+                (pc, 1.0, theta, eps, k0, sigma), cb, use_sat, (0.0, 0.0, 0.0), False, (-1, 1),
+                scr)
         assert nbad == 0.0
         out[name] = (ring_x[1], ring_dx[0], carry, np.array([e1, e2]))
     for a, b in zip(out["csr"], out["exact"]):
@@ -315,6 +331,24 @@ def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat):
         differs |= not np.array_equal(a, b)
     assert differs == host_has_fma()
     assert not np.array_equal(out["csr"][0], start[0][1])  # (the step did write)
+
+
+@pytest.mark.parametrize("coefficient", [1.0, 0.7])
+def test_weighted_ring_of_several_blocks_through_the_member_loop(coefficient):
+    """The ring's RK4 copy as the member loop calls it, on a ring of several blocks with
+    random edge weights: the loop's compact copy of theta a_{i, i+1} (``tw``) and each plant
+    coefficient's inlined copy (1, and another) give the general kernel's states and metrics
+    to rounding; node-parallel runs equal serial ones bit for bit."""
+    n = KF.ONE_BLOCK_MAX + 900
+    rng = np.random.default_rng(3)
+    net = sidt.Network.from_edges(n, [(i, (i + 1) % n) for i in range(n)],
+                                  weights=rng.uniform(0.5, 2.0, n))
+    assert _runs(net)[2].size > 0
+    p = _problem(net, "rk4", "sat", coefficient=coefficient)
+    gen = sidt.simulate(p, kernel="general", save_every=5)
+    fast = sidt.simulate(p, kernel="fast", save_every=5)
+    assert_close(gen, fast, rtol=1e-12)
+    assert_same(fast, sidt.simulate(p, kernel="fast", parallel="nodes", save_every=5))
 
 
 @pytest.mark.parametrize("method", ["euler", "heun", "rk4"])
