@@ -29,11 +29,12 @@ Layout
 ------
 State dimension ``m = 1`` only: the ring is ``(K + 3, n)`` (states) plus, for RK4, the same
 for derivatives, and the carry is ``(n,)``; where RK4 runs in step tiles both rings have
-``K + 2 + min(TILE_STEPS, K - 1)`` slots (see "Step tiles").  Those are the only arrays of size n the kernel
-allocates, but for the stencil runs' compact copies (``cb``, and ``tw`` for the ring's RK4
-copy: n floats each; see "Stencil runs").  Nodes are processed in blocks (:func:`block_size`:
-the whole network up to
-:data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each, :data:`BIG_BLOCK` from
+``K + 2 + min(TILE_STEPS, K - 1)`` slots (see "Step tiles").  Besides these the kernel
+allocates n-sized arrays only where a step needs them: the stored derivative at the switch
+of the zero history input (``dx_spec``), the located corners' sign codes, and the stencil
+runs' compact copies (``cb``, and ``tw`` for the ring's RK4 copy: n floats each; see
+"Stencil runs").  Nodes are processed in blocks (:func:`block_size`: the whole network up
+to :data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each, :data:`BIG_BLOCK` from
 :data:`BIG_BLOCK_MIN` nodes on); a parallel run
 (a ``nodes`` loop of :data:`MEMBER_LOOPS`) hands blocks to numba's threads, one parallel
 region per step (per step tile).
@@ -56,7 +57,7 @@ perf).  The blocks that run small networks (:func:`_block`, :func:`_block_grid`,
 :func:`_block_hg`, :func:`_block_locate`, :func:`_block_locate_hg`) therefore take their
 scalars in tuples (``geo``, ``pts``, ``hw``, ``stp``, ``law``, ``loc``, ``es``), which cost
 nothing to build or unpack; so does the ring's RK4 stencil copy :func:`_block_hg_st`
-(23 arguments; :func:`_block_hg_st4` has 30).  :func:`_grid_runs`, :func:`_hg_runs` and
+(24 arguments; :func:`_block_hg_st4` has 30).  :func:`_grid_runs`, :func:`_hg_runs` and
 :func:`_block_grid_st` still take more than 30; they run networks of at least
 :data:`STENCIL_MIN_RUN` nodes, where the pairs cost ~0.5 % (10^4 nodes, perf).
 
@@ -120,10 +121,12 @@ the CPU has one; no reassociation, no assumptions on NaN or infinities), and wit
 written in another order (``reassoc``): node i's law adds its two edge terms as
 ``(v_i + g_{i,i+1}) - g_{i-1,i}`` instead of ``(v_i + (0 - g_{i-1,i})) + g_{i,i+1}``
 (the same terms; a zero's sign aside, the same value up to rounding).  A fused pair rounds
-once instead of twice, so each step's states differ from the uncontracted copy's in the
-last bits, and the run's from the general kernel's by rounding that the dynamics carry on:
-at most ~1e-15 relative in the tests' short runs (asserted: 1e-12), ~1e-11 absolute after
-20 000 steps of the 10^4 ring (benchmarks/bench_peers_ring.py's workload), the saves and
+once instead of twice, and the reordered sum rounds otherwise, so each step's states differ
+from the copy as written in the last bits, and the run's from the general kernel's by
+rounding that the dynamics carry on: at most ~1e-15 relative in the tests' short runs
+(asserted: 1e-12), 8.5e-12 (sat) and 2.2e-11 (sign) absolute after 20 000 steps of the
+10^4 ring (benchmarks/bench_peers_ring.py's workload, against session 18's copy; session
+19), the saves and
 final-window metrics likewise (a run at the blow-up threshold could even end a step
 apart); with the sign switch, where two
 neighbours' states lie within rounding of each other a last bit can flip a sign decision,
@@ -2479,8 +2482,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
             cb[i] = cp[i, 3]
     # the ring's RK4 copy reads theta a_{i, i+1} (the weight of CSR slot 1) from a compact
     # copy too: the strided reads were ~7 % of the copy (session 19); the same products
-    tw = np.zeros(n if (st_on and st_off.shape[0] == 2 and rk4_classic) else 1)
-    if st_on and st_off.shape[0] == 2 and rk4_classic:
+    ring_rk4 = st_on and st_off.shape[0] == 2 and st_off[1] == 1 and rk4_classic
+    tw = np.zeros(n if ring_rk4 else 1)
+    if ring_rk4:
         for i in nb.prange(n):
             if indptr[i + 1] - indptr[i] >= 2:
                 tw[i] = theta * weights[indptr[i] + 1]

@@ -120,7 +120,8 @@ def simulate(
         Which compiled kernel runs (see :func:`simulate_batch`); results do not depend on it
         (bitwise), except on networks of more than ``kernel_fast.ONE_BLOCK_MAX`` nodes
         (the fast kernel's control effort, and RK4 on rings, whose fast copy uses fused
-        multiply-adds: equal to rounding) and with ``kinks="locate"``: the fast kernel
+        multiply-adds and adds each node's edge terms in another order: equal to
+        rounding) and with ``kinks="locate"``: the fast kernel
         splits each node's step at that node's corners, the general kernel splits the whole
         network's step at every corner (the same located points, both to the method's
         order; they differ by truncation error).

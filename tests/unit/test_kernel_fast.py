@@ -77,7 +77,8 @@ def assert_close(a: sidt.Result, b: sidt.Result, rtol: float) -> None:
 @functools.cache
 def host_has_fma() -> bool:
     """Whether numba's target contracts ``a * b + c`` into a fused multiply-add, so that the
-    fused kernel's contracted copy (``kernel_fast._block_hg_st_fma``) rounds otherwise:
+    fused kernel's contracted copy (``kernel_fast._block_hg_st_fma``) rounds otherwise than
+    its operations compiled without the flag:
     found by doing it (with a = 1 + 2^-30, b = 1 - 2^-30, c = -1 the product rounds to 1,
     and only the fused form keeps -2^-60), which holds for any CPU and ``NUMBA_CPU_NAME``."""
     import numba

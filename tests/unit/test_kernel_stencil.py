@@ -7,8 +7,9 @@ operations in the same order, so every run must stay *equal* to the general kern
 the stencil copies store the effort terms and add them after the loop, in node order; on
 larger networks in sixteen interleaved lanes, so the effort agrees to rounding there).
 One exception: on networks of several blocks the ring's RK4 copy is compiled with fused
-multiply-adds, so its runs agree with the general kernel to rounding; its uncontracted
-build is compared with the CSR block bit for bit, on the same buffers.
+multiply-adds and adds each node's two edge terms in another order, so its runs agree with
+the general kernel to rounding; its build as written is compared with the CSR block bit for
+bit, on the same buffers.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ import pytest
 
 import sidt
 from sidt import kernel_fast as KF
+
+import functools
 
 from .test_kernel_fast import assert_close, assert_same, host_has_fma
 
@@ -218,6 +221,24 @@ def _theta_slot1(net, theta: float) -> np.ndarray:
     return tw
 
 
+@functools.cache
+def _reordered_uncontracted():
+    """The contracted copy's operations (the edge terms' sum reordered) compiled without
+    the contract flag: what :func:`sidt.kernel_fast._block_hg_st_fma` computes on a CPU
+    without FMA instructions."""
+    import numba
+
+    @numba.njit(error_model="numpy")
+    def block(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
+              spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs,
+              scr):  # pragma: no cover - compiled
+        return KF._block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt,
+                                   ns, A, bw, stp, spec_now, indptr, weights, tw, cf, cb,
+                                   use_sat, es, lanes, offs, scr, True)
+
+    return block
+
+
 def _random_rk4_step(n: int, seed: int):
     """Random contents of an RK4 ring (7 slots: ``s0, s1, ha, hb, sg`` = 0 .. 4) and carry,
     the paper's plant (coefficient 1) with costs x^2 + cb x as parameter rows, the classic
@@ -293,9 +314,10 @@ def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat, pc):
     random ring contents as the CSR block :func:`_block_hg`: the uncontracted copy gives the
     CSR block's states, derivatives, carried feedback and effort sums bit for bit (its
     operations, in their order); the contracted one the same to rounding, and, on a CPU with
-    FMA instructions, not the same bits (the flag does act).  Both for the plant coefficient
-    1 (each wrapper's own inlined copy, its multiplications by the coefficient dropped) and
-    another, on a ring of random edge weights (the compact copy of theta a_{i, i+1})."""
+    FMA instructions, not the bits of the same reordered operations compiled without the
+    flag (the flag does act).  Both for the plant coefficient 1 (each wrapper's own inlined
+    copy, its multiplications by the coefficient dropped) and another, on a ring of random
+    edge weights (the compact copy of theta a_{i, i+1})."""
     n = 700
     rng = np.random.default_rng(5)
     net = sidt.Network.from_edges(n, [(i, (i + 1) % n) for i in range(n)],
@@ -305,7 +327,7 @@ def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat, pc):
     pp[:, 1] = pc
     theta, eps, k0, sigma = 0.1, 11.0, 0.1, 0.05
     out = {}
-    for name in ("csr", "exact", "fma"):
+    for name in ("csr", "exact", "fma", "reordered"):
         ring_x, ring_dx, carry = (a.copy() for a in start)
         dx_spec = np.zeros(1)
         if name == "csr":
@@ -314,7 +336,8 @@ def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat, pc):
                 (1e-3, 1e6, False), net.indptr, net.indices, net.weights, pp, 0.0, cp, 0.0,
                 (theta, eps, k0, sigma, use_sat), (0,), (0.0, 0.0, 0.0))
         else:
-            block = KF._block_hg_st if name == "exact" else KF._block_hg_st_fma
+            block = {"exact": KF._block_hg_st, "fma": KF._block_hg_st_fma,
+                     "reordered": _reordered_uncontracted()}[name]
             scr = np.zeros((KF.ST_ROWS, n + 3))
             _, e1, e2, nbad = block(
                 lo, hi, ring_x, ring_dx, carry, dx_spec, (0, 1, 2, 3, 4), w, stage_pt, 4, A, bw,
@@ -325,29 +348,36 @@ def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat, pc):
         out[name] = (ring_x[1], ring_dx[0], carry, np.array([e1, e2]))
     for a, b in zip(out["csr"], out["exact"]):
         np.testing.assert_array_equal(a, b)
-    differs = False
-    for a, b in zip(out["csr"], out["fma"]):
-        np.testing.assert_allclose(b, a, rtol=1e-13, atol=1e-13 * np.abs(a).max())
-        differs |= not np.array_equal(a, b)
-    assert differs == host_has_fma()
+    for name in ("fma", "reordered"):
+        differs = False
+        for a, b in zip(out["csr"], out[name]):
+            np.testing.assert_allclose(b, a, rtol=1e-13, atol=1e-13 * np.abs(a).max())
+            differs |= not np.array_equal(a, b)
+        assert differs  # (the reordered sum changes the bits)
+    # the contract flag acts where the CPU has FMA instructions
+    same = all(np.array_equal(a, b) for a, b in zip(out["reordered"], out["fma"]))
+    assert same != host_has_fma()
     assert not np.array_equal(out["csr"][0], start[0][1])  # (the step did write)
 
 
+@pytest.mark.parametrize("switch", ["sat", "sign"])
 @pytest.mark.parametrize("coefficient", [1.0, 0.7])
-def test_weighted_ring_of_several_blocks_through_the_member_loop(coefficient):
+def test_weighted_ring_of_several_blocks_through_the_member_loop(coefficient, switch):
     """The ring's RK4 copy as the member loop calls it, on a ring of several blocks with
     random edge weights: the loop's compact copy of theta a_{i, i+1} (``tw``) and each plant
     coefficient's inlined copy (1, and another) give the general kernel's states and metrics
-    to rounding; node-parallel runs equal serial ones bit for bit."""
+    to rounding, and not bit for bit (so the ring's copy ran, not the CSR loops);
+    node-parallel runs equal serial ones bit for bit."""
     n = KF.ONE_BLOCK_MAX + 900
     rng = np.random.default_rng(3)
     net = sidt.Network.from_edges(n, [(i, (i + 1) % n) for i in range(n)],
                                   weights=rng.uniform(0.5, 2.0, n))
     assert _runs(net)[2].size > 0
-    p = _problem(net, "rk4", "sat", coefficient=coefficient)
+    p = _problem(net, "rk4", switch, coefficient=coefficient)
     gen = sidt.simulate(p, kernel="general", save_every=5)
     fast = sidt.simulate(p, kernel="fast", save_every=5)
     assert_close(gen, fast, rtol=1e-12)
+    assert not np.array_equal(gen.states, fast.states)
     assert_same(fast, sidt.simulate(p, kernel="fast", parallel="nodes", save_every=5))
 
 
@@ -370,8 +400,8 @@ def test_stencil_runs_of_several_blocks_agree_with_the_general_kernel(method):
 def test_rings_of_several_blocks_and_the_contracted_rk4_copy(switch):
     """A ring of several blocks: Euler and Heun give the general kernel's states bit for
     bit; RK4 takes the contracted copy (:func:`sidt.kernel_fast._block_hg_st_fma`, "Fused
-    multiply-adds"), whose states agree with it to rounding and, on a CPU with FMA
-    instructions, are not its bits.  Node-parallel runs equal serial ones bit for bit, and
+    multiply-adds"), whose states agree with it to rounding and are not its bits (its
+    reordered sum; on a CPU with FMA instructions its fused pairs too).  Node-parallel runs equal serial ones bit for bit, and
     so does a batch member its single run."""
     net = sidt.topologies.ring(KF.ONE_BLOCK_MAX + 900)
     assert _runs(net)[2].size > 0
@@ -381,7 +411,7 @@ def test_rings_of_several_blocks_and_the_contracted_rk4_copy(switch):
         fast = sidt.simulate(p, kernel="fast", save_every=5)
         if method == "rk4":
             assert_close(gen, fast, rtol=1e-12)
-            assert np.array_equal(gen.states, fast.states) != host_has_fma()
+            assert not np.array_equal(gen.states, fast.states)  # (the contracted copy ran)
         else:
             assert_same(gen, fast, effort_rtol=1e-12)
         assert_same(fast, sidt.simulate(p, kernel="fast", parallel="nodes", save_every=5))
