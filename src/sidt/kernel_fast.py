@@ -1137,17 +1137,10 @@ def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, 
                  spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs,
                  scr):  # pragma: no cover - compiled
     """:func:`_block_hg_st_ops` as written: the CSR blocks' operations in their order, the
-    general kernel's bits (networks of one block); inlined twice, once with the plant
-    coefficient the constant 1.0, whose multiplications LLVM drops (exact: "Fused
-    multiply-adds" in the module docstring)."""
-    if cf[0] == 1.0:
-        return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns,
-                                A, bw, stp, spec_now, indptr, weights, tw,
-                                (1.0, cf[1], cf[2], cf[3], cf[4], cf[5]), cb, use_sat, es, lanes,
-                                offs, scr, False)
-    return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
-                            bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
-                            offs, scr, False)
+    general kernel's bits (networks of one block), through :func:`_block_hg_st_pc`."""
+    return _block_hg_st_pc(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
+                           bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
+                           offs, scr, False)
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
@@ -1161,15 +1154,28 @@ def _block_hg_st_fma(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
     the last bits.  Networks of several blocks only (see "Fused multiply-adds" in the
     module docstring): 1.10-1.15x on the 10^4 ring (RK4, both switches, one and two
     threads; session 18), the reassociation 1.13-1.20x more with the exact changes
-    (session 19).  A copy for the plant coefficient 1, as :func:`_block_hg_st`."""
+    (session 19); through :func:`_block_hg_st_pc`, as :func:`_block_hg_st`."""
+    return _block_hg_st_pc(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
+                           bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
+                           offs, scr, True)
+
+
+@nb.njit(**_J)
+def _block_hg_st_pc(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
+                    spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs, scr,
+                    reassoc):  # pragma: no cover - compiled
+    """:func:`_block_hg_st_ops` inlined twice: with the plant coefficient ``cf[0]`` the
+    constant 1.0 where it is 1 (the paper's ``x^2``), so that LLVM drops the
+    multiplications by it (exact: ``1 * y`` is ``y``; "Fused multiply-adds" in the module
+    docstring), else as given."""
     if cf[0] == 1.0:
         return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns,
                                 A, bw, stp, spec_now, indptr, weights, tw,
                                 (1.0, cf[1], cf[2], cf[3], cf[4], cf[5]), cb, use_sat, es, lanes,
-                                offs, scr, True)
+                                offs, scr, reassoc)
     return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
                             bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
-                            offs, scr, True)
+                            offs, scr, reassoc)
 
 
 @nb.njit(**_J)
@@ -2482,7 +2488,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
             cb[i] = cp[i, 3]
     # the ring's RK4 copy reads theta a_{i, i+1} (the weight of CSR slot 1) from a compact
     # copy too: the strided reads were ~7 % of the copy (session 19); the same products
-    ring_rk4 = st_on and st_off.shape[0] == 2 and st_off[1] == 1 and rk4_classic
+    ring_rk4 = st_on and st_off.shape[0] == 2 and not _rk4_runs_csr(st_off) and rk4_classic
     tw = np.zeros(n if ring_rk4 else 1)
     if ring_rk4:
         for i in nb.prange(n):
