@@ -33,11 +33,12 @@ import numpy as np
 
 from ._model_hooks import cost_grad, cost_values, plant_f, plant_g
 from .controllers._dispatch import controller_state_rhs, feedback
-from .controllers.sidt_predictor import CONTROLLER_CODE as PREDICTOR_CODE, predict_state
+from .controllers.sidt import SIDT_LAW
+from .controllers.sidt_predictor import PREDICTOR_LAW, predict_state
 from .hetero import _slot, hermite_weights, hetero_feedback, split_time, value_at
 from ._members import compiled_variant, run_members
 
-__all__ = ["run_batch", "member_loop_name", "kernel_for", "STATUS_OK", "STATUS_DIVERGED",
+__all__ = ["run_batch", "member_loop_name", "kernel_for", "supports", "STATUS_OK", "STATUS_DIVERGED",
            "STATUS_SINGULAR", "N_STATS"]
 
 STATUS_OK = 0
@@ -48,6 +49,10 @@ STATUS_SINGULAR = 2
 S_STATUS, S_FAIL_STEP, S_FAIL_NODE, S_SAVED, S_WIN_COUNT, S_MAX_CONS, S_MAX_UB, S_SUM_COST, \
     S_LAST_STEP, S_EFFORT = range(10)
 N_STATS = 10
+
+# the laws' codes in the parameter vector (compile-time constants of the loop)
+PREDICTOR_CODE = PREDICTOR_LAW.code
+SIDT_CODE = SIDT_LAW.code
 
 
 
@@ -309,7 +314,7 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     yp = np.empty((n, m) if pred else (1, m))
     # located kinks: substep fractions of the step, and the substep states
     # (d >= dt, i.e. not d = 0: the delayed interval of a step is stored when it starts)
-    locate = locate and K >= 1 and not hetero and not use_tab and ctrl_p[0] == 0.0
+    locate = locate and K >= 1 and not hetero and not use_tab and ctrl_p[0] == SIDT_CODE
     thetas = np.empty(MAX_KINKS + 2)
     xsub = np.empty((n, m) if locate else (1, m))
     zsub = np.empty((n, nz) if locate else (1, nz))
@@ -638,6 +643,29 @@ def run_batch(loop, threads, x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indic
                 win_min[b], win_max[b], win_mean_sum[b], stats[b])
 
     return run_members(loop, member, x0.shape[0], threads)
+
+
+def supports(problems) -> str | None:
+    """Why the general kernel cannot run this batch, or None when it can.
+
+    It runs every law of :data:`sidt.controllers._dispatch.LAWS`, the built-in plant and
+    cost families of :mod:`sidt._model_hooks` (their compiled hooks dispatch on the family
+    code) and user callables; anything else is refused here, never run as another family.
+    """
+    from ._model_hooks import COST_CODES, PLANT_CODES
+    from .controllers._dispatch import LAWS
+
+    for b, p in enumerate(problems):
+        if p.controller.law not in LAWS:
+            return (f"problems[{b}]: the general kernel has no compiled law for controller "
+                    f"{p.controller.name!r} (law {p.controller.law.name!r})")
+        for what, model, codes in (("plant", p.plant, PLANT_CODES), ("costs", p.costs, COST_CODES)):
+            if model.builtin and (model.name not in codes or np.any(
+                    model.params[:, 0] != codes[model.name])):
+                return (f"problems[{b}]: the {what} family {model.name!r} is not one the "
+                        f"general kernel's hooks implement ({', '.join(codes)}) nor a user "
+                        "callable")
+    return None
 
 
 _KERNEL_FUNCTIONS = ("_accumulate", "_kink_fn", "_find_kinks", "eval_feedback",

@@ -316,6 +316,7 @@ import numba as nb
 import numpy as np
 import scipy.sparse as sp
 
+from .controllers.sidt import SIDT_LAW
 from .hetero import _slot, hermite_weights, split_time
 from ._members import compiled_variant, run_members
 from ._vector_sum import lane_sums16
@@ -2972,8 +2973,10 @@ def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, f
         cc = p.costs.params[:, 0]
         if float(cc[0]) not in _COST_CODES or np.any(cc != cc[0]):
             return f"cost family code {float(cc[0]):g} is not implemented by the fused step"
-    if np.any(ctrl_p[:, 0] != 0.0):
-        return "the controller is not the SIDT law (controller code 0)"
+    for p in problems:
+        if p.controller.law is not SIDT_LAW:
+            return (f"the controller {p.controller.name!r} does not run the SIDT law (the fused "
+                    "step implements sidt and gradient-consensus)")
     if np.any(use_tab):
         return "a delay model (time-varying delay) is used"
     if np.any(hetero):

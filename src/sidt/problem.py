@@ -221,21 +221,20 @@ class Problem:
         return source.optimum if source is not None else find_optimum(self.costs)
 
     def with_(self, **changes: Any) -> "Problem":
-        """A copy with some fields replaced (``controller`` fields may be given by name:
-        ``theta``, ``eps``, ``k0``, ``switch``, ``sigma``, ``gamma``, ``alpha``, ``beta``;
-        solver fields likewise: ``method``, ``dt``, ``save_dt``, ``blowup``, ``kinks``)."""
-        ctrl = {k: changes.pop(k) for k in ("theta", "eps", "k0", "switch", "sigma", "gamma",
-                                            "alpha", "beta") if k in changes}
+        """A copy with some fields replaced.
+
+        A controller's gains may be given by name (those its declaration lists, for
+        example ``theta``, ``eps``, ``k0``, ``switch``, ``sigma`` for SIDT, ``alpha``,
+        ``beta``, ``k0`` for pi-consensus: :func:`sidt.controllers.gain_names`), solver
+        fields likewise (``method``, ``dt``, ``save_dt``, ``blowup``, ``kinks``).
+        """
+        from .controllers import gain_names
+
+        ctrl = {k: changes.pop(k) for k in gain_names() if k in changes}
         solv = {k: changes.pop(k) for k in ("method", "dt", "save_dt", "blowup", "kinks")
                 if k in changes}
         if ctrl:
-            base = changes.get("controller", self.controller)
-            valid = {f.name for f in dataclasses.fields(base)}
-            bad = sorted(set(ctrl) - valid)
-            if bad:
-                raise ConfigError(f"controller {base.name!r} has no gain {bad[0]!r}; valid: "
-                                  f"{', '.join(sorted(valid))}")
-            changes["controller"] = dataclasses.replace(base, **ctrl)
+            changes["controller"] = changes.get("controller", self.controller).with_gains(**ctrl)
         if solv:
             changes["solver"] = dataclasses.replace(changes.get("solver", self.solver), **solv)
         valid = {f.name for f in dataclasses.fields(self)}

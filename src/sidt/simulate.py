@@ -169,8 +169,9 @@ def _check_batch(problems: Sequence[Problem]) -> None:
             if getattr(p, key) != getattr(first, key):
                 raise ConfigError(f"problems[{b}].{key} = {getattr(p, key)!r} differs from "
                                   f"problems[0].{key} = {getattr(first, key)!r}; a batch shares it")
-        if p.controller.params()[0] != first.controller.params()[0]:
-            raise ConfigError(f"problems[{b}] uses another controller; a batch shares the law")
+        if p.controller.law is not first.controller.law:
+            raise ConfigError(f"problems[{b}] uses another controller ({p.controller.name}, not "
+                              f"{first.controller.name}); a batch shares the law")
 
 
 def simulate_batch(
@@ -252,9 +253,9 @@ def simulate_batch(
     hetero = np.zeros(B, dtype=np.bool_)
     for b, p in enumerate(problems):
         if p.hetero:
-            if p.controller.params()[0] == 4.0:
-                raise ConfigError("sidt-predictor predicts over one constant input delay; per-node / "
-                                  "per-edge delays are not implemented for it (use delay = d)")
+            if not p.controller.declaration.per_node_delays:
+                raise ConfigError(f"controller {p.controller.name!r} does not support per-node / "
+                                  "per-edge delays (use one input delay, delay = d)")
             nd, ed = p.actuator_delays / h, p.edge_delays / h
             nd = np.where(np.abs(nd - np.rint(nd)) < 1e-9, np.rint(nd), nd)
             ed = np.where(np.abs(ed - np.rint(ed)) < 1e-9, np.rint(ed), ed)
@@ -278,10 +279,14 @@ def simulate_batch(
             tables.append(tab)
     kmax = max(k for k, _ in splits)
     for b, p in enumerate(problems):
-        if p.controller.params()[0] == 4.0 and (tables[b] is not None or splits[b][1] != 0.0):
-            raise ConfigError(f"sidt-predictor predicts over a constant delay that is a multiple of "
-                              f"dt; got {'a delay model' if tables[b] is not None else f'd = {p.delay:g}'}"
-                              f" with dt = {h:g}: pick dt = d / k (integer k) or another controller")
+        decl = p.controller.declaration
+        if tables[b] is not None and not decl.delay_models:
+            raise ConfigError(f"controller {decl.name!r} needs a constant delay; got a delay model "
+                              "(time-varying or sampled): use delay = d or another controller")
+        if decl.delay_on_grid and splits[b][1] != 0.0:
+            raise ConfigError(f"controller {decl.name!r} needs a delay that is a multiple of dt; "
+                              f"got d = {p.delay:g} with dt = {h:g}: pick dt = d / k (integer k) "
+                              "or another controller")
     use_tab = np.array([t is not None for t in tables])
     if opts.kinks == "locate" and (use_tab.any() or hetero.any()):
         raise ConfigError("kinks = 'locate' finds the corners of the law on one constant delay's "
@@ -308,6 +313,9 @@ def simulate_batch(
         mode = "members"
     if kernel not in ("auto", "fast", "general", "lockstep"):
         raise ConfigError(f"kernel must be auto, fast, lockstep or general; got {kernel!r}")
+    why_general = K.supports(problems)  # (the other kernels' scope lies within its)
+    if why_general is not None:
+        raise ConfigError(f"sidt cannot run this problem: {why_general}")
     why_not = None
     if kernel != "general":
         from . import kernel_fast as KF
@@ -413,12 +421,11 @@ def simulate_batch(
 def _controller_states(problem: Problem) -> int:
     """Controller states per node of ``problem``'s law; rejects laws the costs cannot serve."""
     ctrl = problem.controller
-    code = ctrl.params()[0]
-    if code == 2.0 and not problem.costs.builtin:
-        raise ConfigError("zero-gradient-sum needs the Hessians of the costs: use a built-in cost "
-                          "family (sidt.costs), or another controller for user-defined costs")
-    state_dim = getattr(ctrl, "state_dim", None)
-    return int(state_dim(problem.dim)) if state_dim is not None else 0
+    if "hess" in ctrl.declaration.needs and not problem.costs.builtin:
+        raise ConfigError(f"controller {ctrl.name!r} needs the Hessians of the costs: use a "
+                          "built-in cost family (sidt.costs), or another controller for "
+                          "user-defined costs")
+    return int(ctrl.state_dim(problem.dim))
 
 
 def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,

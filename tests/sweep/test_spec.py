@@ -105,7 +105,7 @@ def test_chunks_respect_batch_groups():
 @pytest.mark.parametrize("body, fragment", [
     ("[sweep]\nscenario = 'paper-convex'\n[axes]\ndelay = [0.01]\n[extra]\nx = 1\n",
      "unknown key 'extra' in the sweep file (top level); valid keys: axes, base, sweep, zip"),
-    (HEAD + "[axes]\ndelya = [0.01]\n", "unknown key 'delya' in [axes]; valid keys: blowup, delay,"),
+    (HEAD + "[axes]\ndelya = [0.01]\n", "unknown key 'delya' in [axes]; valid keys: alpha, beta, blowup, delay,"),
     (HEAD.replace("[sweep]", "[sweep]\nseeds = 1") + "[axes]\ndelay = [0.01]\n",
      "unknown key 'seeds' in [sweep]; valid keys: combine, name, scenario, seed, trajectory_every"),
     (HEAD + "[axes]\ndelay = {start = 0, stop = 1, nmu = 3}\n",

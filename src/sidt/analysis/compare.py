@@ -73,10 +73,10 @@ def compare(problem: Problem, controllers: Sequence[str], delays: Sequence[float
     for name in controllers:
         ctrl = make(name, **gains.get(name, {}))
         base = problem.with_(controller=ctrl)
-        if name == "zero-gradient-sum":
+        if ctrl.declaration.start_at_local_minimisers:
             base = base.with_(history=_local_minimisers(problem))
-        # the predictor needs a constant delay (a multiple of dt)
-        ok = [not (name == "sidt-predictor" and model is not None) for _, _, model in cases]
+        # a law that needs a constant delay (the predictor) skips the delay models
+        ok = [ctrl.declaration.delay_models or model is None for _, _, model in cases]
         probs = [base.with_(delay=d) if model is None else base.with_(delay_model=model)
                  for (d, _, model), run in zip(cases, ok) if run]
         results = iter(simulate_batch(probs, throw=False) if probs else [])

@@ -17,28 +17,37 @@ evaluated at the current time from the current states::
 
     controller_state_rhs(x, z, indptr, indices, weights, ctrl_p, out)   # out = z'
 
-A new controller adds a module with its compiled law and one branch here.
+A new law adds a module with its compiled law and one branch here; a controller that runs
+an existing law (gradient-consensus runs the SIDT law with eps = 0) adds none.
 """
 
 from __future__ import annotations
 
 import numba as nb
 
-from .pi_consensus import pi_feedback, pi_state_rhs
-from .sidt import sidt_feedback
-from .zero_gradient_sum import zgs_feedback
+from .pi_consensus import PI_LAW, pi_feedback, pi_state_rhs
+from .sidt import SIDT_LAW, sidt_feedback
+from .sidt_predictor import PREDICTOR_LAW
+from .zero_gradient_sum import ZGS_LAW, zgs_feedback
 
-__all__ = ["feedback", "controller_state_rhs"]
+__all__ = ["feedback", "controller_state_rhs", "LAWS"]
+
+# the laws' codes (compile-time constants of the dispatch)
+_PI = PI_LAW.code
+_ZGS = ZGS_LAW.code
+
+#: the laws :func:`feedback` runs (the predictor's is the SIDT law on the prediction)
+LAWS = (SIDT_LAW, ZGS_LAW, PI_LAW, PREDICTOR_LAW)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
              work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
     """Controller output from states ``y`` and controller states ``z`` (module docstring)."""
-    if ctrl_p[0] == 3.0:
+    if ctrl_p[0] == _PI:
         return pi_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
                            work_nm, work_nm2, work_n, work_n2, out)
-    if ctrl_p[0] == 2.0:
+    if ctrl_p[0] == _ZGS:
         return zgs_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
                             work_nm, work_nm2, work_n, work_n2, out)
     return sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
@@ -48,5 +57,5 @@ def feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def controller_state_rhs(x, z, indptr, indices, weights, ctrl_p, out):  # pragma: no cover
     """Derivative of the controller states ``z`` (n, nz) from the current states ``x``."""
-    if ctrl_p[0] == 3.0:
+    if ctrl_p[0] == _PI:
         pi_state_rhs(x, z, indptr, indices, weights, ctrl_p, out)

@@ -14,19 +14,19 @@ term of SIDT buys.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import numpy as np
-
-from ..errors import ConfigError
-from .sidt import CONTROLLER_CODE
+from .base import Declaration, Gain, controller
+from .sidt import SIDT_LAW
 
 __all__ = ["GradientConsensus"]
 
 
-@dataclass(frozen=True)
+@controller(Declaration(
+    "gradient-consensus", SIDT_LAW,
+    (Gain("theta", 0.1, "consensus gain", "1/s", search=(1e-3, 10.0)),
+     Gain("k0", 0.1, "gradient gain", "1/s", search=(1e-3, 10.0))),
+    ("theta", 0.0, "k0", 1.0, 0.0)))
 class GradientConsensus:
-    """Gains of the gradient-consensus baseline.
+    """Gains of the gradient-consensus baseline: the SIDT law with ``eps = 0``.
 
     Parameters
     ----------
@@ -36,24 +36,7 @@ class GradientConsensus:
         Gradient gain (> 0).
     """
 
-    theta: float = 0.1
-    k0: float = 0.1
-
-    name = "gradient-consensus"
+    # the SIDT law's other gains, as this controller fixes them
     eps = 0.0
     switch = "sign"
     sigma = 1.0
-
-    def __post_init__(self) -> None:
-        for key in ("theta", "k0"):
-            v = getattr(self, key)
-            if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) and v > 0):
-                raise ConfigError(f"controller.{key} must be a number > 0, got {v!r}")
-
-    def params(self) -> np.ndarray:
-        """The SIDT parameter vector with eps = 0 (the compiled SIDT law runs it)."""
-        return np.array([CONTROLLER_CODE, self.theta, 0.0, self.k0, 1.0, 0.0])
-
-    def to_dict(self) -> dict:
-        """Serialisable description."""
-        return {"kind": self.name, "theta": self.theta, "k0": self.k0}

@@ -23,20 +23,23 @@ the plant (it is part of the kernel's state).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numba as nb
-import numpy as np
 
 from .._model_hooks import cost_grad, plant_f, plant_g
-from ..errors import ConfigError
+from .base import Declaration, Gain, Law, controller
 
-__all__ = ["PIConsensus", "CONTROLLER_CODE", "pi_feedback", "pi_state_rhs"]
+__all__ = ["PIConsensus", "PI_LAW", "pi_feedback", "pi_state_rhs"]
 
-CONTROLLER_CODE = 3.0
+#: the compiled law :func:`pi_feedback` with the state dynamics :func:`pi_state_rhs`
+PI_LAW = Law("pi-consensus", 3.0)
 
 
-@dataclass(frozen=True)
+@controller(Declaration(
+    "pi-consensus", PI_LAW,
+    (Gain("alpha", 1.0, "proportional consensus gain", "1/s", search=(1e-2, 10.0)),
+     Gain("beta", 1.0, "integral gain: z' = beta L x", "1/s", search=(1e-2, 10.0)),
+     Gain("k0", 1.0, "gradient gain", "1/s", search=(1e-2, 10.0))),
+    ("alpha", "beta", "k0", 0.0, 0.0), states_per_dim=1))
 class PIConsensus:
     """Gains of the PI-consensus baseline.
 
@@ -49,30 +52,6 @@ class PIConsensus:
     k0 : float
         Gradient gain (> 0).
     """
-
-    alpha: float = 1.0
-    beta: float = 1.0
-    k0: float = 1.0
-
-    name = "pi-consensus"
-
-    def __post_init__(self) -> None:
-        for key in ("alpha", "beta", "k0"):
-            v = getattr(self, key)
-            if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) and v > 0):
-                raise ConfigError(f"controller.{key} must be a number > 0, got {v!r}")
-
-    def state_dim(self, m: int) -> int:
-        """Controller states per node: one ``z_i`` in R^m."""
-        return m
-
-    def params(self) -> np.ndarray:
-        """Parameter vector passed to the compiled law (padded to the SIDT width)."""
-        return np.array([CONTROLLER_CODE, self.alpha, self.beta, self.k0, 0.0, 0.0])
-
-    def to_dict(self) -> dict:
-        """Serialisable description."""
-        return {"kind": self.name, "alpha": self.alpha, "beta": self.beta, "k0": self.k0}
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

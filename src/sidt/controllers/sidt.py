@@ -16,21 +16,31 @@ exactly as in the paper.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numba as nb
 import numpy as np
 
 from .._model_hooks import cost_grad, plant_f, plant_g
-from ..errors import ConfigError
+from .base import Declaration, Gain, Law, controller
 
-__all__ = ["SIDT", "SWITCHES"]
+__all__ = ["SIDT", "SWITCHES", "SIDT_LAW", "SIDT_GAINS"]
 
 SWITCHES = ("sign", "sat")
-CONTROLLER_CODE = 0.0  # ctrl_p[0]; see sidt.controllers._dispatch
+#: the compiled law :func:`sidt_feedback` (also runs gradient-consensus: eps = 0)
+SIDT_LAW = Law("sidt", 0.0)
+#: the SIDT gains (shared by the predictor-fed law)
+SIDT_GAINS = (
+    Gain("theta", 0.1, "consensus (Laplacian) gain", "1/s", search=(1e-3, 10.0)),
+    Gain("eps", 11.0, "gain of the switching term; Theorems 1 and 2 need eps >= 2n", "-",
+         strict=False, search=(0.1, 100.0)),
+    Gain("k0", 0.1, "gradient gain", "1/s", search=(1e-3, 10.0)),
+    Gain("switch", "sign", "the switching function: sign (the paper's law) or its boundary "
+         "layer sat_sigma", choices=SWITCHES),
+    Gain("sigma", 0.05, "boundary-layer width of sat (unused by sign)", "state units",
+         search=(1e-3, 1.0)),
+)
 
 
-@dataclass(frozen=True)
+@controller(Declaration("sidt", SIDT_LAW, SIDT_GAINS, ("theta", "eps", "k0", "sigma", "switch")))
 class SIDT:
     """Gains of the SIDT controller.
 
@@ -39,7 +49,7 @@ class SIDT:
     theta : float
         Consensus (Laplacian) gain ``theta > 0``; paper: 0.1.
     eps : float
-        Gain ``eps`` of the sign term; Theorems 1 and 2 need ``eps >= 2 n``; paper: 11.
+        Gain ``eps >= 0`` of the sign term; Theorems 1 and 2 need ``eps >= 2 n``; paper: 11.
     k0 : float
         Gradient gain ``k0 > 0``; paper: 0.1.
     switch : {"sign", "sat"}
@@ -47,42 +57,6 @@ class SIDT:
     sigma : float
         Boundary-layer width of ``sat`` (ignored for ``sign``); must be > 0.
     """
-
-    theta: float = 0.1
-    eps: float = 11.0
-    k0: float = 0.1
-    switch: str = "sign"
-    sigma: float = 0.05
-
-    name = "sidt"
-
-    def __post_init__(self) -> None:
-        for key in ("theta", "eps", "k0", "sigma"):
-            val = getattr(self, key)
-            if not isinstance(val, (int, float, np.floating, np.integer)) or not np.isfinite(val):
-                raise ConfigError(f"controller.{key} must be a finite number, got {val!r}")
-        if self.theta <= 0:
-            raise ConfigError(f"controller.theta must be > 0, got {self.theta}")
-        if self.eps < 0:
-            raise ConfigError(f"controller.eps must be >= 0, got {self.eps}")
-        if self.k0 <= 0:
-            raise ConfigError(f"controller.k0 must be > 0, got {self.k0}")
-        if self.switch not in SWITCHES:
-            raise ConfigError(f"controller.switch must be one of {', '.join(SWITCHES)}; got {self.switch!r}")
-        if self.sigma <= 0:
-            raise ConfigError(f"controller.sigma must be > 0 (boundary-layer width), got {self.sigma}")
-
-    def params(self) -> np.ndarray:
-        """Parameter vector passed to the compiled feedback."""
-        return np.array(
-            [CONTROLLER_CODE, self.theta, self.eps, self.k0, self.sigma,
-             float(SWITCHES.index(self.switch))]
-        )
-
-    def to_dict(self) -> dict:
-        """Serialisable description."""
-        return {"kind": "sidt", "theta": self.theta, "eps": self.eps, "k0": self.k0,
-                "switch": self.switch, "sigma": self.sigma}
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

@@ -34,33 +34,23 @@ models, no per-node delays); a model mismatch is not modelled.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numba as nb
-import numpy as np
 
 from .._model_hooks import plant_f, plant_g
-from .sidt import SIDT, SWITCHES
+from .base import Declaration, Law, controller
+from .sidt import SIDT, SIDT_GAINS
 
-__all__ = ["SIDTPredictor", "CONTROLLER_CODE", "predict_state"]
+__all__ = ["SIDTPredictor", "PREDICTOR_LAW", "predict_state"]
 
-CONTROLLER_CODE = 4.0
+#: the SIDT law fed with the prediction (:func:`predict_state` before t = d)
+PREDICTOR_LAW = Law("sidt-predictor", 4.0)
 
 
-@dataclass(frozen=True)
+@controller(Declaration(
+    "sidt-predictor", PREDICTOR_LAW, SIDT_GAINS, ("theta", "eps", "k0", "sigma", "switch"),
+    per_node_delays=False, delay_models=False, delay_on_grid=True))
 class SIDTPredictor(SIDT):
     """Gains of the predictor-fed SIDT law (the same gains as :class:`sidt.SIDT`)."""
-
-    name = "sidt-predictor"
-
-    def params(self) -> np.ndarray:
-        """The SIDT parameter vector under this law's code."""
-        return np.array([CONTROLLER_CODE, self.theta, self.eps, self.k0, self.sigma,
-                         float(SWITCHES.index(self.switch))])
-
-    def to_dict(self) -> dict:
-        """Serialisable description."""
-        return {**super().to_dict(), "kind": self.name}
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

@@ -14,20 +14,22 @@ Hessians (available for the built-in cost families) and the special initial cond
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numba as nb
 import numpy as np
 
 from .._model_hooks import cost_hess_row, plant_f, plant_g
-from ..errors import ConfigError
+from .base import Declaration, Gain, Law, controller
 
-__all__ = ["ZeroGradientSum", "CONTROLLER_CODE", "zgs_feedback"]
+__all__ = ["ZeroGradientSum", "ZGS_LAW", "zgs_feedback"]
 
-CONTROLLER_CODE = 2.0
+#: the compiled law :func:`zgs_feedback`
+ZGS_LAW = Law("zero-gradient-sum", 2.0)
 
 
-@dataclass(frozen=True)
+@controller(Declaration(
+    "zero-gradient-sum", ZGS_LAW,
+    (Gain("gamma", 1.0, "consensus gain", "1/s", search=(1e-2, 10.0)),),
+    ("gamma", 0.0, 0.0, 0.0, 0.0), needs=("hess",), start_at_local_minimisers=True))
 class ZeroGradientSum:
     """Gain of the zero-gradient-sum baseline.
 
@@ -36,23 +38,6 @@ class ZeroGradientSum:
     gamma : float
         Consensus gain (> 0).
     """
-
-    gamma: float = 1.0
-
-    name = "zero-gradient-sum"
-
-    def __post_init__(self) -> None:
-        v = self.gamma
-        if not (isinstance(v, (int, float, np.floating, np.integer)) and np.isfinite(v) and v > 0):
-            raise ConfigError(f"controller.gamma must be a number > 0, got {v!r}")
-
-    def params(self) -> np.ndarray:
-        """Parameter vector passed to the compiled law (padded to the SIDT width)."""
-        return np.array([CONTROLLER_CODE, self.gamma, 0.0, 0.0, 0.0, 0.0])
-
-    def to_dict(self) -> dict:
-        """Serialisable description."""
-        return {"kind": self.name, "gamma": self.gamma}
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")

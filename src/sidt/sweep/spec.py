@@ -42,16 +42,19 @@ from typing import Any
 
 import numpy as np
 
+from ..controllers import declared_gains, gain_names
 from ..errors import ConfigError
 
 __all__ = ["Axis", "Run", "SweepPlan", "load_sweep", "parse_sweep", "run_key", "OVERRIDES",
            "FLOAT_FIELDS", "CHOICE_FIELDS", "BATCH_FIELDS"]
 
-FLOAT_FIELDS = ("delay", "t_end", "final_window", "theta", "eps", "k0", "sigma", "gamma", "dt",
-                "save_dt", "blowup")
-#: controller gains (a run resolves those its scenario's controller has)
-GAIN_FIELDS = ("theta", "eps", "k0", "switch", "sigma", "gamma")
-CHOICE_FIELDS = {"history_input": ("feedback", "zero"), "switch": ("sign", "sat"),
+#: controller gains: every registered controller's declared gains (a run resolves those
+#: its scenario's controller has)
+GAIN_FIELDS = gain_names()
+FLOAT_FIELDS = ("delay", "t_end", "final_window",
+                *(k for k, g in declared_gains().items() if g.numeric), "dt", "save_dt", "blowup")
+CHOICE_FIELDS = {"history_input": ("feedback", "zero"),
+                 **{k: g.choices for k, g in declared_gains().items() if not g.numeric},
                  "method": ("euler", "heun", "rk4")}
 #: every field a sweep may fix in [base] or sweep as an axis (plus ``radius``)
 OVERRIDES = (*FLOAT_FIELDS, *CHOICE_FIELDS, "history")
