@@ -1,311 +1,128 @@
 """A fused, scalar compiled step for the common case: built-in models, SIDT law, constant delay.
 
-The general kernel (:mod:`sidt.kernel`) runs every step as a sequence of array-level
-passes over the nodes (stage states, interpolation of the past, the controller with its
-plant and cost hooks, the stage derivative, the combination), each through a hook that
-works on whole arrays.  For one large network that is about ten sweeps of the node arrays
-per step, and for a small network the fixed cost of the passes and of the hook calls
-dominates.  This module runs **one pass over the nodes per step**: for each node it reads
-the delayed states of the node and its neighbours straight from the ring buffer, evaluates
-the SIDT law, all Runge-Kutta stages and the combination in scalar code (no hook calls, no
-work arrays), and writes the new state (and, for RK4, its derivative) back into the ring.
+The general kernel (:mod:`sidt.kernel`) runs a step as array passes over the nodes through
+plant and cost hooks. This module runs **one pass over the nodes per step**: each node reads
+its own and its neighbours' delayed states from the ring buffer, evaluates the SIDT law,
+every Runge-Kutta stage and the combination in scalar code (no hooks, no work arrays) and
+writes its new state (RK4: and derivative) to the ring.
 
-Why one pass is possible
-------------------------
-With a delay ``d = (K + frac) h`` and ``K >= 1`` every delayed time a step reads,
-``t + c h - d``, lies at or before the start of the step, so the feedback of every stage of
-a step depends only on the past already in the ring, not on the stage states of other
-nodes.  The stages of a node then only need that node's own values.  The neighbours'
-delayed states and gradient norms (the sign term needs ``||ueta_j||``) are recomputed from
-the ring where node i needs them instead of being stored in work arrays: it costs flops,
-saves memory traffic and work arrays, and gives bit-identical values (the same operations
-on the same inputs).  The feedback at the first stage (``c = 0``) equals that of the last
-stage (``c = 1``) of the previous step, so it is carried in one array of n floats, as the
-general kernel does.  The ring slot the step writes (``k + 1``) and the derivative slot of
-step ``k`` are never read in the same step (for RK4 this needs ``K >= 2``), so nodes can be
-processed in any order, in parallel.
+**Why one pass is possible.**  With ``d = (K + frac) h``, ``K >= 1``, every delayed time a
+step reads (``t + c h - d``) is at or before the step's start: a stage's feedback depends
+only on the stored past, a node's stages only on its own values. Neighbours' delayed states
+and gradient norms (``||ueta_j||``) are recomputed from the ring where read (same
+operations, same bits); the ``c = 0`` feedback is the previous step's ``c = 1`` one, carried
+in n floats. The slot a step writes (``k + 1``) and step k's derivative slot are not read in
+that step (RK4 needs ``K >= 2``), so nodes run in any order, in parallel.
 
-Layout
-------
-State dimension ``m = 1`` only: the ring is ``(K + 3, n)`` (states) plus, for RK4, the same
-for derivatives, and the carry is ``(n,)``; where RK4 runs in step tiles both rings have
-``K + 2 + min(TILE_STEPS, K - 1)`` slots (see "Step tiles").  Besides these the kernel
-allocates n-sized arrays only where a step needs them: the stored derivative at the switch
-of the zero history input (``dx_spec``), the located corners' sign codes, and the stencil
-runs' compact copies (``cb``, and ``tw`` for the ring's RK4 copy: n floats each; see
-"Stencil runs").  Nodes are processed in blocks (:func:`block_size`: the whole network up
-to :data:`ONE_BLOCK_MAX` nodes, else :data:`BLOCK` nodes each, :data:`BIG_BLOCK` from
-:data:`BIG_BLOCK_MIN` nodes on); a parallel run
-(a ``nodes`` loop of :data:`MEMBER_LOOPS`) hands blocks to numba's threads, one parallel
-region per step (per step tile).
+**Layout and blocks.**  ``m = 1``. The ring is ``(K + 3, n)``, for RK4 twice (derivatives),
+with ``K + 2 + min(TILE_STEPS, K - 1)`` slots where RK4 runs in step tiles
+(:func:`ring_slots`); the carry ``(n,)``. Other n-sized arrays only where needed:
+``dx_spec`` (derivative at the zero history input's switch), the located corners' sign
+codes, the stencil runs' compact copies ``cb`` (linear cost terms) and ``tw`` (theta times
+the edge weights; the ring's RK4 copy). Blocks (:func:`block_size`, a function of n only):
+the network up to :data:`ONE_BLOCK_MAX` nodes, else an even number of equal blocks of at
+most :data:`BLOCK` (:data:`BIG_BLOCK` from :data:`BIG_BLOCK_MIN`). :func:`run_batch_fast`
+runs a loop of :data:`MEMBER_LOOPS` per member on Python threads (:mod:`sidt._members`):
+``members`` loops are serial, ``nodes`` loops split the blocks over numba's threads in
+contiguous ranges, one parallel region per step (or tile). Loops are built with constants
+numba prunes (``_LOCATE``, ``_GRID_BLOCKS``, ``_EULER_RUNS``, ``_HEUN_RUNS``,
+``_HG_BLOCKS``): each compiles only its run's paths. :mod:`sidt.kernel_lockstep` reuses the
+scalar formulas and schedule, members innermost.
 
-One kernel serves batches and large networks: :func:`run_batch_fast` with a ``members``
-loop runs members on threads (each member's loop serial over its nodes), with a ``nodes``
-loop one member at a time with its node blocks on numba's threads.  Members are independent
-loops here; batches of many members of a small network run faster in lock step
-(:mod:`sidt.kernel_lockstep`, the member axis innermost), which reuses this module's scalar
-formulas and schedule.
+**How the blocks are written.**  :func:`_block` takes every step shape (first steps, the
+zero history input's switch, off-grid delays); :func:`_block_grid` (Euler, Heun) and
+:func:`_block_hg` (RK4) take the delay on the grid without per-point dispatch (bitwise
+:func:`_block`). These and :func:`_block_locate_hg` take a last argument ``fam``, a tuple
+whose length is part of the type: the member loop calls the ``(0,)`` copy for the paper's
+plant with quadratic costs (family codes constant, hook branches gone), else ``()`` (the
+choice is in the member loop: a wrapper block's extra call cost the 5-node example 10-20 %).
+Indices are ``numba.uint64`` (a signed index adds a negative-index fix per read and keeps
+vector loops scalar); inlined helpers take scalars only (array arguments leave NRT reference
+counting in the loop); the sign switch uses selects (its branches mispredict while the law
+chatters); block partial sums are stored into ``part`` in the parallel loop's own body
+(stored by a callee they were read one step stale).
 
-Calls of at most 30 arguments
------------------------------
-CPython (3.11 and later) compiles a call with more than 30 positional arguments as a call
-with ``*args`` (the arguments collected in a list, then a tuple).  numba types that as a
-tuple built for every call: each array in it gets a reference-count increment before the
-call and a decrement after, which its pruning pass does not remove (one pair per array
-argument: 12 for the paper example's RK4 block, ~17 % of a 5-node RK4 run, measured with
-perf).  The blocks that run small networks (:func:`_block`, :func:`_block_grid`,
-:func:`_block_hg`, :func:`_block_locate`, :func:`_block_locate_hg`) therefore take their
-scalars in tuples (``geo``, ``pts``, ``hw``, ``stp``, ``law``, ``loc``, ``es``), which cost
-nothing to build or unpack; so does the ring's RK4 stencil copy :func:`_block_hg_st`
-(24 arguments; :func:`_block_hg_st4` has 30).  :func:`_grid_runs`, :func:`_hg_runs` and
-:func:`_block_grid_st` still take more than 30; they run networks of at least
-:data:`STENCIL_MIN_RUN` nodes, where the pairs cost ~0.5 % (10^4 nodes, perf).
+**Calls of at most 30 arguments.**  CPython compiles a call with more as ``f(*args)``, and
+numba builds a tuple per call with a reference-count pair per array (~17 % of a 5-node RK4
+run). The blocks for small networks (:func:`_block`, :func:`_block_grid`, :func:`_block_hg`,
+:func:`_block_locate`, :func:`_block_locate_hg`) take scalars in tuples (``geo``, ``pts``,
+``hw``, ``stp``, ``law``, ``loc``, ``es``), as do :func:`_block_hg_st` (24) and
+:func:`_block_hg_st4` (30); :func:`_grid_runs`, :func:`_hg_runs`, :func:`_block_grid_st`
+take more, but serve only stencil runs (of at least :data:`STENCIL_MIN_RUN` nodes), where
+the pairs cost ~0.5 %.
 
-Why the node loop is written out in one function
-------------------------------------------------
-The dispatch-free blocks index with unsigned integers (``numba.uint64`` of the node and
-neighbour indices): numba adds the array's length to a negative signed index before every
-read, a shift, an and and an add per read, with the shape reloaded from the stack in these
-many-argument functions; unsigned, it does not (5-10 % at 10^6 nodes, one thread).
-Helpers inlined into the hot loop take scalars only.  Inlined helpers with array
-arguments left NRT reference-count updates (atomic operations) inside the loop, and
-run-time branches on the kind of interpolation inside such helpers made the loop 3-4x
-slower than the same arithmetic written out; the sign switch is written with selects
-because its branches mispredict while the law chatters.  The block partial sums are
-stored into ``part`` in the parallel loop's own body: stored by the callee, numba's parfor
-lowering read them one step stale.  The two most common steps have their own blocks
-without the per-point dispatch (:func:`_block_grid`: Euler and Heun with the delay on the
-grid; :func:`_block_hg`: RK4 with the delay on the grid, points carried / Hermite / grid),
-bitwise the same as :func:`_block`; every other step (the first steps, the switch of the
-zero history input, off-grid delays) goes through :func:`_block`.  These blocks (and
-:func:`_block_locate_hg`) are unswitched on the model family codes: each takes a last
-argument ``fam``, a tuple whose length is part of its type, and for the paper's plant with
-quadratic costs (codes 0, 0) the member loop calls the copy compiled for ``(0,)``, in which
-the codes are constants, so the per-node branches of the plant and cost hooks are gone
-(bitwise the same arithmetic; at 10^6 nodes on one thread Euler 10.5-10.8 against
-12.2-13.2 ns per node-step, RK4 25.4-25.8 against 31.1-33.3 ns, interleaved); ``()`` is
-the general copy.  A numba IR inline of the loop with constant arguments failed to compile
-("closure with *args"), hence the tuple; and the choice is made in the member loop, not in
-a wrapper block: a wrapper's extra call per block and step made the 5-node paper example
-10-20 % slower.
+**Stencil runs.**  On rings, 2k-rings (k = 2) and 2-D grids most CSR rows are ``i + offs``
+(:func:`stencil_runs` finds the runs per block and checks mirrored weights). For the paper's
+plant with quadratic costs of uniform coefficient and quadratic weight they take vectorised
+copies of the CSR blocks' operations, in their order: :func:`_block_grid_st`,
+:func:`_block_hg_st` (D = 2) and :func:`_block_hg_st4` (D = 4), via :func:`_grid_runs` /
+:func:`_hg_runs` (nodes between runs take the CSR blocks, effort sums carried across). To
+vectorise: the ``D = len(offs)`` slots unrolled; coefficient and quadratic weight as
+scalars, linear terms from ``cb`` (strided rows become gathers); the step's shape (Euler /
+Heun / RK4, sat / sign) as literal constants, one call site each (run-time flags keep the
+branches: ~2.5x slower); unsigned scratch, :data:`ST_ROWS` rows per thread allocated once
+per member-loop call; effort terms stored, then summed by :func:`_sum_efforts`; the law in a
+scratch row per point, the stages in a second loop (in one loop the D = 4 RK4 copy stayed
+scalar). For D = 4 the block's Hermite states and gradient terms are computed once
+(:func:`_hg_scratch`); Euler and Heun recompute gradient terms where they read them. The
+ring's RK4 copy (``offs = (-1, 1)``) computes each edge term once, node i carrying its edge
+to i + 1 in the vector loop, and takes point 0's effort from the previous step's point-2 sum
+of the block (:func:`_carry_effort`, same bits); other two-slot patterns (``i +- o``, o > 1)
+take the CSR block in RK4 (:func:`_rk4_runs_csr`). :func:`_block_hg_st_pc` inlines it twice,
+once with the plant coefficient the constant 1.0 (multiplications by it drop out, exactly).
+Tested against the CSR blocks in tests/unit/test_kernel_stencil.py.
 
-Bitwise agreement with the general kernel
------------------------------------------
-The per-node arithmetic is the general kernel's, in the same order (no ``fastmath`` and
-no reassociation but in the one copy below; division by a gain of exactly 1 is skipped, and
-so is multiplication by a plant coefficient of exactly 1 in the ring's RK4 copy, both
-exact), so states,
-saved trajectories, status, failure times and every final-window metric are bitwise equal.
-Three exceptions.  On networks of several blocks (``n > ONE_BLOCK_MAX``), the ring's RK4
-stencil copy contracts multiply-adds into fused ones and sums each node's law terms in
-another order (see "Fused multiply-adds" below): there states, saves, metrics and effort
-agree with the general kernel's to rounding, not bit for bit.  The control-effort integral
-sums ``||u_i||^2`` over the nodes block by
-block (a partial sum per block, the blocks added in order; within a block's stencil runs in
-sixteen interleaved lanes, :func:`_sum_efforts`), so that any number of threads gives the
-same bits.  For ``n <= ONE_BLOCK_MAX`` that is the general kernel's sum exactly; for
-larger n it differs from it by rounding only (tested to 1e-12 relative; ~1e-15 seen).
-And RK4's stencil copy for rings (:func:`_block_hg_st`) computes each edge's consensus
-term once for both ends, which is exact (the terms are antisymmetric to the last bit) but
-for a zero's sign: a law value that is exactly zero may come out as -0.0 where the general
-kernel has +0.0 or the reverse (:func:`_mirror_term`), which compares equal and changes no
-later number.
+**Step tiles.**  Step k reads other nodes at most at the derivative stored at step
+``k - K + 1``, so RK4 stencil steps (delay on the grid, classic tableau, no located kinks)
+run in tiles of up to :data:`TILE_STEPS` steps (:func:`_tile_slots`): each block runs the
+tile's steps, then the member loop takes them in order (effort, divergence check, saves,
+final window).
+The ring keeps ``K + 2 + T`` slots instead of ``K + 3``; no operation or sum order changes
+(bitwise one step at a time; a divergence inside a tile ends at the same step). Euler and
+Heun steps are not tiled (their memory is at budget).
 
-Fused multiply-adds
--------------------
-On networks of several blocks (``n > ONE_BLOCK_MAX``) RK4's stencil runs of a ring take
-:func:`_block_hg_st_fma`: the same source as :func:`_block_hg_st` (both call the inlined
-:func:`_block_hg_st_ops`), compiled with ``fastmath={"contract"}``, the one fast-math flag
-that lets LLVM fuse a multiply and the add of its product into one FMA instruction (where
-the CPU has one; no reassociation, no assumptions on NaN or infinities), and with one sum
-written in another order (``reassoc``): node i's law adds its two edge terms as
-``(v_i + g_{i,i+1}) - g_{i-1,i}`` instead of ``(v_i + (0 - g_{i-1,i})) + g_{i,i+1}``
-(the same terms; a zero's sign aside, the same value up to rounding).  A fused pair rounds
-once instead of twice, and the reordered sum rounds otherwise, so each step's states differ
-from the copy as written in the last bits, and the run's from the general kernel's by
-rounding that the dynamics carry on: at most ~1e-15 relative in the tests' short runs
-(asserted: 1e-12), 8.5e-12 (sat) and 2.2e-11 (sign) absolute after 20 000 steps of the
-10^4 ring (benchmarks/bench_peers_ring.py's workload, against session 18's copy; session
-19), the saves and
-final-window metrics likewise (a run at the blow-up threshold could even end a step
-apart); with the sign switch, where two
-neighbours' states lie within rounding of each other a last bit can flip a sign decision,
-and from there two runs differ by up to the chattering's size (both are runs of the same
-discrete scheme; neither is more accurate).  It applies to every run of the pattern
-``offs = (-1, 1)`` (a ring, or any network whose CSR rows have it, e.g. a path from
-:meth:`sidt.Network.from_csr`).  The effort terms are squared in the copy and summed as
-before, in the same order, by :func:`_sum_efforts`, which (like :func:`_stage_coeffs`, the
-other compiled function the copy calls) pins ``fastmath=False``: a callee without its
-own flag inherits its first caller's, and numba's cache keys a compiled function by its
-signature only.  Every other block is unchanged.  Why there, and only there:
+**Bitwise agreement with the general kernel.**  The per-node arithmetic is the general
+kernel's in its order (a division by a gain of exactly 1 skipped), so states, saves, status,
+failure times and final-window metrics are bitwise equal, except: (1) for ``n >
+ONE_BLOCK_MAX`` the effort is summed block by block (blocks added in order), within stencil
+runs in sixteen lanes (:func:`sidt._vector_sum.lane_sums16`): the same bits for every thread
+count, the general kernel's to rounding (tested to 1e-12); one-block networks sum in node
+order, the general kernel's sum exactly. (2) The ring RK4 copy's shared edge terms are exact
+(antisymmetric to the last bit) but an exactly zero law value may be -0.0 for +0.0
+(:func:`_mirror_term`; they compare equal). (3) Fused multiply-adds, below. (4) Located
+kinks, below.
 
-* measured on the 10^4 ring (RK4, dt 1e-3, one process alternating both versions, best of
-  8-10 each; 2-core Zen 3 VM): the contraction 1.10-1.15x on two threads and on one, both
-  switches (session 18; the copy's ~100 floating-point vector operations per four nodes
-  include ~30 multiply-add pairs); the reassociated sum, with the two exact changes below,
-  1.13-1.15x (sat) and 1.20x (sign) more (session 19; the reassociation alone ~4 % of the
-  copy called directly, in cache: it shortens the chain of dependent additions after the
-  edge terms' division).  This is the run issue 4's peer benchmark matches at its loosest
-  tolerance (benchmarks/bench_peers_ring.py);
-* networks of one block keep the general kernel's bits exactly (the effort included): the
-  lock-step batches (:mod:`sidt.kernel_lockstep`, networks of one block) equal single runs
-  of the fused kernel bit for bit, and so do all the tests that compare the two kernels
-  on small networks.  On several blocks batched members and single runs, and any number of
-  threads, still take the same compiled copy: equal bit for bit;
-* the other stencil copies stay uncontracted: the same flag on them gave 1.01-1.06x on
-  Euler and Heun rings of 10^4 nodes (within this VM's noise), and on the four-slot RK4
-  copy 1.19x / 1.00x on a 2k-ring of 10^4 nodes but 0.81x / 1.08x on a 200 x 200 grid
-  (sat / sign; slower with sat), same process alternating, session 18.
+**Fused multiply-adds.**  For ``n > ONE_BLOCK_MAX`` RK4 runs of pattern ``offs = (-1, 1)``
+(rings, or any CSR with those rows) take :func:`_block_hg_st_fma`, the same source
+(:func:`_block_hg_st_ops`) compiled with ``fastmath={"contract"}`` (contraction only: no
+reassociation, no NaN or infinity assumptions) and adding node i's edge terms as ``(v_i +
+g_{i,i+1}) - g_{i-1,i}`` (``reassoc``). States, saves, effort and metrics then agree to
+rounding (~1e-15 relative in the tests' short runs, asserted 1e-12; a run at the blow-up
+threshold may end a step apart), the bits depend on whether the CPU has FMA, and with the
+sign switch a flipped sign decision between neighbours within rounding of each other makes
+runs differ by up to the chattering's size. Batch members, single runs and all thread counts
+take the same copy (same bits); one-block networks, hence lock-step batches, keep the
+general kernel's bits. :func:`_sum_efforts` and :func:`_stage_coeffs`, called from that
+copy, pin ``fastmath=False``: a callee without a flag inherits its first caller's, and
+numba's cache keys a function by signature only. Other copies stay uncontracted (no reliable
+gain).
 
-Two changes to both copies are exact (session 19; bitwise the same states): each wrapper
-inlines the copy twice, once with the plant coefficient the constant 1.0 (the paper's
-``x^2``), where LLVM drops the multiplications by it (``1 * y`` is ``y`` exactly): 13 % of
-the copy called directly; and the copy reads ``theta a_{i, i+1}`` from a compact copy
-``tw`` (n floats, the same products, made once per run by the member loop) instead of
-every other CSR weight (strided reads, four scalar loads and two inserts per four nodes):
-7 % of the copy.
+**Located corners (``kinks="locate"``).**  By the one-pass argument node i can split *its
+own* step at the corners of its input (a pair at the sat boundary layer or a sign switch,
+its own or a neighbour's gradient crossing zero) while the others take the plain step.
+:func:`_block_locate` and :func:`_block_locate_hg` (RK4, delay on the grid; bitwise the
+same, tests/unit/test_kernel_fast_blocks.py) compare the kink functions' signs at the end
+(RK4: and the midpoint) of the delayed interval with those at its start (a byte per edge
+slot and node, ``ecode`` / ``ocode``); a node with a change goes to :func:`_split_node`
+(safeguarded Newton on the interpolant, then RK substeps). They repeat :func:`_block`'s law
+rather than share it through a flag, and ``_LOCATE`` is a build-time constant: detection in
+the plain path made it ~20-40 % slower. Split nodes agree with the general kernel's
+whole-network splits to truncation error.
 
-The copies' operations are still the CSR block's: tests/unit/test_kernel_stencil.py
-compares the uncontracted copy with the CSR block bit for bit on the same buffers (for the
-plant coefficient 1 and another, random edge weights), and the contracted one to rounding.
-
-Located corners (``kinks="locate"``)
------------------------------------
-:func:`_block_locate` is :func:`_block` with the corners of each node's input located.
-The same one-pass argument makes them local: during a step node i's stages read only the
-stored past and its own values, so node i can split *its own* step where its input u_i
-has a corner (a pair at the sat boundary layer, or a sign switch; its own or a
-neighbour's gradient crossing zero) and every other node takes the plain step.  The signs
-of node i's kink functions at the end of the delayed interval are compared, inside the
-pass, with those at its start (one byte per edge slot and per node, ``ecode``/``ocode``);
-only a node with a change leaves the pass for :func:`_split_node` (roots by safeguarded
-Newton on the interpolant, then RK substeps between them).  Split nodes' results are not
-the general kernel's (which splits the whole network's step at every corner): the two
-agree to truncation error.  RK4's usual step (delay on the grid) has its own located block
-without the per-point dispatch, :func:`_block_locate_hg` (bitwise the same as
-:func:`_block_locate`; tests/unit/test_kernel_fast_blocks.py runs both on the same
-buffers).  :func:`_block_locate` repeats :func:`_block`'s law and
-combination instead of sharing them through a flag: a detection branch inside
-:func:`_block` made the plain step ~20% slower (Euler, 10^5 nodes).  For the same reason
-locating is a compile-time constant of the member loops (``_LOCATE``: each loop of
-:data:`MEMBER_LOOPS` is built with its value, and a plain loop does not compile the locate
-path at all): with the locate path present in the plain loop, the 5-node Euler step was
-~20-40% slower.
-
-Stencil runs
-------------
-On a ring, a 2k-regular ring with k = 2, or a 2-D grid, most nodes' CSR rows are
-``i + offs`` for one offset pattern (:func:`stencil_runs` finds the runs of such nodes,
-block by block).  For the paper's plant with quadratic costs (uniform plant coefficient and
-quadratic weight; only the linear terms vary per node) those runs take stencil copies of the
-two dispatch-free blocks, :func:`_block_grid_st` and :func:`_block_hg_st`, through
-:func:`_grid_runs` / :func:`_hg_runs` (the nodes between runs take the CSR blocks, in node
-order, the effort sums carried from piece to piece).  The copies perform the CSR blocks'
-operations in the same order (bitwise the same states, the ring's RK4 copy on networks
-of several blocks aside: "Fused multiply-adds"; the effort too on networks of one
-block, see below), arranged so that LLVM vectorises
-the node loop:
-
-* the neighbours are ``i + offs[s]`` and the D-slot loop (D = ``len(offs)``, 2 or 4, a
-  compile-time constant) is unrolled;
-* RK4 with two edge slots (rings, ``offs = (-1, 1)``, :func:`_block_hg_st`): each edge's
-  consensus term is computed once, for both ends (exact: the terms are antisymmetric; the
-  weights must be mirrored, which :func:`stencil_runs` checks): node i computes its edge
-  to i + 1 and carries it to node i + 1 in the vectorised node loop, which also evaluates
-  the delayed states at the Hermite point and the gradient terms of both ends from the
-  ring and sums the law; with the sat switch two divisions per node and step instead of
-  four.  On the 10^4 ring (two threads) the edge terms once, the balanced blocks and the
-  vector lanes below made the RK4 run 1.04-1.09x faster (session 16, one process
-  alternating the two versions); before, the separate pass of :func:`_hg_scratch` was
-  ~15 % of the run and the edge terms' divisions bound the law.  Carrying the edge term
-  instead of writing it to a scratch row for a law pass: 1.03x (two threads), 1.06x (one;
-  session 17).  Other two-slot patterns (``i +- o``, o > 1) take the CSR block in RK4;
-* RK4's point-0 effort sum (the carried feedback, squared and added) is the previous
-  step's point-2 sum of the same block, bit for bit (the same values, the same order), so
-  the copies do not compute it: :func:`_hg_runs` takes it from the member loop (see
-  there).  With the carried edge term, 1.05-1.24x on the 10^4 ring, two threads (median
-  of four alternating runs 1.13x), 1.11x on one (session 17);
-* RK4 with four edge slots (2k-rings, grids, :func:`_block_hg_st4`): the delayed states at
-  the Hermite point and the law's gradient terms of every node from the block's first
-  run's lowest neighbour to its last run's highest (the nodes between runs included) are
-  computed once, into scratch rows (:func:`_hg_scratch`; the CSR blocks recompute a
-  neighbour's per reading edge); per block, not per run: a grid's runs are its rows, and
-  per run the rows above and below were computed again (the ring's form, edge terms
-  computed once, ran 1.39x slower on a 300 x 300 grid, whose vertical edges each run
-  computes for the row above too, and 1.16x on a 2k-ring of 10^5 nodes); Euler and Heun
-  recompute the gradient terms where they are read (same operations, same bits: one pass
-  over the block fewer);
-* two node loops instead of one: the law (at each point the step evaluates) into a scratch
-  row per point, then the stages and the combination.  In one loop, the RK4 copy for
-  D = 4 (2k-rings, grids) was not vectorised by LLVM (many more pointers the loop both
-  reads and writes to check at run time): 32-43 against 8.7-9.3 ns per node-step, one
-  thread, 10^4 nodes in cache, AVX2 (session 10's block harness); for D = 2 the split
-  gained ~20 % (RK4) and ~10 % (Euler);
-* the effort terms are stored and summed after the loop (a running floating-point sum
-  keeps a loop scalar) by :func:`_sum_efforts`: in node order for a network of one block,
-  in sixteen interleaved lanes for larger networks (one chain of dependent additions is
-  latency-bound: ~0.8 ns per node, measured by calling the block directly), added four at
-  a time by :func:`sidt._vector_sum.lane_sums16` (eight scalar lanes were ~7.6 % of the
-  10^4 ring's RK4 run by perf, sixteen in vectors ~4 %);
-* the scratch is indexed unsigned, like the ring (numba's negative-index fix kept the loop
-  scalar);
-* the plant coefficient and the quadratic weight are scalars and the linear terms a compact
-  copy (``cb``, n floats): reading them from the parameter rows, the strided reads became
-  gathers, and at 10^6 nodes the copy was then *slower* than the CSR block (9.9-11 against
-  8.2-9.0 ns per node-step); the ring's RK4 copy reads its edge weights times theta from
-  one more (``tw``, n floats; see "Fused multiply-adds");
-* the step's shape (Euler, Heun, RK4; sat or sign) is passed as literal constants, one
-  call site each in the member loop: with the shape as run-time values the vectorised loop
-  was ~2.5x slower (9 against 3.3 ns at 10^5 nodes, one thread), its branches not removed;
-* the runs' scratch rows (:data:`ST_ROWS` of them) are allocated once per call of the member
-  loop, one set per thread (the node-parallel loop splits the blocks over its threads in
-  contiguous ranges, ``nthr`` of ``_member_fast``), not per block and step: an RK4
-  block's allocations (two per block, two per run) cost ~0.5 ns per node-step with 1024-node
-  blocks (serial RK4
-  on a ring of 4100 or 8192 nodes against one of 4096, a single block: 7.33 against 6.84 ns
-  before, 6.71-6.84 against 6.71 after; Zen 3 VM, session 13).
-
-At 10^6 nodes (8192-node blocks, effort lanes): Euler 2.3 ns per node-step on one thread
-and 1.1 ns on two, RK4 6.1 and 3.3 ns (the CSR blocks: 10.7 / 5.9 and 24.0 / 12.4 ns), on
-a Zen 4 VM; on a Zen 3 VM (AVX2, half the flops) Euler 3.6 / 2.0 ns and RK4 10.1 / 5.9 ns
-(benchmarks/README.md, sessions 9 and 10).  The price: the compact copy of
-the linear terms (8 bytes per node), four more compiled blocks per offset count (and
-:func:`_hg_scratch`; RK4 has two forms, one per offset count), and a
-third copy of the law's loop (guarded by tests/unit/test_kernel_stencil.py against the
-general kernel, which is written independently).
-
-Step tiles
-----------
-A step reads its neighbours only through the ring, at delayed times: the latest value any
-node's step ``k`` reads is the derivative stored at step ``k - K + 1``.  So a block of
-nodes can advance several steps before the other blocks start them: up to ``K - 1`` steps,
-if the ring keeps the slots the lagging blocks still read (``K + 2 + T`` slots for tiles of
-``T`` steps instead of ``K + 3``).  RK4 steps that take the stencil copy (the delay on
-the grid, no located kinks) run so, in tiles
-of up to :data:`TILE_STEPS` steps (:func:`_tile_slots` finds the steps of a tile: the same
-shape, no switch of the stored derivative): each block runs the tile's steps one after the
-other, then the member loop takes the steps in order (their effort sums, divergence check,
-saves and final-window pass: every slot the tile wrote is still in the ring).  No node's
-operations change, nor the order of any sum, so the results are bitwise those of one step
-at a time (tests/unit/test_kernel_stencil.py); a run that diverges inside a tile ends at
-the same step, with the same state and saves, the blocks having run on to the tile's end.
-
-What it buys: within a tile, a block's current states, carried feedback, edge weights and
-linear cost terms stay in cache, and the ring rows a step reads at ``k - K + 1`` are those
-the next step reads at ``k - K``: at 10^6 nodes the step's memory traffic falls from ~112
-to ~56 bytes per node (RK4 stencil, 8-step tiles), and a node-parallel run has one parallel
-region per tile.  Measured on this project's 2-core Zen 3 VM (benchmarks/bench_scale.py
-cases, alternating processes, best of 2 calls each): 10^6 nodes, RK4, sign switch, 3000
-steps: two threads 5.35-5.60 -> 4.07-4.68 ns per node-step, one thread 10.15 -> 7.55 ns.
-The price: ``TILE_STEPS - 1`` more ring slots (+7 of 53 at d / dt = 50, +9 % peak memory
-there).  Euler and Heun steps run one at a time.
-
-Scope
------
-See :func:`supports`: built-in plant and cost families, the SIDT law (controller code 0,
-which includes gradient-consensus), constant delay ``d >= dt`` (``K >= 2`` for RK4), no
-delay model and no per-node / per-edge delays, ``m = 1``, Euler, Heun or RK4, either kink
-mode.  Anything else runs on the general kernel.
+**Scope** (:func:`supports`): built-in plant and cost families, the SIDT law (controller
+code 0, gradient-consensus included), a constant delay ``d >= dt`` (``K >= 2`` for RK4), no
+delay model, no per-node / per-edge delays, ``m = 1``, Euler, Heun or RK4, either kink mode.
+Anything else runs on the general kernel.
 """
 
 from __future__ import annotations
