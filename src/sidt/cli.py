@@ -9,9 +9,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
+import re
 import sys
+import warnings
 from pathlib import Path
-from typing import Sequence
+from typing import Any, Sequence
 
 from .errors import SidtError
 
@@ -25,35 +29,85 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def _positive_float(text: str) -> float:
+def _number(text: str, minimum: float | None = None, positive: bool = False) -> float:
+    """A finite number from the command line (argparse type), optionally >= ``minimum`` or > 0."""
     try:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    if positive and not v > 0:
+        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
+    if minimum is not None and v < minimum:
+        raise argparse.ArgumentTypeError(f"expected a number >= {minimum:g}, got {text!r}")
     return v
 
 
-def _float_list(text: str) -> list[float]:
-    try:
-        vals = [float(t) for t in text.split(",") if t.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if not vals:
-        raise argparse.ArgumentTypeError("expected at least one number")
-    return vals
+def _finite_float(text: str) -> float:
+    return _number(text)
+
+
+def _nonneg_float(text: str) -> float:
+    return _number(text, minimum=0.0)
+
+
+def _positive_float(text: str) -> float:
+    return _number(text, positive=True)
+
+
+def _int_at_least(minimum: int):
+    """An argparse type: an integer >= ``minimum``."""
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {v}")
+        return v
+
+    parse.__name__ = f"integer >= {minimum}"
+    return parse
+
+
+def _list_of(item):
+    """An argparse type: comma-separated values, each parsed by ``item``."""
+    def parse(text: str) -> list[float]:
+        try:
+            vals = [item(t) for t in text.split(",") if t.strip()]
+        except argparse.ArgumentTypeError as exc:
+            raise argparse.ArgumentTypeError(f"in {text!r}: {exc}") from None
+        if not vals:
+            raise argparse.ArgumentTypeError("expected at least one number")
+        return vals
+
+    parse.__name__ = "list"
+    return parse
+
+
+_float_list = _list_of(_finite_float)
+_delay_list = _list_of(_nonneg_float)
+_positive_list = _list_of(_positive_float)
 
 
 def _delay_spec(text: str) -> tuple[str, list[float]]:
     kind, _, rest = text.partition(":")
+    usage = ("use periodic:D0,AMP,OMEGA, random:DMIN,DMAX,HOLD[,SEED] or "
+             "sampled:PERIOD[,JITTER[,SEED]]")
     try:
-        vals = [float(v) for v in rest.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"bad delay model {text!r}") from None
+        vals = [_finite_float(v) for v in rest.split(",") if v.strip()]
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"bad delay model {text!r} (not all finite numbers); "
+                                         f"{usage}") from None
     need = {"periodic": (3, 3), "random": (3, 4), "sampled": (1, 3)}
     if kind not in need or not (need[kind][0] <= len(vals) <= need[kind][1]):
-        raise argparse.ArgumentTypeError(
-            f"bad delay model {text!r}; use periodic:D0,AMP,OMEGA, random:DMIN,DMAX,HOLD[,SEED] "
-            "or sampled:PERIOD[,JITTER[,SEED]]")
+        raise argparse.ArgumentTypeError(f"bad delay model {text!r}; {usage}")
+    seed_at = {"random": 3, "sampled": 2}.get(kind)
+    if seed_at is not None and len(vals) > seed_at and not (
+            vals[seed_at] >= 0 and vals[seed_at] == int(vals[seed_at])):
+        raise argparse.ArgumentTypeError(f"bad delay model {text!r}: the seed must be an "
+                                         f"integer >= 0, got {vals[seed_at]:g}")
     return kind, vals
 
 
@@ -70,19 +124,40 @@ def _make_delay_model(spec: tuple[str, list[float]], delay: float | None):
 
 
 def _add_tolerances(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--tol-consensus", type=float, default=0.5,
+    p.add_argument("--tol-consensus", type=_positive_float, default=0.5,
                    help="practical convergence: max final-window consensus error (default 0.5)")
-    p.add_argument("--tol-optimality", type=float, default=0.05,
+    p.add_argument("--tol-optimality", type=_positive_float, default=0.05,
                    help="practical convergence: max |final mean - x*| (default 0.05)")
-    p.add_argument("--tol-ultimate", type=float, default=1.0,
+    p.add_argument("--tol-ultimate", type=_positive_float, default=1.0,
                    help="practical convergence: max final-window ultimate bound (default 1.0)")
 
 
 def _add_solver(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--t-end", type=float, help="horizon (default: the scenario's)")
-    p.add_argument("--final-window", type=float, help="metrics window (default: the scenario's)")
-    p.add_argument("--dt", type=float, help="step size (default: the scenario's)")
+    p.add_argument("--t-end", type=_positive_float, help="horizon (default: the scenario's)")
+    p.add_argument("--final-window", type=_positive_float,
+                   help="metrics window (default: the scenario's)")
+    p.add_argument("--dt", type=_positive_float, help="step size (default: the scenario's)")
     p.add_argument("--method", choices=["euler", "heun", "rk4"], help="integrator")
+
+
+def _add_scenario(p: argparse.ArgumentParser) -> None:
+    p.add_argument("scenario", help="a built-in scenario name (see 'sidt list') or a scenario "
+                                    ".toml file")
+
+
+def _add_outputs(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--out", type=Path, help=f"write {what} into this folder (default: write "
+                                            "no files)")
+    p.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    p.add_argument("--no-progress", action="store_true",
+                   help="no progress bar (it is off anyway when stderr is not a terminal)")
+
+
+def _sub(sub, name: str, help: str, example: str, **kw) -> argparse.ArgumentParser:
+    """A sub-command with a one-line help and an example in its ``--help``."""
+    return sub.add_parser(name, help=help, description=help[0].upper() + help[1:] + ".",
+                          epilog=f"example: {example}",
+                          formatter_class=argparse.RawDescriptionHelpFormatter, **kw)
 
 
 def _load_with_solver(args: argparse.Namespace):
@@ -95,16 +170,13 @@ def _load_with_solver(args: argparse.Namespace):
 
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="sidt", description="Simulate the SIDT controller on networked nonlinear "
-                "systems with input delay.")
+                "systems with input delay.", epilog="example: sidt run paper-convex --delay 0.03")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    r = sub.add_parser("run", help="simulate one scenario")
-    r.add_argument("scenario", help="built-in scenario name (see 'sidt list') or a .toml file")
-    r.add_argument("--delay", type=_positive_float, help="input delay d (default: the scenario's)")
-    r.add_argument("--t-end", type=_positive_float, help="horizon")
-    r.add_argument("--final-window", type=_positive_float, help="length of the metrics window")
-    r.add_argument("--dt", type=_positive_float, help="step size")
-    r.add_argument("--method", choices=["euler", "heun", "rk4"], help="integrator")
+    r = _sub(sub, "run", "simulate one scenario", "sidt run paper-convex --delay 0.03 --out run1")
+    _add_scenario(r)
+    r.add_argument("--delay", type=_nonneg_float, help="input delay d (default: the scenario's)")
+    _add_solver(r)
     r.add_argument("--switch", choices=["sign", "sat"], help="sign term or its boundary layer")
     r.add_argument("--sigma", type=_positive_float, help="boundary-layer width of sat")
     r.add_argument("--delay-model", type=_delay_spec, metavar="SPEC",
@@ -112,64 +184,76 @@ def _build_parser() -> argparse.ArgumentParser:
                         "sampled:PERIOD[,JITTER[,SEED]] (the sample's delay is --delay)")
     r.add_argument("--history-input", choices=["feedback", "zero"],
                    help="input applied while t < d: feedback of the history (default) or zero")
-    r.add_argument("--out", type=Path, help="write summary.json, trajectory.nc, states.png here")
+    r.add_argument("--out", type=Path, help="write summary.json, trajectory.nc and the figures "
+                                            "here (default: write no files)")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
-    rp = sub.add_parser("reproduce", help="reproduce the paper's two examples")
+    rp = _sub(sub, "reproduce", "reproduce the paper's two examples",
+              "sidt reproduce --out results")
     rp.add_argument("--out", type=Path, default=Path("results"), help="output folder (default results)")
     rp.add_argument("--dt", type=_positive_float, help="step size (default: the scenarios' 1e-3)")
     rp.add_argument("--no-dt-check", action="store_true", help="skip the dt/2 re-runs")
     rp.add_argument("--json", action="store_true", help="print the summary JSON")
+    rp.add_argument("--no-progress", action="store_true",
+                    help="no progress bar (it is off anyway when stderr is not a terminal)")
 
-    mg = sub.add_parser("margin", help="empirical delay margins d_bar(r) over initial balls")
-    mg.add_argument("scenario")
-    mg.add_argument("--radii", type=_float_list, default=[0.5, 1, 2, 5, 10],
+    mg = _sub(sub, "margin", "empirical delay margins d_bar(r) over initial balls",
+              "sidt margin paper-convex --radii 0.5,1,2 --histories 8 --out margins")
+    _add_scenario(mg)
+    mg.add_argument("--radii", type=_positive_list, default=[0.5, 1, 2, 5, 10],
                     help="comma-separated radii (default 0.5,1,2,5,10)")
-    mg.add_argument("--histories", type=int, default=16, help="random histories per radius (default 16; "
-                    "plus 4 extreme patterns)")
-    mg.add_argument("--seed", type=int, default=0, help="seed of the random histories")
-    mg.add_argument("--d-max", type=float, default=0.5, help="upper end of the delay scan (default 0.5)")
-    mg.add_argument("--grid", type=int, default=25, help="scan intervals on [0, d-max] (default 25)")
-    mg.add_argument("--refine", type=int, default=6, help="bisection steps in the bracket (default 6)")
+    mg.add_argument("--histories", type=_int_at_least(0), default=16,
+                    help="random histories per radius (default 16; plus 4 extreme patterns)")
+    mg.add_argument("--seed", type=_int_at_least(0), default=0, help="seed of the random histories")
+    mg.add_argument("--d-max", type=_positive_float, default=0.5,
+                    help="upper end of the delay scan (default 0.5)")
+    mg.add_argument("--grid", type=_int_at_least(1), default=25,
+                    help="scan intervals on [0, d-max] (default 25)")
+    mg.add_argument("--refine", type=_int_at_least(0), default=6,
+                    help="bisection steps in the bracket (default 6)")
     _add_tolerances(mg)
     _add_solver(mg)
-    mg.add_argument("--out", type=Path, default=Path("results"), help="folder for margin JSON + figure")
-    mg.add_argument("--json", action="store_true", help="print the JSON")
+    _add_outputs(mg, "margin-NAME.json and its figure")
 
-    bd = sub.add_parser("bound", help="ultimate bound / spread against the delay (and sigma)")
-    bd.add_argument("scenario")
-    bd.add_argument("--delays", type=_float_list, required=True, help="comma-separated delays")
-    bd.add_argument("--sigmas", type=_float_list, help="comma-separated sigmas (sat variant)")
+    bd = _sub(sub, "bound", "ultimate bound / spread against the delay (and sigma)",
+              "sidt bound paper-convex --delays 0,0.01,0.03 --switch sat --sigmas 0.05,0.2")
+    _add_scenario(bd)
+    bd.add_argument("--delays", type=_delay_list, required=True, help="comma-separated delays")
+    bd.add_argument("--sigmas", type=_positive_list,
+                    help="comma-separated boundary-layer widths (needs the sat switch)")
     bd.add_argument("--switch", choices=["sign", "sat"], help="default: the scenario's")
     _add_solver(bd)
-    bd.add_argument("--out", type=Path, default=Path("results"), help="folder for JSON + figure")
-    bd.add_argument("--json", action="store_true", help="print the JSON")
+    _add_outputs(bd, "bound-NAME.json and its figure")
 
-    ck = sub.add_parser("check", help="check the theorems' conditions on a region")
-    ck.add_argument("scenario")
-    ck.add_argument("--radius", type=float, help="region radius around x* (default: the history's)")
-    ck.add_argument("--samples", type=int, default=512, help="sample points (default 512)")
+    ck = _sub(sub, "check", "check the theorems' conditions on a region",
+              "sidt check paper-nonconvex --radius 2")
+    _add_scenario(ck)
+    ck.add_argument("--radius", type=_positive_float,
+                    help="region radius around x* (default: the history's)")
+    ck.add_argument("--samples", type=_int_at_least(1), default=512,
+                    help="sample points (default 512)")
     ck.add_argument("--json", action="store_true", help="print the JSON")
 
-    cp = sub.add_parser("compare", help="compare controllers over delays")
-    cp.add_argument("scenario")
+    cp = _sub(sub, "compare", "compare controllers over delays",
+              "sidt compare paper-convex --controllers sidt,pi-consensus --delays 0,0.03 "
+              "--out cmp")
+    _add_scenario(cp)
     cp.add_argument("--controllers",
                     default="sidt,gradient-consensus,pi-consensus,zero-gradient-sum,sidt-predictor",
                     help="comma-separated names (default: all of sidt, gradient-consensus, "
                          "pi-consensus, zero-gradient-sum, sidt-predictor)")
-    cp.add_argument("--delays", type=_float_list, default=[0.0, 0.01, 0.03, 0.05],
+    cp.add_argument("--delays", type=_delay_list, default=[0.0, 0.01, 0.03, 0.05],
                     help="comma-separated delays (default 0,0.01,0.03,0.05)")
-    cp.add_argument("--time-varying", type=float, metavar="OMEGA",
+    cp.add_argument("--time-varying", type=_positive_float, metavar="OMEGA",
                     help="also run d(t) = 3d/4 + d/4 sin(OMEGA t) for each delay (same maximum d)")
     _add_solver(cp)
-    cp.add_argument("--out", type=Path, default=Path("results"), help="folder for JSON + figures")
-    cp.add_argument("--json", action="store_true", help="print the JSON")
+    _add_outputs(cp, "compare-NAME.json and its figures")
 
     from .sweep.cli import add_parsers as add_sweep_parsers
 
     add_sweep_parsers(sub, _Parser)
 
-    ls = sub.add_parser("list", help="list the built-in scenarios")
+    ls = _sub(sub, "list", "list the built-in scenarios", "sidt list --json")
     ls.add_argument("--json", action="store_true", help="print as JSON")
     return p
 
@@ -189,33 +273,46 @@ def _cmd_run(args: argparse.Namespace) -> int:
     result = simulate(problem)
     summary = result.summary()
     if args.out is not None:
-        from .plots import plot_result
-
-        args.out.mkdir(parents=True, exist_ok=True)
-        (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
-        result.to_netcdf(str(args.out / "trajectory.nc"))
-        if result.states.shape[0] > 1:
-            plot_result(result, args.out / "states.png")
+        _write_run(result, summary, args.out)
     if args.json:
         print(json.dumps(summary))
     else:
-        for key in ("scenario", "status", "message", "delay", "dt", "method", "switch", "x_star",
-                    "final_mean", "consensus_error", "final_spread", "optimality_gap",
-                    "ultimate_bound", "cost_gap", "final_window"):
-            print(f"{key:16s} {summary[key]}")
+        for key in ("scenario", "status", "message", "converged", "verdict", "delay", "dt",
+                    "method", "switch", "sigma", "x_star", "final_mean", "consensus_error",
+                    "final_spread", "optimality_gap", "ultimate_bound", "cost_gap",
+                    "final_window"):
+            if key == "sigma" and summary.get("switch") != "sat":
+                continue   # the sign law has no boundary layer
+            print(f"{key:16s} {_human(summary.get(key))}")
     return 0 if result.success else 1
 
 
-def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import reproduce
+def _write_run(result, summary: dict, out: Path) -> None:
+    """``sidt run --out``: summary.json, trajectory.nc and the states figure."""
+    from .plots import plot_result
 
-    quiet = args.json
-    summary = reproduce(args.out, dt=args.dt, check_dt=not args.no_dt_check,
-                        progress=(lambda s: None) if quiet else print)
+    out.mkdir(parents=True, exist_ok=True)
+    _write_json(out / "summary.json", summary)
+    result.to_netcdf(str(out / "trajectory.nc"))
+    _wrote(out / "trajectory.nc")
+    if result.states.shape[0] > 1:
+        _wrote_figure(plot_result(result, out / "states.png"))
+
+
+def _cmd_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import EXAMPLES, reproduce
+
+    total = sum(len(ex.delays) for ex in EXAMPLES)
+    with _Progress(_progress_on(args), "reproduce", total) as bar:
+        def note(line: str) -> None:
+            if not args.json:
+                print(line, flush=True)
+            bar.note(line.split(" mean")[0].strip())
+
+        summary = reproduce(args.out, dt=args.dt, check_dt=not args.no_dt_check,
+                            progress=note, wrote=_wrote)
     if args.json:
         print(json.dumps(summary))
-    else:
-        print(f"wrote {args.out / 'REPORT.md'}, {args.out / 'summary.json'} and figures")
     return 0 if all(r["status"] == "success" for r in summary["runs"]) else 1
 
 
@@ -226,76 +323,108 @@ def _cmd_margin(args: argparse.Namespace) -> int:
     problem = _load_with_solver(args)
     tol = Tolerances(args.tol_consensus, args.tol_optimality, args.tol_ultimate)
     rows = []
-    for r in args.radii:
-        res = delay_margin(problem, r, n_random=args.histories, seed=args.seed, d_max=args.d_max,
-                           n_grid=args.grid, refine=args.refine, tol=tol)
-        rows.append(res.to_dict())
+    with _Progress(_progress_on(args), "margin", len(args.radii)) as bar:
+        for r in args.radii:
+            res = delay_margin(problem, r, n_random=args.histories, seed=args.seed,
+                               d_max=args.d_max, n_grid=args.grid, refine=args.refine, tol=tol,
+                               on_batch=lambda text, r=r: bar.note(f"r = {r:g}, {text}", 0))
+            rows.append(res.to_dict())
+            bar.note(f"r = {r:g} done")
     out = {"scenario": problem.name, "tolerances": tol.to_dict(), "histories": args.histories,
            "seed": args.seed, "d_max": args.d_max, "dt": problem.solver.dt,
            "t_end": problem.t_end, "radii": rows}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"margin-{problem.name}.json").write_text(json.dumps(out, indent=2))
-    plot_margins({problem.name: rows}, args.out / f"margin-{problem.name}.png")
+    if args.out is not None:
+        stem = file_stem(problem.name)
+        args.out.mkdir(parents=True, exist_ok=True)
+        _write_json(args.out / f"margin-{stem}.json", out)
+        _wrote_figure(plot_margins({problem.name: rows}, args.out / f"margin-{stem}.png",
+                                   tol=tol.to_dict()))
     if args.json:
         print(json.dumps(out))
-    else:
-        print(f"{'r':>6s} {'margin':>8s} {'bracket':>18s} {'sims':>5s} {'time/s':>7s}  failing history: reason")
-        for row in rows:
-            lo, hi = row["bracket"]
-            br = f"[{lo if lo is not None else '-'}, {hi if hi is not None else '>d_max'}]"
-            mg = "none" if row["margin"] is None else f"{row['margin']:.4g}"
-            print(f"{row['radius']:6g} {mg:>8s} {br:>18s} {row['n_simulations']:5d} "
-                  f"{row['wall_time']:7.2f}  {row['failing_history'] or '-'}: {row['failing_reason'] or '-'}")
-        print(f"wrote {args.out / f'margin-{problem.name}.json'} and .png")
+        return 0
+    print(f"tolerances: consensus error <= {tol.consensus:.4g}, optimality gap <= "
+          f"{tol.optimality:.4g}, ultimate bound <= {tol.ultimate:.4g}")
+    print(f"{'r':>6s} {'margin':>8s} {'bracket':>18s} {'sims':>5s} {'time/s':>7s}  failing history: reason")
+    for row in rows:
+        lo, hi = row["bracket"]
+        br = f"[{_human(lo) if lo is not None else '-'}, {_human(hi) if hi is not None else '>d_max'}]"
+        print(f"{_human(row['radius']):>6s} {_human(row['margin'], 'none'):>8s} {br:>18s} "
+              f"{row['n_simulations']:5d} {row['wall_time']:7.2f}  "
+              f"{row['failing_history'] or '-'}: {row['failing_reason'] or '-'}")
     return 0
 
 
 def _cmd_bound(args: argparse.Namespace) -> int:
     from .analysis import bound_scan
+    from .errors import ConfigError
     from .plots import plot_bounds
 
     problem = _load_with_solver(args)
-    rows = bound_scan(problem, args.delays, sigmas=args.sigmas, switch=args.switch)
+    switch = args.switch or getattr(problem.controller, "switch", None)
+    if args.sigmas and switch != "sat":
+        raise ConfigError(f"--sigmas sets the boundary layer of the sat law, but the law here is "
+                          f"{switch!r}: add --switch sat (or drop --sigmas)")
+    with _Progress(_progress_on(args), "bound", len(args.sigmas or [0])) as bar:
+        rows = bound_scan(problem, args.delays, sigmas=args.sigmas, switch=args.switch,
+                          on_batch=lambda text: bar.note(text))
     out = {"scenario": problem.name, "t_end": problem.t_end, "final_window": problem.final_window,
            "dt": problem.solver.dt, "rows": rows}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"bound-{problem.name}.json").write_text(json.dumps(out, indent=2))
-    plot_bounds(rows, args.out / f"bound-{problem.name}.png", problem.name)
+    if args.out is not None:
+        stem = file_stem(problem.name)
+        args.out.mkdir(parents=True, exist_ok=True)
+        _write_json(args.out / f"bound-{stem}.json", out)
+        _wrote_figure(plot_bounds(rows, args.out / f"bound-{stem}.png", problem.name))
     if args.json:
         print(json.dumps(out))
-    else:
-        print(f"{'d':>7s} {'sigma':>6s} {'status':>9s} {'spread':>9s} {'consensus':>9s} {'gap':>9s} {'bound':>9s}")
-        f = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
-        for r in rows:
-            print(f"{r['delay']:7g} {r['sigma']:6g} {r['status']:>9s} {f(r['final_spread']):>9s} "
-                  f"{f(r['consensus_error']):>9s} {f(r['optimality_gap']):>9s} {f(r['ultimate_bound']):>9s}")
+        return 0
+    sat = any(r["switch"] == "sat" for r in rows)
+    print(f"{'d':>7s} " + (f"{'sigma':>6s} " if sat else "") + f"{'status':>9s} {'spread':>9s} "
+          f"{'consensus':>9s} {'gap':>9s} {'bound':>9s}")
+    for r in rows:
+        print(f"{_human(r['delay']):>7s} " + (f"{_human(r['sigma']):>6s} " if sat else "")
+              + f"{r['status']:>9s} {_human(r['final_spread']):>9s} "
+              f"{_human(r['consensus_error']):>9s} {_human(r['optimality_gap']):>9s} "
+              f"{_human(r['ultimate_bound']):>9s}")
     return 0
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     from .analysis.compare import METRICS, compare
+    from .controllers import CONTROLLERS
+    from .errors import ConfigError
     from .plots import plot_compare
 
-    problem = _load_with_solver(args)
     names = [c.strip() for c in args.controllers.split(",") if c.strip()]
-    rows = compare(problem, names, args.delays, time_varying_omega=args.time_varying)
+    if not names:
+        raise ConfigError("--controllers is empty; give comma-separated names from "
+                          f"{', '.join(CONTROLLERS)}")
+    unknown = [c for c in names if c not in CONTROLLERS]
+    if unknown:
+        raise ConfigError(f"--controllers: unknown controller {unknown[0]!r}; valid: "
+                          f"{', '.join(CONTROLLERS)}")
+    problem = _load_with_solver(args)
+    with _Progress(_progress_on(args), "compare", len(names)) as bar:
+        rows = compare(problem, names, args.delays, time_varying_omega=args.time_varying,
+                       on_batch=lambda name: bar.note(name))
     out = {"scenario": problem.name, "controllers": names, "delays": args.delays,
            "t_end": problem.t_end, "final_window": problem.final_window, "rows": rows}
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / f"compare-{problem.name}.json").write_text(json.dumps(out, indent=2))
-    for metric in METRICS:
-        plot_compare(rows, metric, args.out / f"compare-{problem.name}-{metric}.png", problem.name)
+    if args.out is not None:
+        stem = file_stem(problem.name)
+        args.out.mkdir(parents=True, exist_ok=True)
+        _write_json(args.out / f"compare-{stem}.json", out)
+        for metric in METRICS:
+            _wrote_figure(plot_compare(rows, metric, args.out / f"compare-{stem}-{metric}.png",
+                                       problem.name))
     if args.json:
         print(json.dumps(out))
         return 0
-    f = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
     print(f"{'controller':20s} {'d':>6s} {'kind':>9s} {'status':>9s} {'gap':>9s} {'consensus':>9s} "
           f"{'bound':>9s} {'t_5%':>7s} {'effort':>9s}")
     for r in rows:
-        print(f"{r['controller']:20s} {r['delay']:6g} {r['delay_kind']:>9s} {r['status']:>9s} "
-              f"{f(r['optimality_gap']):>9s} "
-              f"{f(r['consensus_error']):>9s} {f(r['ultimate_bound']):>9s} {f(r['band_time']):>7s} "
-              f"{f(r['control_effort']):>9s}")
+        print(f"{r['controller']:20s} {_human(r['delay']):>6s} {r['delay_kind']:>9s} "
+              f"{r['status']:>9s} {_human(r['optimality_gap']):>9s} "
+              f"{_human(r['consensus_error']):>9s} {_human(r['ultimate_bound']):>9s} "
+              f"{_human(r['band_time']):>7s} {_human(r['control_effort']):>9s}")
     return 0
 
 
@@ -310,8 +439,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
         return 0
     yn = lambda b: "holds" if b else "FAILS"  # noqa: E731
     print(f"region: x* +- {rep['radius']:.4g}  ({rep['n_samples']} samples)")
-    print(f"eps >= 2n:        {yn(rep['eps_ok'])} (eps = {rep['eps']:g}, 2n = {rep['eps_required']:g})")
-    print(f"Assumption 1 (g): {yn(rep['assumption1'])} (min |g| = {min(rep['g_min_abs']):.3g})")
+    print(f"eps >= 2n:        {yn(rep['eps_ok'])} (eps = {rep['eps']:.4g}, 2n = {rep['eps_required']:.4g})")
+    print(f"Assumption 1 (g): {yn(rep['assumption1'])} (min |g| = {min(rep['g_min_abs']):.4g})")
     print(f"Assumption 2 (L): {yn(rep['assumption2'])} (max L = {max(rep['lipschitz']):.4g})")
     print(f"Assumption 3 (m): {yn(rep['assumption3'])} (min curvature = {min(rep['strong_convexity']):.4g})")
     print(f"Assumption 4 (PL): {yn(rep['assumption4'])} (min mu = {min(rep['pl_constant']):.4g})")
@@ -320,6 +449,101 @@ def _cmd_check(args: argparse.Namespace) -> int:
     for note in rep["notes"]:
         print(f"note: {note}")
     return 0
+
+
+# ---------------------------------------------------------------------------- outputs
+_UNSAFE = re.compile(r"[^A-Za-z0-9._+-]+")
+
+
+def file_stem(name: str) -> str:
+    """A scenario name made safe as part of a file name: no path separators, no leading
+    dots (``"../x"`` -> ``"x"``), so outputs stay inside ``--out``."""
+    stem = _UNSAFE.sub("_", str(name)).strip("._-")
+    return stem[:100] or "scenario"
+
+
+def _check_out(path: Path | None, flag: str = "--out") -> None:
+    """Refuse an output folder that cannot be created or written, before any computation."""
+    from .errors import ConfigError
+
+    if path is None:
+        return
+    if path.exists() and not path.is_dir():
+        raise ConfigError(f"{flag} {str(path)!r} is an existing file, not a folder; give a folder")
+    parent = path
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ConfigError(f"{flag} {str(path)!r} cannot be created: {str(parent)!r} is a file")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ConfigError(f"{flag} {str(path)!r} is not writable (no permission on "
+                          f"{str(parent)!r})")
+
+
+def _wrote(path: Path) -> None:
+    sys.stderr.write(f"wrote {path}\n")
+
+
+def _write_json(path: Path, obj: Any) -> None:
+    path.write_text(json.dumps(obj, indent=2))
+    _wrote(path)
+
+
+def _wrote_figure(png: Path) -> None:
+    """Report a figure and its vector copy (``plots`` writes both)."""
+    for p in (png, png.with_suffix(".svg")):
+        if p.exists():
+            _wrote(p)
+
+
+def _human(v: Any, none: str = "-") -> str:
+    """A value for people: numbers to 4 significant digits, lists element-wise."""
+    if v is None:
+        return none
+    if isinstance(v, bool) or isinstance(v, str):
+        return str(v)
+    if isinstance(v, (int, float)):
+        return f"{v:.4g}"
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_human(x, none) for x in v) + "]"
+    return str(v)
+
+
+def _progress_on(args: argparse.Namespace) -> bool:
+    """Progress is shown on an interactive stderr unless ``--no-progress``."""
+    return not getattr(args, "no_progress", False) and sys.stderr.isatty()
+
+
+class _Progress:
+    """A live progress line on stderr (spinner, what runs now, count, elapsed time) that
+    keeps moving while a long call runs; a no-op when disabled."""
+
+    def __init__(self, enabled: bool, label: str, total: int | None = None):
+        self.enabled, self.label, self.total = enabled, label, total
+        self._bar = self._task = None
+
+    def __enter__(self) -> "_Progress":
+        if self.enabled:
+            from rich.console import Console
+            from rich.progress import (BarColumn, MofNCompleteColumn, Progress, SpinnerColumn,
+                                       TextColumn, TimeElapsedColumn)
+
+            self._bar = Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(),
+                                 MofNCompleteColumn(), TimeElapsedColumn(),
+                                 console=Console(stderr=True), transient=True)
+            self._bar.start()
+            self._task = self._bar.add_task(f"{self.label}: starting (the first run compiles "
+                                            "or loads the kernel)", total=self.total)
+        return self
+
+    def note(self, text: str, advance: int = 1) -> None:
+        """Show ``text`` as what runs now and advance the count by ``advance``."""
+        if self._bar is not None:
+            self._bar.update(self._task, description=f"{self.label}: {text}", advance=advance)
+
+    def __exit__(self, *exc: Any) -> None:
+        if self._bar is not None:
+            self._bar.stop()
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -342,17 +566,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sidt`` command."""
     parser = _build_parser()
     args = parser.parse_args(argv)
-    try:
-        from .sweep.cli import COMMANDS as SWEEP_COMMANDS, run as run_sweep
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        try:
+            rc = _dispatch(args)
+        except SidtError as exc:   # one error, one line: the warnings that led to it are dropped
+            message = " ".join(str(exc).split())
+            sys.stderr.write(f"sidt: error: {message}\n")
+            return 2
+    _report_warnings(caught)
+    return rc
 
-        if args.command in SWEEP_COMMANDS:
-            return run_sweep(args)
-        return {"run": _cmd_run, "reproduce": _cmd_reproduce, "list": _cmd_list,
-                "margin": _cmd_margin, "bound": _cmd_bound, "check": _cmd_check,
-                "compare": _cmd_compare}[args.command](args)
-    except SidtError as exc:
-        sys.stderr.write(f"sidt: error: {exc}\n")
-        return 2
+
+def _dispatch(args: argparse.Namespace) -> int:
+    from .sweep.cli import COMMANDS as SWEEP_COMMANDS, run as run_sweep
+
+    _check_out(getattr(args, "out", None))   # before any computation
+    if args.command in SWEEP_COMMANDS:
+        return run_sweep(args)
+    return {"run": _cmd_run, "reproduce": _cmd_reproduce, "list": _cmd_list,
+            "margin": _cmd_margin, "bound": _cmd_bound, "check": _cmd_check,
+            "compare": _cmd_compare}[args.command](args)
+
+
+def _report_warnings(caught: list) -> None:
+    """Each distinct warning of a successful command once, one line each."""
+    seen = set()
+    for w in caught:
+        line = " ".join(f"{w.category.__name__}: {w.message}".split())
+        if line not in seen:
+            seen.add(line)
+            sys.stderr.write(f"sidt: warning: {line}\n")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -68,6 +68,7 @@ from typing import Any
 
 import numpy as np
 
+from . import checks
 from . import costs as costs_mod
 from . import plants as plants_mod
 from .controllers import CONTROLLERS
@@ -77,7 +78,7 @@ from .history import History
 from .network import Network
 from .problem import Problem, SolverOptions
 
-__all__ = ["problem_from_dict", "load_toml"]
+__all__ = ["problem_from_dict", "load_toml", "read_text", "parse_toml"]
 
 _TOP = {"name", "description", "network", "plant", "costs", "controller", "delay", "history",
         "simulation"}
@@ -104,6 +105,70 @@ def _check_keys(section: dict, allowed: set[str], where: str) -> None:
         raise ConfigError(
             f"unknown key '{unknown[0]}' in [{where}]; valid keys: {', '.join(sorted(allowed))}"
         )
+
+
+_NUM, _INT, _COUNT, _STR, _ARR = "number", "integer", "count", "string", "array"
+#: the type of every scenario field (a ``[controller]`` gain is a number, its switch a string)
+_TYPES: dict[str, dict[str, str]] = {
+    "top level": {"name": _STR, "description": _STR},
+    "network": {"n": _COUNT, "laplacian": _ARR, "adjacency": _ARR, "edges": "edges",
+                "topology": _STR},
+    "plant": {"kind": _STR, "coefficient": _ARR, "a": _ARR, "b": _ARR},
+    "costs": {"kind": _STR, "dim": _COUNT, "a": _ARR, "b": _ARR, "c": _ARR, "Q": _ARR},
+    "delay": {**{k: _NUM for k in ("value", "d0", "amplitude", "omega", "phase", "d_min",
+                                   "d_max", "hold", "period", "jitter")},
+              "kind": _STR, "seed": _INT, "actuator": _ARR, "edge": "edge"},
+    "history": {"kind": _STR, "value": _ARR, "times": _ARR, "values": _ARR, "input": _STR},
+    "simulation": {"t_end": _NUM, "final_window": _NUM, "dt": _NUM, "save_dt": _NUM,
+                   "blowup": _NUM, "method": _STR, "kinks": _STR},
+    "controller": {"kind": _STR, "switch": _STR},
+}
+
+
+def _check_edge_list(v: Any, where: str, length: tuple[int, ...], what: str) -> None:
+    """Each entry a list of ``length`` items: integer node indices, then a number."""
+    if not isinstance(v, list):
+        raise ConfigError(f"{where} must be a list of {what}, got {checks.short(v)}")
+    for k, e in enumerate(v):
+        if not isinstance(e, list) or len(e) not in length:
+            raise ConfigError(f"{where}[{k}] must be {what}, got {checks.short(e)}")
+        checks.integer(e[0], f"{where}[{k}][0] (node)", minimum=0)
+        checks.integer(e[1], f"{where}[{k}][1] (node)", minimum=0)
+        if len(e) == 3:
+            checks.real(e[2], f"{where}[{k}][2]")
+
+
+def _check_value(kind: str, v: Any, where: str) -> None:
+    if kind == _NUM:
+        checks.real(v, where)
+    elif kind in (_INT, _COUNT):
+        checks.integer(v, where, minimum=1 if kind == _COUNT else 0)
+    elif kind == _STR:
+        checks.text(v, where)
+    elif kind == _ARR:
+        checks.real_array(v, where, finite=True)
+    elif kind == "edges":
+        _check_edge_list(v, where, (2, 3), "[i, j] or [i, j, weight]")
+    elif isinstance(v, list):   # [delay] edge: a number or [[i, j, tau], ...]
+        _check_edge_list(v, where, (3,), "[i, j, tau]")
+    else:
+        checks.real(v, where)
+
+
+def _check_types(data: dict[str, Any]) -> None:
+    """Refuse a value of the wrong type in any known field, naming it (before anything is
+    built, so no bare ``float()`` or numpy error reaches the user)."""
+    for section, types in _TYPES.items():
+        sec = data if section == "top level" else data.get(section, {})
+        if not isinstance(sec, dict):
+            raise ConfigError(f"[{section}] must be a table, got {checks.short(sec)}")
+        topology = section == "network" and "topology" in sec
+        for key, v in sec.items():
+            kind = types.get(key, _NUM if section == "controller" else None)
+            if kind is None or (topology and key != "topology"):
+                continue   # unknown keys are reported later; topology parameters by build
+            where = key if section == "top level" else f"[{section}] {key}"
+            _check_value(kind, v, where)
 
 
 def _network(sec: dict) -> Network:
@@ -189,6 +254,7 @@ def delay_model_from_dict(sec: dict) -> Any:
 def problem_from_dict(data: dict[str, Any]) -> Problem:
     """Build a Problem from a parsed scenario (see the module docstring for the format)."""
     _check_keys(data, _TOP, "top level")
+    _check_types(data)
     for key in ("network", "costs"):
         if key not in data:
             raise ConfigError(f"scenario needs a [{key}] table")
@@ -244,11 +310,32 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
 def load_toml(path: str | Path) -> Problem:
     """Read a scenario file."""
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"scenario file {str(p)!r} does not exist")
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: invalid TOML ({exc})") from None
+    data = parse_toml(read_text(p, "scenario file"), p)
     data.setdefault("name", p.stem)
     return problem_from_dict(data)
+
+
+def read_text(path: Path, what: str) -> str:
+    """The text of a UTF-8 file, or a one-line ConfigError (missing, a directory, not
+    readable, not UTF-8)."""
+    if path.is_dir():
+        raise ConfigError(f"{what} {str(path)!r} is a directory; give a .toml file")
+    if not path.exists():
+        raise ConfigError(f"{what} {str(path)!r} does not exist")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"{what} {str(path)!r} cannot be read ({exc.strerror})") from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{what} {str(path)!r} is not UTF-8 text (byte 0x{raw[exc.start]:02x} "
+                          f"at offset {exc.start}); save it as UTF-8") from None
+
+
+def parse_toml(text: str, where: str | Path) -> dict[str, Any]:
+    """Parse TOML text, or a one-line ConfigError naming ``where``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{where}: invalid TOML ({exc})") from None

@@ -29,6 +29,7 @@ import numpy as np
 from ._compile import (as_param_matrix, check_compiles, jit_user_function, rows_to_hook,
                        scalars_to_hook, with_user_params)
 from ._model_hooks import COST_CODES, cost_grad, cost_values
+from . import checks
 from .errors import ConfigError
 
 __all__ = ["Costs", "quadratic_scalar", "table2", "quadratic", "custom"]
@@ -155,7 +156,7 @@ def _sum_grad(z, params, out):  # pragma: no cover - compiled
 
 def _per_node(values: Any, n: int, dim: int, field_name: str, per_dim: bool) -> np.ndarray:
     """Broadcast a scalar / per-node / per-node-per-dim parameter to (n, dim) or (n,)."""
-    arr = np.asarray(values, dtype=float)
+    arr = checks.real_array(values, f"costs.{field_name}", finite=True)
     target = (n, dim) if per_dim else (n,)
     if per_dim and arr.ndim == 1:
         if arr.size == n and (dim == 1 or arr.size != dim):
@@ -184,11 +185,18 @@ def _spec_values(arr: np.ndarray) -> Any:
     return arr.tolist()
 
 
+def _sizes(n: Any, dim: Any) -> tuple[int, Any]:
+    """``n`` (>= 1) and ``dim`` (>= 1, or None) checked as integers."""
+    return (checks.integer(n, "n", minimum=1),
+            None if dim is None else checks.integer(dim, "costs.dim", minimum=1))
+
+
 def quadratic_scalar(n: int, a: Any, b: Any, c: Any = 0.0, dim: int = 1) -> Costs:
     """The paper's Table I family ``phi_i(x) = a_i ||x||^2 + b_i . x + c_i``.
 
     ``a_i > 0`` makes ``phi_i`` strongly convex with modulus ``2 a_i``.
     """
+    n, dim = _sizes(n, dim)
     a_ = _per_node(a, n, dim, "a", False)
     b_ = _per_node(b, n, dim, "b", True)
     c_ = _per_node(c, n, dim, "c", False)
@@ -205,6 +213,7 @@ def table2(n: int, a: Any, c: Any, dim: int = 1) -> Costs:
     for ``a_i <= 1`` and nonconvex (but Polyak-Lojasiewicz) for larger ``a_i``; the paper
     uses ``a_i = 2`` (curvature in ``[-2, 6]``).
     """
+    n, dim = _sizes(n, dim)
     a_ = _per_node(a, n, dim, "a", False)
     c_ = _per_node(c, n, dim, "c", True)
     params = np.column_stack([np.full(n, KIND_TABLE2), a_, c_])
@@ -222,7 +231,8 @@ def quadratic(n: int, Q: Any, b: Any = 0.0, c: Any = 0.0, dim: int | None = None
     b : array_like, shape (m,), (n, m) or scalar
     c : array_like, scalar or (n,)
     """
-    Q_ = np.asarray(Q, dtype=float)
+    n, dim = _sizes(n, dim)
+    Q_ = checks.real_array(Q, "costs.Q", finite=True)
     if Q_.ndim not in (2, 3):
         raise ConfigError(f"costs.Q must have shape (m, m) or (n, m, m), got {Q_.shape} "
                           "(for m = 1 write [[q]])")
@@ -233,7 +243,11 @@ def quadratic(n: int, Q: Any, b: Any = 0.0, c: Any = 0.0, dim: int | None = None
         raise ConfigError(f"costs.Q must have shape ({m}, {m}) or ({n}, {m}, {m}), got {Q_.shape}")
     if not np.allclose(Q_, np.swapaxes(Q_, 1, 2)):
         raise ConfigError("costs.Q must be symmetric (Q[i] == Q[i].T for every node)")
-    b_ = np.broadcast_to(np.asarray(b, dtype=float), (n, m)) if np.ndim(b) != 1 or np.size(b) == m else None
+    b_arr = checks.real_array(b, "costs.b", finite=True)
+    try:
+        b_ = np.broadcast_to(b_arr, (n, m)) if b_arr.ndim != 1 or b_arr.size == m else None
+    except ValueError:
+        b_ = None
     if b_ is None:
         raise ConfigError(f"costs.b must have shape ({m},) or ({n}, {m})")
     c_ = _per_node(c, n, m, "c", False)

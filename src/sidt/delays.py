@@ -27,6 +27,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from . import checks
 from .errors import ConfigError
 
 __all__ = ["DelayModel", "ConstantDelay", "TimeVaryingDelay", "SampledDelay"]
@@ -96,6 +97,8 @@ class TimeVaryingDelay(DelayModel):
     @classmethod
     def periodic(cls, d0: float, amplitude: float, omega: float, phase: float = 0.0) -> "TimeVaryingDelay":
         """``d(t) = d0 + amplitude sin(omega t + phase)`` (needs ``d0 >= |amplitude|``)."""
+        d0, amplitude, omega, phase = (checks.real(v, f"delay {k}") for k, v in (
+            ("d0", d0), ("amplitude", amplitude), ("omega", omega), ("phase", phase)))
         if d0 - abs(amplitude) < 0:
             raise ConfigError(f"delay d0 = {d0:g} < |amplitude| = {abs(amplitude):g}: d(t) would be negative")
         return cls(lambda t: d0 + amplitude * np.sin(omega * np.asarray(t, float) + phase),
@@ -107,6 +110,9 @@ class TimeVaryingDelay(DelayModel):
                          horizon: float = 1e4) -> "TimeVaryingDelay":
         """Seeded piecewise-constant ``d(t)``: a new value uniform in ``[d_min, d_max]`` after
         exponentially distributed holding times of mean ``hold``."""
+        d_min, d_max, hold = (checks.real(v, f"delay {k}") for k, v in (
+            ("d_min", d_min), ("d_max", d_max), ("hold", hold)))
+        seed = checks.integer(seed, "delay seed", minimum=0)
         if not (0 <= d_min <= d_max) or hold <= 0:
             raise ConfigError("piecewise_random needs 0 <= d_min <= d_max and hold > 0")
         rng = np.random.default_rng(seed)
@@ -152,6 +158,9 @@ class SampledDelay(DelayModel):
     seed: int = 0
 
     def __post_init__(self) -> None:
+        for key in ("period", "delay", "jitter"):
+            checks.real(getattr(self, key), f"sampled delay's {key}")
+        checks.integer(self.seed, "sampled delay's seed", minimum=0)
         if not (self.period > 0):
             raise ConfigError(f"sampling period must be > 0, got {self.period!r}")
         if not (self.delay >= 0):

@@ -18,13 +18,14 @@ from typing import Any, Callable
 
 import numpy as np
 
+from . import checks
 from .errors import ConfigError
 
 __all__ = ["History", "as_history"]
 
 
 def _as_state(value: Any, n: int, m: int, field: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
+    arr = checks.real_array(value, field)
     if arr.ndim == 0:
         arr = np.full((n, m), float(arr))
     elif arr.shape == (n,) and m == 1:
@@ -58,7 +59,7 @@ class History:
     @classmethod
     def constant(cls, value: Any) -> "History":
         """``x(s) = value`` for every ``s <= 0``."""
-        return cls("constant", value=np.asarray(value, dtype=float))
+        return cls("constant", value=checks.real_array(value, "history value", finite=True))
 
     @classmethod
     def from_function(cls, fn: Callable[[float], Any],
@@ -71,8 +72,8 @@ class History:
     @classmethod
     def from_samples(cls, times: Any, values: Any) -> "History":
         """Samples ``values[k] = x(times[k])`` (times increasing, covering ``[-d, 0]``)."""
-        t = np.asarray(times, dtype=float)
-        v = np.asarray(values, dtype=float)
+        t = checks.real_array(times, "history times", finite=True)
+        v = checks.real_array(values, "history values", finite=True)
         if t.ndim != 1 or t.size < 1 or v.shape[0] != t.size:
             raise ConfigError("history samples need 1-D times and values with len(values) == len(times)")
         if np.any(np.diff(t) <= 0):

@@ -26,6 +26,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import breadth_first_order, connected_components
 
+from . import checks
 from .errors import ConfigError
 
 __all__ = ["Network"]
@@ -37,10 +38,7 @@ def _as_sparse(matrix: Any, field: str) -> sp.csr_matrix:
         # copy: the in-place clean-up below must not touch the caller's arrays
         mat = sp.csr_matrix(matrix, dtype=float, copy=True)
     else:
-        try:
-            arr = np.asarray(matrix, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise ConfigError(f"{field} must be a numeric matrix: {exc}") from None
+        arr = checks.real_array(matrix, field)
         if arr.ndim != 2:
             raise ConfigError(f"{field} must be 2-dimensional, got an array of shape {arr.shape}")
         mat = sp.csr_matrix(arr)
@@ -80,6 +78,13 @@ def _first_asymmetric_pair(mat: sp.csr_matrix, tol: float) -> tuple[int, int] | 
     rows, cols = diff.row[bad], diff.col[bad]
     order = np.lexsort((cols, rows))
     return int(rows[order[0]]), int(cols[order[0]])
+
+
+def _edge_list(edges: Any) -> list:
+    """``edges`` as a list (a string, a mapping or a non-iterable is refused)."""
+    if isinstance(edges, (str, bytes, dict)) or not hasattr(edges, "__iter__"):
+        raise ConfigError(f"edges must be a list of (i, j) or (i, j, weight), got {checks.short(edges)}")
+    return list(edges)
 
 
 def _index_array(values: Any, field: str) -> np.ndarray:
@@ -197,25 +202,28 @@ class Network:
         weights : sequence of float, optional
             Weights of the edges (default 1), if not given as third entries.
         """
-        if int(n) != n or n < 1:
-            raise ConfigError(f"n must be a positive integer, got {n!r}")
-        n = int(n)
+        n = checks.integer(n, "n", minimum=1)
         rows, cols, vals = [], [], []
-        edge_list = list(edges)
+        edge_list = _edge_list(edges)
+        if len(edge_list) < n - 1:   # checked before anything of size n is allocated
+            raise ConfigError(f"n = {n} nodes cannot be connected by {len(edge_list)} edges (a "
+                              "connected network needs at least n - 1); check n")
         if weights is not None and len(weights) != len(edge_list):
             raise ConfigError(
                 f"weights has {len(weights)} entries but edges has {len(edge_list)}; give one weight per edge"
             )
         for k, e in enumerate(edge_list):
+            if isinstance(e, (str, bytes, dict)) or not hasattr(e, "__len__") or len(e) not in (2, 3):
+                raise ConfigError(f"edges[{k}] = {checks.short(e)} must be (i, j) or (i, j, weight)")
             e = tuple(e)
-            if len(e) not in (2, 3):
-                raise ConfigError(f"edges[{k}] = {e!r} must be (i, j) or (i, j, weight)")
-            i, j = e[0], e[1]
-            if int(i) != i or int(j) != j or not (0 <= i < n and 0 <= j < n):
+            i = checks.integer(e[0], f"edges[{k}][0] (a node)")
+            j = checks.integer(e[1], f"edges[{k}][1] (a node)")
+            if not (0 <= i < n and 0 <= j < n):
                 raise ConfigError(f"edges[{k}] = {e!r} names a node outside 0..{n - 1}")
             if len(e) == 3 and weights is not None:
                 raise ConfigError(f"edges[{k}] has a weight and weights= was given too; use one")
-            w = float(e[2]) if len(e) == 3 else (1.0 if weights is None else float(weights[k]))
+            w = (checks.real(e[2], f"edges[{k}][2] (the weight)") if len(e) == 3 else
+                 1.0 if weights is None else checks.real(weights[k], f"weights[{k}]"))
             if i == j:
                 raise ConfigError(f"edges[{k}] = {e!r} is a self-loop at node {int(i)}; remove it")
             if w < 0:

@@ -31,6 +31,7 @@ import numpy as np
 from ._compile import (as_param_matrix, check_compiles, jit_user_function, rows_to_hook,
                        scalars_to_hook, with_user_params)
 from ._model_hooks import PLANT_CODES, plant_f, plant_g
+from . import checks
 from .errors import ConfigError
 
 __all__ = ["Plant", "paper", "single_integrator", "linear", "custom"]
@@ -105,8 +106,19 @@ class Plant:
 
 def paper(n: int, coefficient: float = 1.0) -> Plant:
     """The paper's plant ``x_i' = c x_i**2 + u_i(t - d)`` (componentwise, ``c = 1``)."""
-    params = np.array([[KIND_PAPER, float(coefficient)]] * n)
+    n = checks.integer(n, "n", minimum=1)
+    coefficient = checks.real(coefficient, "plant.coefficient")
+    params = np.array([[KIND_PAPER, coefficient]] * n)
     return Plant("paper", plant_f, plant_g, params, spec={"kind": "paper", "coefficient": coefficient})
+
+
+def _per_node(values: Any, n: int, field: str) -> np.ndarray:
+    """A scalar or one finite value per node, as an (n,) array."""
+    arr = checks.real_array(values, field, finite=True)
+    if arr.ndim > 1 or arr.size not in (1, n):
+        raise ConfigError(f"{field} must be a number or {n} numbers (one per node), got shape "
+                          f"{arr.shape}")
+    return np.broadcast_to(arr.reshape(-1), (n,))
 
 
 def single_integrator(n: int) -> Plant:
@@ -116,8 +128,9 @@ def single_integrator(n: int) -> Plant:
 
 def linear(n: int, a: Any = 0.0, b: Any = 1.0) -> Plant:
     """``x_i' = a_i x_i + b_i u_i(t - d)`` with scalars ``a_i`` and ``b_i != 0`` per node."""
-    a_arr = np.broadcast_to(np.asarray(a, dtype=float), (n,))
-    b_arr = np.broadcast_to(np.asarray(b, dtype=float), (n,))
+    n = checks.integer(n, "n", minimum=1)
+    a_arr = _per_node(a, n, "plant.a")
+    b_arr = _per_node(b, n, "plant.b")
     if np.any(b_arr == 0):
         i = int(np.flatnonzero(b_arr == 0)[0])
         raise ConfigError(f"plant.b[{i}] is 0: the input gain must be nonzero (Assumption 1)")

@@ -22,18 +22,20 @@ def _two_rows(cols: int):
 
 
 def _save(fig, path: str | Path, title: str = "") -> Path:
-    """Title, lay out, write (120 dpi) and close ``fig``; return the path."""
+    """Title, lay out, write (PNG at 120 dpi, plus the same figure as SVG next to it, for
+    papers) and close ``fig``; return the PNG's path."""
     if title:
         fig.suptitle(title)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
+    fig.savefig(path.with_suffix(".svg"))
     plt.close(fig)
     return path
 
 
 def _title(r: Result) -> str:
-    return f"d = {r.config['delay']:g}" + ("" if r.success else f" ({r.status.value})")
+    return f"d = {r.problem.delay:g}" + ("" if r.success else f" ({r.status.value})")
 
 
 def plot_states(results: Sequence[Result], path: str | Path, title: str = "") -> Path:
@@ -80,10 +82,12 @@ def plot_result(result: Result, path: str | Path) -> Path:
     return plot_states([result], path, title=result.config["name"])
 
 
-def plot_margins(rows_by_scenario: dict, path: str | Path) -> Path:
-    """Empirical delay margin d_bar(r) against r (log-log), one line per scenario; the
-    bracket (margin, first failure) is drawn as an error bar."""
+def plot_margins(rows_by_scenario: dict, path: str | Path, tol: dict | None = None) -> Path:
+    """Empirical delay margin d_bar(r) against r (log x axis, linear y axis from 0), one
+    line per scenario; the bracket (margin, first failure) is drawn as an error bar, and the
+    title names the verdict's tolerances ``tol`` (consensus, optimality, ultimate)."""
     fig, ax = plt.subplots(figsize=(5.5, 4.0))
+    drawn = False
     for name, rows in rows_by_scenario.items():
         r = np.array([row["radius"] for row in rows if row["margin"]])
         d = np.array([row["margin"] for row in rows if row["margin"]])
@@ -91,12 +95,22 @@ def plot_margins(rows_by_scenario: dict, path: str | Path) -> Path:
                        for row in rows if row["margin"]])
         if r.size:
             ax.errorbar(r, d, yerr=[np.zeros_like(d), hi - d], marker="o", capsize=3, label=name)
+            drawn = True
     ax.set_xscale("log")
-    ax.set_yscale("log")
+    ax.set_ylim(bottom=0)
     ax.set_xlabel("initial radius r")
-    ax.set_ylabel(r"empirical delay margin $\bar d(r)$")
+    ax.set_ylabel(r"empirical delay margin $\bar d(r)$ (s)")
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend()
+    if drawn:
+        ax.legend()
+    else:
+        ax.text(0.5, 0.5, "no radius has a margin > 0", ha="center", va="center",
+                transform=ax.transAxes)
+    title = r"delay margin $\bar d(r)$"
+    if tol:
+        title += (f"\npractical convergence: consensus error <= {tol['consensus']:g}, "
+                  f"gap <= {tol['optimality']:g}, bound <= {tol['ultimate']:g}")
+    ax.set_title(title, fontsize=9)
     return _save(fig, path)
 
 

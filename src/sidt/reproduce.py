@@ -77,7 +77,7 @@ def _dt_check(fine: dict, coarse: dict) -> dict[str, Any]:
 
 
 def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt: bool = True,
-              progress: Any = print) -> dict[str, Any]:
+              progress: Any = print, wrote: Any = None) -> dict[str, Any]:
     """Run both examples, write figures, ``REPORT.md`` and ``summary.json`` into ``out``.
 
     Every run uses the :data:`KERNEL` kernel (``simulate(..., kernel=KERNEL)``): the runs
@@ -86,8 +86,10 @@ def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt:
     ``benchmarks/bench_compile.py``; a cold ``make reproduce`` there took 78 s, 8.5 s
     once cached).
 
-    Returns the JSON-able summary (one entry per run).
+    ``progress(line)`` is called after each run and ``wrote(path)`` after each file written
+    (figures in PNG and SVG).  Returns the JSON-able summary (one entry per run).
     """
+    wrote = wrote or (lambda _path: None)
     outdir = Path(out)
     outdir.mkdir(parents=True, exist_ok=True)
     runs: list[dict[str, Any]] = []
@@ -117,10 +119,15 @@ def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt:
         f2 = plot_costs(results, outdir / f"{ex.scenario}-costs.png",
                         f"{ex.scenario}: local and global costs (paper {ex.figures})")
         figures += [(ex.scenario, f1.name), (ex.scenario, f2.name)]
+        for f in (f1, f2):
+            wrote(f)
+            wrote(f.with_suffix(".svg"))
     summary = {"sidt_version": __version__, "python": platform.python_version(),
                "dt_tolerances": DT_TOLERANCES, "runs": runs}
     (outdir / "summary.json").write_text(json.dumps(summary, indent=2))
     (outdir / "REPORT.md").write_text(_report(runs, figures))
+    wrote(outdir / "summary.json")
+    wrote(outdir / "REPORT.md")
     return summary
 
 

@@ -92,8 +92,8 @@ class Result:
 
         Keys: ``scenario, status, message, t_end, delay, dt, method, switch, sigma,
         history_input, x_star, phi_star, final_mean, consensus_error, final_spread,
-        optimality_gap, ultimate_bound, cost_gap, final_window, window_start, t_fail,
-        wall_time``.  Vectors (``x_star``, ``final_mean``) are lists of length m.
+        optimality_gap, ultimate_bound, cost_gap, final_window, window_start, converged,
+        verdict, t_fail, wall_time``.  Vectors (``x_star``, ``final_mean``) are lists of length m.
         Definitions, over the final window ``[t_end - final_window, t_end]`` sampled at every
         integration step:
 
@@ -105,22 +105,32 @@ class Result:
         * ``ultimate_bound`` — max over the window of ``max_i ||x_i - x*||``;
         * ``cost_gap`` — time average of ``Phi(x) - Phi*``;
         * ``control_effort`` — ``int_0^T sum_i ||u_i(t)||^2 dt`` of the applied inputs
-          (integrated with the method's weights; up to the stop for a diverged run).
+          (integrated with the method's weights; up to the stop for a diverged run);
+        * ``converged`` and ``verdict`` — the practical-convergence verdict with the default
+          :class:`sidt.analysis.Tolerances` (consensus error <= 0.5, optimality gap <= 0.05,
+          ultimate bound <= 1) and, when it fails, which test failed.  ``status`` =
+          ``success`` means only that the run reached ``t_end``.
         """
+        from .analysis.verdict import verdict
+
         cfg = self.config
+        judged = verdict(self)
+        sim = cfg["simulation"]
         out = {
             "scenario": cfg["name"],
             "status": self.status.value,
             "message": self.message,
-            "t_end": cfg["t_end"],
-            "delay": cfg["delay"],
-            "delay_model": cfg.get("delay_model"),
-            "dt": cfg["solver"]["dt"],
-            "method": cfg["solver"]["method"],
+            "t_end": sim["t_end"],
+            "delay": self.problem.delay if self.problem is not None else cfg["delay"].get("value"),
+            "delay_model": cfg["delay"] if "kind" in cfg["delay"] else None,
+            "dt": sim["dt"],
+            "method": sim["method"],
             "switch": cfg["controller"].get("switch"),
             "sigma": cfg["controller"].get("sigma"),
             "history_input": cfg["history"]["input"],
             **self.metrics,
+            "converged": judged.converged,
+            "verdict": judged.reason,
             "t_fail": self.t_fail,
             "wall_time": self.wall_time,
         }

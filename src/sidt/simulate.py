@@ -44,8 +44,16 @@ def delay_steps(delay: float, dt: float) -> tuple[int, float]:
     return k, frac
 
 
+#: most steps a run may take (the kernels count steps in int64; 10^15 RK4 steps of even one
+#: node would take years)
+_MAX_STEPS = 10 ** 15
+
+
 def _steps(span: float, dt: float, field: str) -> int:
     r = span / dt
+    if not math.isfinite(r) or r > _MAX_STEPS:
+        raise ConfigError(f"{field} = {span:g} is {r:.2g} steps of dt = {dt:g}, more than the "
+                          f"{_MAX_STEPS:.0e} a run can take; shorten {field} or enlarge dt")
     k = round(r)
     if abs(r - k) > 1e-6 * max(1.0, r):
         raise ConfigError(f"{field} = {span:g} is not a multiple of dt = {dt:g}; adjust one of them")
@@ -57,7 +65,9 @@ def _save_steps(nsteps: int, dt: float, save_every: int | None, save_times: Sequ
     if save_every is not None and save_times is not None:
         raise ConfigError("give save_every or save_times, not both")
     if save_times is not None:
-        ts = np.asarray(save_times, dtype=float)
+        from .checks import real_array
+
+        ts = real_array(save_times, "save_times", finite=True)
         if ts.ndim != 1:
             raise ConfigError("save_times must be 1-dimensional")
         idx = np.rint(ts / dt)
@@ -71,8 +81,16 @@ def _save_steps(nsteps: int, dt: float, save_every: int | None, save_times: Sequ
             raise ConfigError("save_times must lie in [0, t_end]")
         return np.unique(idx.astype(np.int64))
     every = save_every if save_every is not None else max(1, round(save_dt / dt))
-    if int(every) != every or every < 1:
+    if isinstance(every, bool) or not isinstance(every, (int, float, np.integer)) \
+            or int(every) != every or every < 1:
         raise ConfigError(f"save_every must be a positive integer, got {save_every!r}")
+    count = nsteps // int(every) + 2
+    avail = _available_memory()
+    if avail is not None and 8 * count > 0.5 * avail:   # checked before allocating
+        raise ConfigError(
+            f"saving every {int(every)} of {nsteps:.3g} steps keeps {count:.3g} samples, whose "
+            f"time index alone needs about {_fmt_bytes(8 * count)} of the {_fmt_bytes(avail)} "
+            "available; shorten t_end or save less often (save_dt, save_every)")
     steps = np.arange(0, nsteps + 1, int(every), dtype=np.int64)
     if steps[-1] != nsteps:
         steps = np.append(steps, nsteps)
@@ -530,6 +548,10 @@ def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: i
 
 
 def _fmt_bytes(b: float) -> str:
+    """A byte count for people: ``512 B``, ``3.20 MiB``, ``7.3e9 GiB`` (never 800 digits)."""
+    if b >= 2.0 ** 40:
+        mant, _, exp = f"{b / 2.0 ** 30:.2g}".partition("e")
+        return f"{mant}e{int(exp)} GiB" if exp else f"{mant} GiB"
     for unit, size in (("GiB", 2.0 ** 30), ("MiB", 2.0 ** 20), ("KiB", 2.0 ** 10)):
         if b >= size:
             return f"{b / size:.2f} {unit}"
@@ -561,7 +583,7 @@ def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, sav
     times = save[:saved] * h
     states = np.ascontiguousarray(out_x[:saved])
     config = problem.to_dict()
-    config["solver"] = dataclasses.asdict(opts)
+    config["simulation"].update(dataclasses.asdict(opts))  # the options this run used
     t_fail = None
     if code == K.STATUS_OK:
         status, message = Status.SUCCESS, f"reached t_end = {problem.t_end:g}"

@@ -56,8 +56,9 @@ def test_diverged_run_exits_1_and_still_writes(tmp_path, capsys):
 @pytest.mark.parametrize("argv, fragment", [
     (["run", "no-such-scenario"], "unknown scenario"),
     (["run", "paper-convex", "--delay", "0.0001"], "larger than the delay"),
-    (["run", "paper-convex", "--delay", "-1"], "delay must be"),
-    (["run", "paper-convex", "--sigma", "0", "--switch", "sat"], "sigma must be > 0"),
+    (["run", "paper-convex", "--delay", "-1"], "argument --delay: expected a number >= 0"),
+    (["run", "paper-convex", "--sigma", "0", "--switch", "sat"],
+     "argument --sigma: expected a number > 0"),
     (["run", "paper-convex", "--bogus"], "unrecognized arguments"),
 ])
 def test_user_errors_exit_2_with_one_line(argv, fragment):

@@ -8,7 +8,7 @@ predicts a residual that grows with d (and is O(sigma) for sat); this measures i
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from ..problem import Problem
 from ..simulate import simulate_batch
@@ -20,8 +20,10 @@ _KEYS = ("final_spread", "consensus_error", "optimality_gap", "ultimate_bound", 
 
 def bound_scan(problem: Problem, delays: Sequence[float], *, sigmas: Sequence[float] | None = None,
                switch: str | None = None, dt: float | None = None,
-               method: str | None = None) -> list[dict[str, Any]]:
-    """Final-window metrics for every delay (x every sigma); one batched call per sigma.
+               method: str | None = None,
+               on_batch: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
+    """Final-window metrics for every delay (x every sigma); one batched call per sigma
+    (``on_batch(description)`` is called before each, for progress displays).
 
     Returns one row per run: ``delay, sigma, switch, status, final_spread, consensus_error,
     optimality_gap, ultimate_bound, cost_gap, t_fail``.
@@ -31,6 +33,8 @@ def bound_scan(problem: Problem, delays: Sequence[float], *, sigmas: Sequence[fl
     sw = switch or problem.controller.switch
     for sigma in (sigmas if sigmas else [problem.controller.sigma]):
         probs = [problem.with_(delay=float(d), switch=sw, sigma=float(sigma)) for d in delays]
+        if on_batch is not None:
+            on_batch(f"{len(probs)} delays" + (f", sigma = {sigma:.4g}" if sw == "sat" else ""))
         for d, r in zip(delays, simulate_batch(probs, **solver, throw=False)):
             s = r.summary()
             rows.append({"delay": float(d), "sigma": float(sigma), "switch": sw,

@@ -10,7 +10,7 @@ multiple of dt: its time-varying-delay rows have status ``not applicable``.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -54,13 +54,15 @@ def _local_minimisers(problem: Problem) -> np.ndarray:
 
 def compare(problem: Problem, controllers: Sequence[str], delays: Sequence[float], *,
             gains: dict[str, dict] | None = None, band: float = 0.05,
-            time_varying_omega: float | None = None) -> list[dict[str, Any]]:
+            time_varying_omega: float | None = None,
+            on_batch: Callable[[str], None] | None = None) -> list[dict[str, Any]]:
     """One row per (controller, delay): ``controller, delay, delay_kind, status`` and
     :data:`METRICS`.
 
     With ``time_varying_omega`` every nonzero delay d is also run as the time-varying delay
     of the same maximum ``d(t) = 3d/4 + d/4 sin(omega t)`` (range [d/2, d]) (``delay_kind = "periodic"``).
-    Runs of one controller are one batched call.
+    Runs of one controller are one batched call; ``on_batch(name)`` is called before each
+    (progress displays).
     """
     from ..delays import TimeVaryingDelay
 
@@ -79,6 +81,8 @@ def compare(problem: Problem, controllers: Sequence[str], delays: Sequence[float
         ok = [ctrl.declaration.delay_models or model is None for _, _, model in cases]
         probs = [base.with_(delay=d) if model is None else base.with_(delay_model=model)
                  for (d, _, model), run in zip(cases, ok) if run]
+        if on_batch is not None:
+            on_batch(name)
         results = iter(simulate_batch(probs, throw=False) if probs else [])
         for (d, kind, _), run in zip(cases, ok):
             if not run:

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -89,7 +89,8 @@ def _evaluate(problem: Problem, histories: Sequence[LabelledHistory], d: float, 
 def delay_margin(problem: Problem, radius: float, *, histories: Sequence[LabelledHistory] | None = None,
                  n_random: int = 16, seed: int = 0, d_max: float = 0.5, n_grid: int = 25,
                  refine: int = 6, tol: Tolerances = Tolerances(), dt: float | None = None,
-                 method: str | None = None) -> MarginResult:
+                 method: str | None = None,
+                 on_batch: Callable[[str], None] | None = None) -> MarginResult:
     """Measure the empirical delay margin of ``problem`` for initial radius ``radius``.
 
     Parameters
@@ -112,8 +113,12 @@ def delay_margin(problem: Problem, radius: float, *, histories: Sequence[Labelle
         Practical-convergence tolerances.
     dt, method : optional
         Solver overrides.
+    on_batch : callable, optional
+        Called with a short description (``"d = 0.12"``) before each batched evaluation
+        (progress display).
     """
     t0 = time.perf_counter()
+    note = on_batch or (lambda _text: None)
     h = float(dt if dt is not None else problem.solver.dt)
     if d_max <= 0 or n_grid < 1:
         raise ConfigError("d_max must be > 0 and n_grid >= 1")
@@ -134,6 +139,7 @@ def delay_margin(problem: Problem, radius: float, *, histories: Sequence[Labelle
     fail_d: float | None = None
     fail_label = fail_reason = None
     for d in grid:
+        note(f"scan d = {d:.4g}")
         ok, nfail, label, reason, steps = _evaluate(problem, histories, d, tol, solver)
         nsim += len(histories)
         nsteps += steps
@@ -148,6 +154,7 @@ def delay_margin(problem: Problem, radius: float, *, histories: Sequence[Labelle
             mid = float(f"{round((lo + hi) / 2 / h) * h:.12g}")
             if mid <= lo + 1e-12 or mid >= hi - 1e-12:
                 break
+            note(f"bisect d = {mid:.4g}")
             ok, nfail, label, reason, steps = _evaluate(problem, histories, mid, tol, solver)
             nsim += len(histories)
             nsteps += steps

@@ -147,7 +147,10 @@ def _store_status(plan, path: Path) -> str:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from ..errors import ConfigError
     from .spec import load_sweep
+    from .store import check_store_path
 
+    if args.store is not None and not args.dry_run:
+        check_store_path(args.store)   # before the plan is built or anything runs
     plan = load_sweep(args.sweep_file)
     print(f"sweep '{plan.name}': {len(plan.runs)} runs ({plan.shape()})", flush=True)
     if args.dry_run:

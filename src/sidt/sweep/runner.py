@@ -101,8 +101,8 @@ def make_chunks(runs: list, chunk_size: int) -> list[list]:
 
 def _open_store(plan: SweepPlan, path, resume: bool) -> tuple[Store, set]:
     store = Store(path)
-    existed = store.path.exists()
     store.lock()
+    existed = not store.created
     try:
         store.open()
         if store.initialized():
@@ -131,7 +131,7 @@ def _open_store(plan: SweepPlan, path, resume: bool) -> tuple[Store, set]:
         store.initialize(plan)
         return store, set()
     except BaseException:
-        store.close()
+        store.discard()
         raise
 
 
@@ -273,6 +273,10 @@ def run_sweep(plan: SweepPlan, store_path, *, scheduler: str | None = None,
         stats.status_counts = dict(store.con.execute(
             "SELECT status, count(*) FROM runs GROUP BY status").fetchall())
         return stats
+    except BaseException:
+        if stats.n_completed == 0:   # a store this call created and filled with nothing
+            store.discard()
+        raise
     finally:
         store.close()
 

@@ -70,6 +70,19 @@ _RANDOM_KINDS = ("uniform", "loguniform", "normal")
 _BALL_KEYS = ("count", "indices", "seed", "n_random")
 
 
+#: most runs one sweep (and one store) may hold; also the most values of one axis (checked
+#: before any value is generated)
+MAX_RUNS = 10 ** 6
+
+
+def _count(v: Any, where: str) -> int:
+    """A count of values (>= 0, at most :data:`MAX_RUNS`)."""
+    n = _integer(v, where, minimum=0)
+    if n > MAX_RUNS:
+        raise ConfigError(f"{where} = {n:.3g} values; an axis holds at most {MAX_RUNS:.0e}")
+    return n
+
+
 def _valid(keys) -> str:
     return ", ".join(sorted(keys))
 
@@ -148,7 +161,7 @@ def _range_values(name: str, spec: dict, where: str) -> list[float]:
     if ("num" in spec) == ("step" in spec):
         raise ConfigError(f"{where} needs exactly one of num (number of points) or step")
     if "num" in spec:
-        num = _integer(spec["num"], f"{where}.num", minimum=0)
+        num = _count(spec["num"], f"{where}.num")
         if num == 0:
             raise ConfigError(f"axis '{name}' is empty ({where}.num = 0); give num >= 1")
         if scale == "log":
@@ -165,7 +178,7 @@ def _range_values(name: str, spec: dict, where: str) -> list[float]:
             raise ConfigError(f"{where}.step must be > 0, got {step:g}")
         if b < a:
             raise ConfigError(f"axis '{name}' is empty: {where} has stop = {b:g} < start = {a:g}")
-        count = int(math.floor((b - a) / step + 1e-9)) + 1
+        count = _count(math.floor((b - a) / step + 1e-9) + 1, f"{where}: (stop - start) / step")
         vals = a + step * np.arange(count)
     return [_nice(v) for v in vals]
 
@@ -177,7 +190,7 @@ def _random_values(name: str, spec: dict, where: str, default_seed: int) -> list
         raise ConfigError(f"{where}.random must be one of {', '.join(_RANDOM_KINDS)}, got {kind!r}")
     if "count" not in spec:
         raise ConfigError(f"{where} needs count (how many samples)")
-    count = _integer(spec["count"], f"{where}.count", minimum=0)
+    count = _count(spec["count"], f"{where}.count")
     if count == 0:
         raise ConfigError(f"axis '{name}' is empty ({where}.count = 0); give count >= 1")
     seed = _integer(spec.get("seed", default_seed), f"{where}.seed")
@@ -216,7 +229,7 @@ def _ball_axis(spec: dict, where: str, default_seed: int) -> Axis:
         raise ConfigError(f"{where} needs exactly one of count (histories 0..count-1) or indices "
                           "(a list of history indices)")
     if "count" in spec:
-        count = _integer(spec["count"], f"{where}.count")
+        count = _count(spec["count"], f"{where}.count")
         if count == 0:
             raise ConfigError(f"axis 'history' is empty ({where}.count = 0); give count >= 1")
         idx = list(range(count))
@@ -228,7 +241,7 @@ def _ball_axis(spec: dict, where: str, default_seed: int) -> Axis:
             raise ConfigError("axis 'history' is empty (indices = []); give at least one index")
         idx = [_integer(i, f"{where}.indices[{k}]") for k, i in enumerate(raw)]
     need = max(0, max(idx) + 1 - 4)   # the first 4 are the extreme patterns
-    n_random = _integer(spec.get("n_random", need), f"{where}.n_random")
+    n_random = _count(spec.get("n_random", need), f"{where}.n_random")
     if n_random < need:
         raise ConfigError(f"{where}: index {max(idx)} needs n_random >= {need} (ball_histories "
                           f"lists 4 extreme patterns, then n_random random ones); got {n_random}")
@@ -391,16 +404,17 @@ def _resolved_base(problem) -> dict:
 
 def _load_scenario(ref: str, sweep_dir: Path | None):
     from .. import scenarios
+    from ..config import read_text
 
     s = str(ref)
     if s.endswith(".toml") or "/" in s or (sweep_dir and (sweep_dir / s).is_file()):
         p = Path(s)
         if not p.is_absolute() and sweep_dir is not None:
             p = sweep_dir / p
-        if not p.is_file():
+        if not p.exists():
             raise ConfigError(f"[sweep] scenario file {str(p)!r} does not exist; give a built-in "
                               f"name ({', '.join(scenarios.available())}) or a path")
-        text, stem = p.read_text(), p.stem
+        text, stem = read_text(p, "[sweep] scenario file"), p.stem
     else:
         text, stem = scenarios.path_of(s).read_text(), s
     problem = problem_from_text(text, stem)
@@ -502,6 +516,11 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
     if not factors:
         raise ConfigError("the sweep has no axes; add at least one under [axes] "
                           "(e.g. delay = [0.01, 0.02])")
+    total = math.prod(len(f[0]) for f in factors)
+    if total > MAX_RUNS:   # before any run is built
+        shape = " x ".join(str(len(f[0])) for f in factors)
+        raise ConfigError(f"the sweep has {total:.3g} runs ({shape}); one sweep holds at most "
+                          f"{MAX_RUNS:.0e}: split it into several sweep files or use fewer values")
 
     # ---- contradictions
     where: dict[str, str] = {}
@@ -602,12 +621,8 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
 
 def load_sweep(path: str | Path) -> SweepPlan:
     """Read and expand a sweep file."""
+    from ..config import parse_toml, read_text
+
     p = Path(path)
-    if not p.is_file():
-        raise ConfigError(f"sweep file {str(p)!r} does not exist")
-    text = p.read_text()
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{p}: invalid TOML ({exc})") from None
-    return parse_sweep(data, text=text, path=p)
+    text = read_text(p, "sweep file")
+    return parse_sweep(parse_toml(text, p), text=text, path=p)

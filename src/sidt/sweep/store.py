@@ -38,7 +38,8 @@ from typing import Any, Iterable
 
 from ..errors import ConfigError
 
-__all__ = ["Store", "PARAM_COLUMNS", "METRIC_COLUMNS", "FORMAT", "read_runs", "read_meta"]
+__all__ = ["Store", "PARAM_COLUMNS", "METRIC_COLUMNS", "FORMAT", "read_runs", "read_meta",
+           "check_store_path"]
 
 FORMAT = "sidt-sweep-store/1"
 
@@ -111,19 +112,64 @@ def _is_store(con: sqlite3.Connection) -> bool:
     return con.execute("SELECT value FROM meta WHERE name='format'").fetchone() is not None
 
 
-def read_meta(path: str | Path) -> dict[str, Any]:
-    """The store's ``meta`` table as a dict (JSON values decoded)."""
-    p = Path(path)
+def _check_path(p: Path) -> None:
+    if p.is_dir():
+        raise ConfigError(f"store {str(p)!r} is a directory; give the SQLite file")
     if not p.is_file():
         raise ConfigError(f"store {str(p)!r} does not exist (create it with 'sidt sweep FILE "
                           f"--store {p}')")
-    con = _connect(p, readonly=True)
+
+
+def read_meta(path: str | Path) -> dict[str, Any]:
+    """The store's ``meta`` table as a dict (JSON values decoded); a ConfigError for a path
+    that is missing, a directory, not SQLite, corrupt or not a sidt store."""
+    p = Path(path)
+    _check_path(p)
+    try:
+        con = _connect(p, readonly=True)
+    except sqlite3.DatabaseError as exc:
+        raise ConfigError(f"{p} is not a readable SQLite store ({exc})") from None
     try:
         if not _is_store(con):
             raise ConfigError(f"{p} is not a sidt sweep store (no meta table)")
         return {k: json.loads(v) for k, v in con.execute("SELECT name, value FROM meta")}
-    except sqlite3.DatabaseError as exc:
+    except (sqlite3.DatabaseError, ValueError) as exc:
         raise ConfigError(f"{p} is not a readable SQLite store ({exc})") from None
+    finally:
+        con.close()
+
+
+def check_store_path(path: str | Path) -> None:
+    """Check, before anything is computed or written, that ``path`` can be a store: its
+    folder exists, it is not a directory, and an existing file is an SQLite database that is
+    empty or a sidt store (anything else is refused unmodified)."""
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"--store {str(path)!r} is a directory; give a file path")
+    if not path.parent.is_dir():
+        raise ConfigError(f"--store {str(path)!r}: the folder {str(path.parent)!r} does not "
+                          "exist; create it first")
+    _refuse_foreign(path)
+
+
+def _refuse_foreign(path: Path) -> None:
+    """Refuse, without writing to it, an existing file that is not SQLite or is an SQLite
+    database of something else (a sidt store and an empty database pass)."""
+    if not path.exists() or path.stat().st_size == 0:
+        return
+    try:
+        con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=30)
+    except sqlite3.DatabaseError as exc:
+        raise ConfigError(f"{path} is not an SQLite file ({exc}); choose another --store "
+                          "path") from None
+    try:
+        tables = [t for (t,) in con.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+        if tables and not _is_store(con):
+            raise ConfigError(f"{str(path)!r} is an SQLite file but not a sidt sweep store "
+                              f"(tables: {', '.join(tables[:5])}); choose another --store path")
+    except sqlite3.DatabaseError as exc:
+        raise ConfigError(f"{path} is not an SQLite file ({exc}); choose another --store "
+                          "path") from None
     finally:
         con.close()
 
@@ -148,26 +194,43 @@ class Store:
         self.con: sqlite3.Connection | None = None
         self._lock_fd: int | None = None
         self.session: int | None = None
+        self.created = False     # whether lock() created the file (discard() removes it)
 
     # ------------------------------------------------------------------ opening
     def lock(self) -> None:
-        """Take an exclusive advisory lock (released when the process ends, even by SIGKILL)."""
+        """Take an exclusive advisory lock on the store file itself (its inode, so a symlink
+        or hard link to the same store cannot let a second writer in; released when the
+        process ends, even by SIGKILL; no lock file is left behind).
+
+        The path is checked first: its folder must exist, it must not be a directory, and an
+        existing file must be an SQLite database that is empty or a sidt store (such a file
+        is refused unmodified)."""
         import fcntl
 
-        lock_path = self.path.with_name(self.path.name + ".lock")
-        fd = os.open(lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        check_store_path(self.path)
+        self.created = not self.path.exists()
+        try:
+            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise ConfigError(f"--store {str(self.path)!r} cannot be opened for writing "
+                              f"({exc.strerror})") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             os.close(fd)
             raise ConfigError(f"store {str(self.path)!r} is in use by another running sweep "
                               "(lock held); wait for it or choose another --store path") from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"{os.getpid()}\n".encode())
         self._lock_fd = fd
 
+    def discard(self) -> None:
+        """Close, and remove the store file (and its WAL files) if :meth:`lock` created it."""
+        self.close()
+        if self.created:
+            for suffix in ("", "-wal", "-shm", "-journal"):
+                Path(str(self.path) + suffix).unlink(missing_ok=True)
+            self.created = False
+
     def open(self) -> "Store":
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         try:
             self.con = _connect(self.path)
             self.con.execute("SELECT count(*) FROM sqlite_master").fetchone()
