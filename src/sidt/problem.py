@@ -255,36 +255,59 @@ class Problem:
         return new
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-friendly description of the whole configuration."""
-        h = self.history
-        if h.kind == "constant":
-            hist: dict[str, Any] = {"kind": "constant",
-                                    "value": np.asarray(h.value, float).tolist()}
-        elif h.kind == "samples":
-            hist = {"kind": "samples", "times": h.times.tolist(), "values": h.samples.tolist()}
+        """The scenario: the tables of the scenario-file schema (:mod:`sidt.config`).
+
+        :func:`sidt.config.problem_from_dict` reads it back into an equal problem, and a
+        run of that problem gives the same bits.  Parts that a scenario file cannot hold
+        are described instead, and reading them back raises :class:`ConfigError`: user
+        callables (``custom`` plants and costs, function histories, a time-varying delay
+        from a function) and lists longer than ``_MAX_LISTED`` entries (replaced by their
+        length and digest).
+        """
+        net = self.network
+        if net.n_edges > _MAX_LISTED:
+            network: dict[str, Any] = {"n": net.n, "n_edges": net.n_edges,
+                                       "sha256": _digest(net.indptr, net.indices, net.weights)}
         else:
-            hist = {"kind": "function", "repr": repr(h.fn)}
-        hist["input"] = self.history_input
-        if self.network.n_edges > _MAX_LISTED:
-            net = {"n": self.network.n, "n_edges": self.network.n_edges,
-                   "sha256": _digest(self.network.indptr, self.network.indices, self.network.weights)}
-        else:
-            net = self.network.to_dict()
+            network = net.to_dict()
         return _compact({
             "name": self.name,
-            "network": net,
-            "plant": self.plant.spec,
-            "costs": self.costs.spec,
+            "description": self.description,
+            "network": network,
+            "plant": dict(self.plant.spec),
+            "costs": {**self.costs.spec, "dim": self.dim},
             "controller": self.controller.to_dict(),
-            "delay": self.delay,
-            "delay_model": None if self.delay_model is None else self.delay_model.describe(),
-            "actuator_delays": None if self.actuator_delays is None else self.actuator_delays.tolist(),
-            "edge_delays": None if self.edge_delays is None else self.edge_delays.tolist(),
-            "history": hist,
-            "t_end": self.t_end,
-            "final_window": self.final_window,
-            "solver": dataclasses.asdict(self.solver),
+            "delay": self._delay_table(),
+            "history": {**self._history_table(), "input": self.history_input},
+            "simulation": {"t_end": self.t_end, "final_window": self.final_window,
+                           **dataclasses.asdict(self.solver)},
         })
+
+    def _delay_table(self) -> dict[str, Any]:
+        """The ``[delay]`` table of :meth:`to_dict`."""
+        if self.hetero:
+            net = self.network
+            rows = np.repeat(np.arange(net.n), np.diff(net.indptr))
+            return {"actuator": self.actuator_delays.tolist(),
+                    "edge": [[i, j, t] for i, j, t in zip(rows.tolist(), net.indices.tolist(),
+                                                          self.edge_delays.tolist())]}
+        if self.delay_model is None:
+            return {"value": self.delay}
+        desc = dict(self.delay_model.describe())
+        if desc.get("kind") != "piecewise-random":  # (where d_max is not a parameter, it
+            desc.pop("d_max", None)                 # is derived: the reader recomputes it)
+        if desc.get("kind") == "sampled":
+            desc["value"] = desc.pop("delay")
+        return desc
+
+    def _history_table(self) -> dict[str, Any]:
+        """The ``[history]`` table of :meth:`to_dict` (without ``input``)."""
+        h = self.history
+        if h.kind == "constant":
+            return {"kind": "constant", "value": np.asarray(h.value, float).tolist()}
+        if h.kind == "samples":
+            return {"kind": "samples", "times": h.times.tolist(), "values": h.samples.tolist()}
+        return {"kind": "function", "repr": repr(h.fn)}
 
 
 #: lists longer than this are replaced by their length and digest in ``Problem.to_dict``

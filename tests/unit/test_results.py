@@ -138,8 +138,8 @@ def test_to_xarray(short):
     assert ds.attrs["message"] == res.message
     cfg = json.loads(ds.attrs["config"])
     summ = json.loads(ds.attrs["summary"])
-    assert cfg["delay"] == 0.03 and cfg["name"] == "paper-convex"
-    assert cfg["solver"]["method"] == "rk4"
+    assert cfg["delay"] == {"value": 0.03} and cfg["name"] == "paper-convex"
+    assert cfg["simulation"]["method"] == "rk4"
     assert summ["x_star"] == [-1.5] and summ["status"] == "success"
     assert summ["optimality_gap"] == pytest.approx(res.summary()["optimality_gap"])
 
