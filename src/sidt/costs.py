@@ -30,6 +30,7 @@ from ._compile import (as_param_matrix, check_compiles, jit_user_function, rows_
                        scalars_to_hook, with_user_params)
 from ._model_hooks import COST_CODES, cost_grad, cost_values
 from . import checks
+from ._serial import MAX_LISTED, digest
 from .errors import ConfigError
 
 __all__ = ["Costs", "quadratic_scalar", "table2", "quadratic", "custom"]
@@ -174,14 +175,12 @@ def _per_node(values: Any, n: int, dim: int, field_name: str, per_dim: bool) -> 
 
 def _spec_values(arr: np.ndarray) -> Any:
     """Per-node parameters for ``Costs.spec``: the list, or for more than
-    ``sidt.problem._MAX_LISTED`` nodes directly the ``{"length", "sha256"}`` that
+    ``sidt._serial.MAX_LISTED`` nodes directly the ``{"length", "sha256"}`` that
     ``Problem.to_dict`` would replace the list by (a Python list of 10^6 floats costs
     ~32 MB, of 10^6 one-element lists ~90 MB, for nothing at that size)."""
-    from .problem import _MAX_LISTED, _digest
-
     arr = np.asarray(arr, dtype=float)
-    if arr.shape[0] > _MAX_LISTED:
-        return {"length": int(arr.shape[0]), "sha256": _digest(arr)}
+    if arr.shape[0] > MAX_LISTED:
+        return {"length": int(arr.shape[0]), "sha256": digest(arr)}
     return arr.tolist()
 
 

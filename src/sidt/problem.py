@@ -10,11 +10,10 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .analysis.optimum import Optimum, find_optimum
 from .controllers import SIDT
 from .costs import Costs
 from .errors import ConfigError
@@ -22,6 +21,10 @@ from .history import History, as_history
 from .integrators import get_method
 from .network import Network
 from .plants import Plant
+from ._serial import MAX_LISTED as _MAX_LISTED, compact as _compact, digest as _digest
+
+if TYPE_CHECKING:  # (imported where used: analysis imports this module)
+    from .analysis.optimum import Optimum
 
 __all__ = ["Problem", "SolverOptions", "HISTORY_INPUTS"]
 
@@ -217,6 +220,8 @@ class Problem:
     def optimum(self) -> Optimum:
         """The exact consensus optimum (computed once, with scipy, and shared by the
         copies :meth:`with_` makes without new costs)."""
+        from .analysis.optimum import find_optimum
+
         source = self.__dict__.get("_optimum_source")
         return source.optimum if source is not None else find_optimum(self.costs)
 
@@ -308,28 +313,3 @@ class Problem:
         if h.kind == "samples":
             return {"kind": "samples", "times": h.times.tolist(), "values": h.samples.tolist()}
         return {"kind": "function", "repr": repr(h.fn)}
-
-
-#: lists longer than this are replaced by their length and digest in ``Problem.to_dict``
-_MAX_LISTED = 10_000
-
-
-def _digest(*arrays: np.ndarray) -> str:
-    import hashlib
-
-    h = hashlib.sha256()
-    for a in arrays:
-        h.update(np.ascontiguousarray(a).tobytes())
-    return h.hexdigest()
-
-
-def _compact(obj: Any) -> Any:
-    """Replace very long (per-node) lists by ``{"length", "sha256"}`` so configs of
-    million-node problems stay small; shorter ones are kept verbatim."""
-    if isinstance(obj, dict):
-        return {k: _compact(v) for k, v in obj.items()}
-    if isinstance(obj, list):
-        if len(obj) > _MAX_LISTED:
-            return {"length": len(obj), "sha256": _digest(np.asarray(obj, dtype=float))}
-        return obj
-    return obj
