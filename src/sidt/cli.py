@@ -400,8 +400,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                           f"{', '.join(CONTROLLERS)}")
     unknown = [c for c in names if c not in CONTROLLERS]
     if unknown:
-        raise ConfigError(f"--controllers: unknown controller {unknown[0]!r}; valid: "
-                          f"{', '.join(CONTROLLERS)}")
+        raise ConfigError(f"--controllers: controller kind must be one of "
+                          f"{', '.join(CONTROLLERS)}; got {unknown[0]!r}")
     problem = _load_with_solver(args)
     with _Progress(_progress_on(args), "compare", len(names)) as bar:
         rows = compare(problem, names, args.delays, time_varying_omega=args.time_varying,

@@ -16,9 +16,9 @@ from .results import Result  # noqa: E402
 __all__ = ["plot_states", "plot_costs", "plot_result"]
 
 
-def _two_rows(cols: int):
-    """A 2 x cols grid of axes sharing the time axis (one column per run)."""
-    return plt.subplots(2, cols, figsize=(3.6 * cols, 5.2), sharex=True, squeeze=False)
+def _rows(rows: int, cols: int):
+    """A rows x cols grid of axes (one column per run)."""
+    return plt.subplots(rows, cols, figsize=(3.6 * cols, 2.6 * rows), squeeze=False)
 
 
 def _save(fig, path: str | Path, title: str = "") -> Path:
@@ -28,8 +28,8 @@ def _save(fig, path: str | Path, title: str = "") -> Path:
         fig.suptitle(title)
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=120)
-    fig.savefig(path.with_suffix(".svg"))
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    fig.savefig(path.with_suffix(".svg"), bbox_inches="tight")
     plt.close(fig)
     return path
 
@@ -39,29 +39,40 @@ def _title(r: Result) -> str:
 
 
 def plot_states(results: Sequence[Result], path: str | Path, title: str = "") -> Path:
-    """x_i(t) (top row) and e_xi(t) = x_i - mean (bottom row), one column per result
-    (the paper's Figs. 2 and 4); component 0 for m > 1."""
-    fig, axes = _two_rows(len(results))
+    """x_i(t) (top row), the consensus errors e_{x_i}(t) = x_i(t) - mean_j x_j(t) (middle
+    row) and x_i(t) over the final window, where the metrics are taken (bottom row: the
+    zoom shows the chattering amplitude the metrics report); one column per result (the
+    paper's Figs. 2 and 4); component 0 for m > 1.  Time in seconds."""
+    fig, axes = _rows(3, len(results))
     for c, r in enumerate(results):
         x = r.states[:, :, 0]
         e = r.consensus_errors()[:, :, 0]
+        t0 = r.times[-1] - r.problem.final_window if r.problem is not None else r.times[0]
+        win = r.times >= t0 - 1e-12
         for i in range(x.shape[1]):
-            axes[0, c].plot(r.times, x[:, i], lw=0.8, label=f"$x_{i + 1}$")
-            axes[1, c].plot(r.times, e[:, i], lw=0.8, label=f"$e_{{x_{i + 1}}}$")
+            line, = axes[0, c].plot(r.times, x[:, i], lw=0.8, label=f"$x_{{{i + 1}}}$")
+            axes[1, c].plot(r.times, e[:, i], lw=0.8, color=line.get_color())
+            axes[2, c].plot(r.times[win], x[win, i], lw=0.8, color=line.get_color())
         xs = r.metrics["x_star"][0]
-        axes[0, c].axhline(xs, color="k", ls="--", lw=0.7, label=f"$x^*$ = {xs:.4g}")
+        for row in (0, 2):
+            axes[row, c].axhline(xs, color="k", ls="--", lw=0.7,
+                                 label=f"$x^*$ = {xs:.4g}" if row == 0 else None)
         axes[0, c].set_title(_title(r))
-        axes[1, c].set_xlabel("t")
+        axes[2, c].set_title(f"final window [{t0:.4g}, {r.times[-1]:.4g}] s", fontsize=8)
+        for row in range(3):
+            axes[row, c].set_xlabel("t (s)")
+            axes[row, c].grid(True, alpha=0.3)
     axes[0, 0].set_ylabel("$x_i(t)$")
-    axes[1, 0].set_ylabel("$e_{x_i}(t)$")
-    axes[0, -1].legend(fontsize=7, loc="upper right")
+    axes[1, 0].set_ylabel(r"$e_{x_i}(t) = x_i - \bar{x}$")
+    axes[2, 0].set_ylabel("$x_i(t)$, final window")
+    axes[0, -1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     return _save(fig, path, title)
 
 
 def plot_costs(results: Sequence[Result], path: str | Path, title: str = "") -> Path:
     """phi_i(x_i(t)) (top) and Phi(x(t)) with Phi* (bottom), one column per result
     (the paper's Figs. 3 and 5)."""
-    fig, axes = _two_rows(len(results))
+    fig, axes = _rows(2, len(results))
     for c, r in enumerate(results):
         loc = r.local_costs()
         for i in range(loc.shape[1]):
@@ -69,7 +80,7 @@ def plot_costs(results: Sequence[Result], path: str | Path, title: str = "") -> 
         axes[1, c].plot(r.times, loc.sum(axis=1), lw=0.9, label="$\\Phi(x)$")
         axes[1, c].axhline(r.metrics["phi_star"], color="k", ls="--", lw=0.7, label="$\\Phi^*$")
         axes[0, c].set_title(_title(r))
-        axes[1, c].set_xlabel("t")
+        axes[1, c].set_xlabel("t (s)")
     axes[0, 0].set_ylabel("$\\phi_i(x_i(t))$")
     axes[1, 0].set_ylabel("$\\Phi(x(t))$")
     axes[0, -1].legend(fontsize=7, loc="upper right")
@@ -126,10 +137,11 @@ def plot_bounds(rows: list, path: str | Path, title: str = "") -> Path:
             label = f"{sel[0]['switch']}" + (f", sigma={s:g}" if sel and sel[0]["switch"] == "sat" else "") \
                 if sel else f"sigma={s:g}"
             ax.plot([r["delay"] for r in sel], [r[key] for r in sel], marker="o", ms=3, label=label)
+        ax.set_ylim(bottom=0)
         bad = [r["delay"] for r in rows if r["status"] != "success"]
         for d in bad:
             ax.axvline(d, color="r", lw=0.6, alpha=0.5)
-        ax.set_xlabel("delay d")
+        ax.set_xlabel("delay d (s)")
         ax.set_title(key.replace("_", " "))
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7)
@@ -137,27 +149,32 @@ def plot_bounds(rows: list, path: str | Path, title: str = "") -> Path:
 
 
 def plot_compare(rows: list, metric: str, path: str | Path, title: str = "") -> Path:
-    """One metric of a controller comparison against the delay, one line per controller."""
+    """One metric of a controller comparison against the delay: one colour per controller,
+    solid for constant delays and dashed for the time-varying d(t) variants; the legend sits
+    outside the axes so it covers no curve."""
     fig, ax = plt.subplots(figsize=(5.5, 3.8))
     plotted = False
-    for name in dict.fromkeys(r["controller"] for r in rows):
+    colours = plt.get_cmap("tab10").colors
+    for k, name in enumerate(dict.fromkeys(r["controller"] for r in rows)):
+        colour = colours[k % len(colours)]
         for kind, style in (("constant", "-"), ("periodic", "--")):
             sel = [r for r in rows if r["controller"] == name and r[metric] is not None
                    and r.get("delay_kind", "constant") == kind]
             if sel:
                 plotted = True
                 ax.plot([r["delay"] for r in sel], [r[metric] for r in sel], style, marker="o",
-                        ms=4, label=name + ("" if kind == "constant" else " (d(t) periodic)"))
+                        ms=4, color=colour,
+                        label=name + ("" if kind == "constant" else " (d(t) periodic)"))
         for r in rows:
             if r["controller"] == name and r["status"] not in ("success", "not applicable"):
                 ax.axvline(r["delay"], color="r", lw=0.5, alpha=0.4)
-    ax.set_xlabel("delay d")
-    ax.set_ylabel(metric.replace("_", " "))
+    ax.set_xlabel("delay d (s)")
+    ax.set_ylabel(metric.replace("_", " ") + (" (s)" if metric == "band_time" else ""))
     ax.grid(True, which="both", alpha=0.3)
     if plotted:
         if metric != "band_time":
             ax.set_yscale("log")
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     else:  # every run failed or has no value of this metric: say so instead of a blank plot
         ax.text(0.5, 0.5, f"no run has a value of {metric.replace('_', ' ')}", ha="center",
                 va="center", transform=ax.transAxes)

@@ -81,11 +81,11 @@ def verdict(result: Result, tol: Tolerances = Tolerances()) -> Verdict:
                        None, None, None, result.t_fail)
     reasons = []
     if ce > tol.consensus:
-        reasons.append(f"consensus error {ce:.3g} > {tol.consensus:g}")
+        reasons.append(f"consensus error {ce:.4g} > {tol.consensus:.4g}")
     if gap > tol.optimality:
-        reasons.append(f"optimality gap {gap:.3g} > {tol.optimality:g}")
+        reasons.append(f"optimality gap {gap:.4g} > {tol.optimality:.4g}")
     if ub > tol.ultimate:
-        reasons.append(f"ultimate bound {ub:.3g} > {tol.ultimate:g}")
+        reasons.append(f"ultimate bound {ub:.4g} > {tol.ultimate:.4g}")
     ok = not reasons
     reason = "converged practically" if ok else "; ".join(reasons)
     return Verdict(ok, reason, result.status.value, ce, gap, ub, None)

@@ -40,8 +40,12 @@ def add_parsers(subparsers, parser_class=argparse.ArgumentParser) -> None:
     sw = subparsers.add_parser(
         "sweep", help="run a parameter sweep (Dask) into an SQLite store",
         description="Run every combination of a sweep file's axes, chunked into batched "
-                    "simulations on a Dask cluster, storing one row per run.")
-    sw.add_argument("sweep_file", metavar="SWEEP.toml", type=Path, help="the sweep file")
+                    "simulations on a Dask cluster, storing one row per run.",
+        epilog="example: sidt sweep delays.toml --store delays.sqlite (first: --dry-run)",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    sw.add_argument("sweep_file", metavar="SWEEP.toml", type=Path,
+                    help="the sweep file: a TOML file with [sweep] scenario = ..., [base] and "
+                         "[axes] (see docs/sweeps.md)")
     sw.add_argument("--store", type=Path, help="SQLite store to write (required unless --dry-run)")
     sw.add_argument("--scheduler", metavar="ADDRESS",
                     help="existing Dask scheduler, e.g. tcp://host:8786 (default: a local cluster)")
@@ -60,8 +64,11 @@ def add_parsers(subparsers, parser_class=argparse.ArgumentParser) -> None:
     rp = subparsers.add_parser(
         "sweep-report", help="tables and figures from a sweep store",
         description="Aggregate a sweep store: a pandas table per axis combination, d_bar(r), "
-                    "ultimate bound vs delay, heatmaps.")
-    rp.add_argument("store", metavar="PATH", type=Path, help="the SQLite store")
+                    "ultimate bound vs delay, heatmaps.",
+        epilog="example: sidt sweep-report delays.sqlite --out delays-report",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    rp.add_argument("store", metavar="PATH", type=Path,
+                    help="the SQLite store a 'sidt sweep --store PATH' wrote")
     rp.add_argument("--json", action="store_true", help="print the aggregates as one JSON object")
     rp.add_argument("--out", type=Path, help="folder for figures and runs.csv "
                                              "(default: STORE-report next to the store)")
@@ -166,7 +173,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     try:
         stats = run_sweep(plan, args.store, scheduler=args.scheduler, workers=args.workers,
                           threads_per_worker=args.threads_per_worker, resume=args.resume,
-                          chunk_size=args.chunk_size, progress=not args.no_progress,
+                          chunk_size=args.chunk_size,
+                          progress=not args.no_progress and sys.stderr.isatty(),
                           echo=lambda s: print(s, flush=True))
     except KeyboardInterrupt:
         sys.stderr.write("sidt: interrupted; completed runs are stored: rerun with --resume\n")
@@ -242,6 +250,7 @@ def _cmd_report(args: argparse.Namespace) -> int:
     }
     if args.json:
         print(json.dumps(summary))
+        _report_written(figures, out_dir if len(rep.runs) else None)
         return 0
     print(f"store {args.store}: sweep '{summary['name']}' on {summary['scenario']} "
           f"(sidt {summary['sidt_version']}); {summary['n_done']}/{n_runs} runs"
@@ -263,11 +272,18 @@ def _cmd_report(args: argparse.Namespace) -> int:
                               f"history {r['failing_run']['history']} ({r['failing_run']['history_label']}): "
                               f"{r['failing_run']['verdict'][:60]}") for r in dbar]
             print(df.drop(columns=["failing_run"]).to_string(index=False))
-    for f in figures:
-        print(f"wrote {f}")
-    if len(rep.runs):
-        print(f"wrote {out_dir / 'runs.csv'}")
+    _report_written(figures, out_dir if len(rep.runs) else None)
     return 0
+
+
+def _report_written(figures: list[str], out_dir: Path | None) -> None:
+    """One ``wrote PATH`` line per file on stderr (each figure as PNG and SVG)."""
+    for f in figures:
+        for p in (Path(f), Path(f).with_suffix(".svg")):
+            if p.exists():
+                sys.stderr.write(f"wrote {p}\n")
+    if out_dir is not None:
+        sys.stderr.write(f"wrote {out_dir / 'runs.csv'}\n")
 
 
 # ---------------------------------------------------------------------------- standalone

@@ -214,7 +214,11 @@ def plot_heatmap(rep: Report, metric: str, x: str, y: str, path: Path, agg: str 
                                     1.2 + 0.4 * max(4, table.shape[0])))
     data = np.ma.masked_invalid(table.to_numpy(dtype=float))
     cmap = plt.get_cmap("viridis").with_extremes(bad="0.8")
-    im = ax.imshow(data, origin="lower", aspect="auto", cmap=cmap)
+    finite = data.compressed()
+    top = float(finite.max()) if finite.size else 1.0
+    # the colour scale starts at 0 (a metric's size, not its spread, is what a reader sees)
+    im = ax.imshow(data, origin="lower", aspect="auto", cmap=cmap, vmin=min(0.0, top),
+                   vmax=max(top, 0.0) or 1.0)
     ax.set_xticks(range(table.shape[1]), [f"{v:.4g}" if isinstance(v, float) else str(v)
                                           for v in table.columns], rotation=60, fontsize=7)
     ax.set_yticks(range(table.shape[0]), [f"{v:.4g}" if isinstance(v, float) else str(v)
@@ -227,8 +231,15 @@ def plot_heatmap(rep: Report, metric: str, x: str, y: str, path: Path, agg: str 
     ax.set_ylabel(y)
     ax.set_title(f"{agg} {metric} ({rep.meta.get('name')})", fontsize=9)
     fig.colorbar(im, ax=ax, label=f"{agg} {metric}")
+    return _save(plt, fig, path)
+
+
+def _save(plt, fig, path: Path) -> Path:
+    """Lay out, write ``path`` (PNG, 120 dpi) and the same figure as SVG next to it (for
+    papers), close; return ``path``."""
     fig.tight_layout()
     fig.savefig(path, dpi=120)
+    fig.savefig(Path(path).with_suffix(".svg"))
     plt.close(fig)
     return path
 
@@ -271,10 +282,7 @@ def plot_d_bar(rep: Report, rows: list[dict], path: Path) -> Path | None:
                  f"[{dmin:g}, {dmax:g}])", fontsize=9)
     ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)
 
 
 def plot_bound(rep: Report, rows: list[dict], path: Path) -> Path | None:
@@ -303,7 +311,4 @@ def plot_bound(rep: Report, rows: list[dict], path: Path) -> Path | None:
     ax.set_title(f"ultimate bound vs delay ({rep.meta.get('name')})", fontsize=9)
     ax.legend(fontsize=6)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return _save(plt, fig, path)

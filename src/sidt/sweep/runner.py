@@ -150,6 +150,18 @@ def _progress(enabled: bool, total: int, done: int):
     return prog, tid
 
 
+def _warm_up_status(enabled: bool, text: str = "starting the Dask cluster"):
+    """A live spinner on stderr while the cluster starts or the workers warm up (a context
+    manager; does nothing when disabled)."""
+    import contextlib
+
+    if not enabled:
+        return contextlib.nullcontext()
+    from rich.console import Console
+
+    return Console(stderr=True).status(text)
+
+
 def _start_client(scheduler: str | None, workers: int, threads_per_worker: int):
     import dask
     from distributed import Client, LocalCluster
@@ -245,9 +257,13 @@ def run_sweep(plan: SweepPlan, store_path, *, scheduler: str | None = None,
         if done:
             echo(f"resuming: {len(done)} runs already stored, {len(pending)} to run")
         t_start = time.perf_counter()
-        client, cluster = _start_client(scheduler, workers or default_workers(), threads_per_worker)
+        with _warm_up_status(progress):
+            client, cluster = _start_client(scheduler, workers or default_workers(),
+                                            threads_per_worker)
         try:
-            _check_workers(client, plan)
+            with _warm_up_status(progress, "warming up the workers (each compiles or loads "
+                                           "the kernels)"):
+                _check_workers(client, plan)
             threads = sum(client.nthreads().values())
             stats.threads = threads
             stats.startup_s = time.perf_counter() - t_start

@@ -157,8 +157,14 @@ def _refuse_foreign(path: Path) -> None:
     database of something else (a sidt store and an empty database pass)."""
     if not path.exists() or path.stat().st_size == 0:
         return
+    uri = path.resolve().as_uri()
     try:
-        con = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True, timeout=30)
+        con = sqlite3.connect(f"{uri}?mode=ro", uri=True, timeout=30)
+        try:
+            tables = [t for (t,) in con.execute("SELECT name FROM sqlite_master WHERE type='table'")]
+        except sqlite3.OperationalError:   # a WAL store read under another name: no -shm
+            con.close()
+            con = sqlite3.connect(f"{uri}?mode=ro&immutable=1", uri=True, timeout=30)
     except sqlite3.DatabaseError as exc:
         raise ConfigError(f"{path} is not an SQLite file ({exc}); choose another --store "
                           "path") from None
@@ -205,12 +211,25 @@ class Store:
         The path is checked first: its folder must exist, it must not be a directory, and an
         existing file must be an SQLite database that is empty or a sidt store (such a file
         is refused unmodified)."""
+        existing = self.path.exists() and not self.path.is_dir()
+        if not existing:
+            check_store_path(self.path)
+        self.created = not existing
+        fd = self._locked_fd()
+        if existing:
+            try:   # checked under the lock: another writer's file is reported as in use
+                check_store_path(self.path)
+            except ConfigError:
+                os.close(fd)
+                raise
+        self._lock_fd = fd
+
+    def _locked_fd(self) -> int:
+        """A descriptor of the store file (created if new) holding an exclusive flock."""
         import fcntl
 
-        check_store_path(self.path)
-        self.created = not self.path.exists()
         try:
-            fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            fd = os.open(self.path, os.O_RDWR | (0 if not self.created else os.O_CREAT), 0o644)
         except OSError as exc:
             raise ConfigError(f"--store {str(self.path)!r} cannot be opened for writing "
                               f"({exc.strerror})") from None
@@ -218,9 +237,12 @@ class Store:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             os.close(fd)
+            if self.created:
+                self.path.unlink(missing_ok=True)
+                self.created = False
             raise ConfigError(f"store {str(self.path)!r} is in use by another running sweep "
                               "(lock held); wait for it or choose another --store path") from None
-        self._lock_fd = fd
+        return fd
 
     def discard(self) -> None:
         """Close, and remove the store file (and its WAL files) if :meth:`lock` created it."""
