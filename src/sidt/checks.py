@@ -98,5 +98,5 @@ def real_array(v: Any, field: str, *, finite: bool = False, ndim: int | None = N
     if ndim is not None and arr.ndim != ndim:
         raise ConfigError(f"{field} must be {ndim}-dimensional, got shape {arr.shape}")
     if finite and not np.all(np.isfinite(arr)):
-        raise ConfigError(f"{field} must hold finite numbers, got {short(v)}")
+        raise ConfigError(f"{field} contains non-finite values: {short(v)}")
     return arr

@@ -80,6 +80,11 @@ def _first_asymmetric_pair(mat: sp.csr_matrix, tol: float) -> tuple[int, int] | 
     return int(rows[order[0]]), int(cols[order[0]])
 
 
+#: above this many nodes an edge list too short to connect them is refused before anything
+#: of size n is allocated (smaller ones get the full connectivity report)
+_MANY_NODES = 10 ** 6
+
+
 def _edge_list(edges: Any) -> list:
     """``edges`` as a list (a string, a mapping or a non-iterable is refused)."""
     if isinstance(edges, (str, bytes, dict)) or not hasattr(edges, "__iter__"):
@@ -205,7 +210,7 @@ class Network:
         n = checks.integer(n, "n", minimum=1)
         rows, cols, vals = [], [], []
         edge_list = _edge_list(edges)
-        if len(edge_list) < n - 1:   # checked before anything of size n is allocated
+        if n > _MANY_NODES and len(edge_list) < n - 1:   # before anything of size n is allocated
             raise ConfigError(f"n = {n} nodes cannot be connected by {len(edge_list)} edges (a "
                               "connected network needs at least n - 1); check n")
         if weights is not None and len(weights) != len(edge_list):
@@ -341,6 +346,8 @@ class Network:
         """
         import networkx as nx
 
+        if not isinstance(graph, nx.Graph):
+            raise ConfigError(f"from_networkx needs a networkx graph, got {type(graph).__name__}")
         if graph.is_directed():
             raise ConfigError("graph is directed; SIDT needs an undirected graph (use graph.to_undirected())")
         if nx.number_of_selfloops(graph):

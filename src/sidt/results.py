@@ -163,6 +163,14 @@ class Result:
 
     def to_netcdf(self, path: str) -> None:
         """Write :meth:`to_xarray` to a netCDF file (h5netcdf engine)."""
+        from pathlib import Path
+
+        from .errors import ConfigError
+
+        p = Path(path)
+        if p.is_dir() or not p.parent.is_dir():
+            raise ConfigError(f"to_netcdf: {str(p)!r} " + ("is a directory; give a file name"
+                              if p.is_dir() else "is in a folder that does not exist"))
         self.to_xarray().to_netcdf(path, engine="h5netcdf")
 
     # ------------------------------------------------------------------ conveniences

@@ -12,6 +12,7 @@ import hashlib
 import sqlite3
 import subprocess
 import sys
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -233,6 +234,7 @@ CASES = [
     Case("save-dt-bool", ["run", S], "save_dt", {S: scen("dt", "dt = 0.001\nsave_dt = true")}),
     Case("kinks-number", ["run", S], "kinks", {S: scen("dt", "dt = 0.001\nkinks = 3")}),
     Case("name-number", ["run", S], "name", {S: scen("name", "name = 5")}),
+    Case("costs-unbounded", ["run", S], "bounded below", {S: scen("a = ", "a = [-1, -1, -1]")}),
     Case("periodic-d0-string", ["run", S], "d0",
          {S: scen("value = 0.0", 'kind = "periodic"\nd0 = "a"\namplitude = 0.001\nomega = 1')}),
     Case("actuator-string", ["run", S], "actuator", {S: scen("value = 0.0", 'actuator = "x"')}),
@@ -373,6 +375,22 @@ API_CASES: list[tuple[str, Callable[[], object], str]] = [
     ("load-unknown-override", lambda: sidt.scenarios.load("paper-convex", bogus=1), "bogus"),
     ("load-unknown-scenario", lambda: sidt.scenarios.load("no-such"), "unknown scenario"),
     ("problem-from-dict-not-dict", lambda: sidt.config.problem_from_dict([1, 2]), "table"),
+    ("from_networkx-string", lambda: sidt.Network.from_networkx("x"), "networkx"),
+    ("margin-radius-string", lambda: sidt.analysis.delay_margin(_tiny(), "a"), "radius"),
+    ("margin-refine-negative", lambda: sidt.analysis.delay_margin(_tiny(), 1.0, refine=-2),
+     "refine"),
+    ("check-radius-nan", lambda: sidt.analysis.check_conditions(_tiny(), float("nan")), "radius"),
+    ("check-samples-zero", lambda: sidt.analysis.check_conditions(_tiny(), 1.0, n_samples=0),
+     "n_samples"),
+    ("bound-delays-string", lambda: sidt.analysis.bound_scan(_tiny(), ["a"]), "delays[0]"),
+    ("bound-sigmas-sign", lambda: sidt.analysis.bound_scan(_tiny(), [0.0], sigmas=[0.1]), "sat"),
+    ("compare-delays-string",
+     lambda: _compare()(_tiny(), ["sidt"], ["x"]), "delays[0]"),
+    ("tolerances-string", lambda: sidt.analysis.Tolerances("a"), "consensus"),
+    ("ball-n-random-string",
+     lambda: sidt.analysis.ball_histories(np.array([0.0]), 3, 1.0, n_random="a"), "n_random"),
+    ("to_netcdf-directory", lambda: sidt.simulate(_tiny()).to_netcdf("."), "directory"),
+    ("with-t_end-string", lambda: _tiny().with_(t_end="abc"), "t_end"),
     ("problem-from-dict-costs-list",
      lambda: sidt.config.problem_from_dict({"network": {"laplacian": [[1, -1], [-1, 1]]},
                                              "costs": [1]}), "costs"),
@@ -381,7 +399,19 @@ API_CASES: list[tuple[str, Callable[[], object], str]] = [
 
 #: cases that fail in files outside this change (reported, not hidden)
 API_XFAIL = {"simulate-dt-string": "SolverOptions (problem.py) calls np.isfinite on a string: "
-                                   "a TypeError"}
+                                   "a TypeError",
+             "with-t_end-string": "Problem.__post_init__ (problem.py) calls np.isfinite on a "
+                                  "string: a TypeError"}
+
+
+def _tiny():
+    return sidt.config.problem_from_dict(tomllib.loads(BASE))
+
+
+def _compare():
+    from sidt.analysis.compare import compare
+
+    return compare
 
 
 @pytest.mark.parametrize("make, frag", [

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Any, Callable, Sequence
 
+from .. import checks
+from ..errors import ConfigError
 from ..problem import Problem
 from ..simulate import simulate_batch
 
@@ -28,9 +30,13 @@ def bound_scan(problem: Problem, delays: Sequence[float], *, sigmas: Sequence[fl
     Returns one row per run: ``delay, sigma, switch, status, final_spread, consensus_error,
     optimality_gap, ultimate_bound, cost_gap, t_fail``.
     """
+    delays = [checks.real(d, f"delays[{k}]", minimum=0.0) for k, d in enumerate(delays)]
     rows = []
     solver = {k: v for k, v in {"dt": dt, "method": method}.items() if v is not None}
     sw = switch or problem.controller.switch
+    if sigmas and sw != "sat":
+        raise ConfigError(f"sigmas set the boundary layer of the sat law, but the law here is "
+                          f"{sw!r}: pass switch='sat' (or no sigmas)")
     for sigma in (sigmas if sigmas else [problem.controller.sigma]):
         probs = [problem.with_(delay=float(d), switch=sw, sigma=float(sigma)) for d in delays]
         if on_batch is not None:

@@ -14,6 +14,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .. import checks
 from ..controllers import make
 from ..problem import Problem
 from ..simulate import simulate_batch
@@ -66,6 +67,7 @@ def compare(problem: Problem, controllers: Sequence[str], delays: Sequence[float
     """
     from ..delays import TimeVaryingDelay
 
+    delays = [checks.real(d, f"delays[{k}]", minimum=0.0) for k, d in enumerate(delays)]
     gains = gains or {}
     cases: list[tuple[float, str, Any]] = [(float(d), "constant", None) for d in delays]
     if time_varying_omega is not None:

@@ -29,6 +29,7 @@ import numpy as np
 from scipy import optimize
 from scipy.stats import qmc
 
+from .. import checks
 from ..problem import Problem
 
 __all__ = ["ConditionReport", "check_conditions"]
@@ -92,6 +93,9 @@ def check_conditions(problem: Problem, radius: float | None = None, *, n_samples
     margin : float
         Extra width added to the region.
     """
+    if radius is not None:
+        radius = checks.real(radius, "radius", positive=True)
+    n_samples = checks.integer(n_samples, "n_samples", minimum=1)
     costs, plant, n, m = problem.costs, problem.plant, problem.n, problem.dim
     xs = problem.optimum.x_star
     if radius is None:

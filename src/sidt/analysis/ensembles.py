@@ -20,6 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .. import checks
 from ..errors import ConfigError
 from ..history import History
 
@@ -69,10 +70,9 @@ def ball_histories(x_star: np.ndarray, n: int, radius: float, *, n_random: int =
     extra : sequence of LabelledHistory
         User histories appended as given.
     """
-    if not np.isfinite(radius) or radius <= 0:
-        raise ConfigError(f"radius must be > 0, got {radius!r}")
-    if n_random < 0:
-        raise ConfigError(f"n_random must be >= 0, got {n_random}")
+    radius = checks.real(radius, "radius", positive=True)
+    n_random = checks.integer(n_random, "n_random", minimum=0)
+    seed = checks.integer(seed, "seed", minimum=0)
     xs = np.asarray(x_star, dtype=float).reshape(-1)
     m = xs.size
     e = _unit(m)

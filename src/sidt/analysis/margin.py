@@ -23,6 +23,7 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from .. import checks
 from ..errors import ConfigError
 from ..problem import Problem
 from ..simulate import simulate_batch
@@ -120,8 +121,10 @@ def delay_margin(problem: Problem, radius: float, *, histories: Sequence[Labelle
     t0 = time.perf_counter()
     note = on_batch or (lambda _text: None)
     h = float(dt if dt is not None else problem.solver.dt)
-    if d_max <= 0 or n_grid < 1:
-        raise ConfigError("d_max must be > 0 and n_grid >= 1")
+    radius = checks.real(radius, "radius", positive=True)
+    d_max = checks.real(d_max, "d_max", positive=True)
+    n_grid = checks.integer(n_grid, "n_grid", minimum=1)
+    refine = checks.integer(refine, "refine", minimum=0)
     if histories is None:
         histories = ball_histories(problem.optimum.x_star, problem.n, radius, n_random=n_random,
                                    seed=seed)

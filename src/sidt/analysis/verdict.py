@@ -17,6 +17,7 @@ chooses them per case.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
+from numbers import Real
 from typing import Any
 
 from ..errors import ConfigError
@@ -47,8 +48,8 @@ class Tolerances:
     def __post_init__(self) -> None:
         for k in ("consensus", "optimality", "ultimate"):
             v = getattr(self, k)
-            if not (v > 0):
-                raise ConfigError(f"tolerance {k} must be > 0, got {v!r}")
+            if isinstance(v, bool) or not isinstance(v, Real) or not (v > 0):
+                raise ConfigError(f"tolerance {k} must be > 0 (a number), got {v!r}")
 
     def to_dict(self) -> dict[str, float]:
         """As a dict."""
