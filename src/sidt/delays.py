@@ -196,7 +196,11 @@ class SampledDelay(DelayModel):
 
 
 def delay_table(model: DelayModel, nsteps: int, h: float, cs: np.ndarray) -> np.ndarray:
-    """``s(t_k + c_j h) / h`` for every step k and stage j (left limit for c_j > 0)."""
+    """``s(t_k + c_j h) / h`` for every step k and stage j (left limit for c_j > 0).
+
+    Raises ConfigError, before allocating, when the table (a few arrays of ``nsteps`` x
+    stages floats) would not fit in the available memory."""
+    _check_table_size(nsteps, cs.size, h)
     base = np.arange(nsteps, dtype=float)[:, None] * h
     out = np.empty((nsteps, cs.size))
     for j, c in enumerate(cs):
@@ -221,3 +225,16 @@ def delay_table(model: DelayModel, nsteps: int, h: float, cs: np.ndarray) -> np.
             "use dt <= the smallest delay"
         )
     return out
+
+
+def _check_table_size(nsteps: int, stages: int, h: float) -> None:
+    """Refuse a delay table that cannot fit (it and its temporaries: ~6 copies)."""
+    from .simulate import _available_memory, _fmt_bytes
+
+    need = 6 * 8 * nsteps * max(1, stages)
+    avail = _available_memory()
+    if avail is not None and need > 0.5 * avail:
+        raise ConfigError(
+            f"a time-varying delay over {nsteps:.3g} steps of dt = {h:g} needs a delay table of "
+            f"about {_fmt_bytes(need)}, more than the {_fmt_bytes(avail)} available; shorten "
+            "t_end or enlarge dt")

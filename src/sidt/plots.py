@@ -107,13 +107,22 @@ def plot_margins(rows_by_scenario: dict, path: str | Path, tol: dict | None = No
         if r.size:
             ax.errorbar(r, d, yerr=[np.zeros_like(d), hi - d], marker="o", capsize=3, label=name)
             drawn = True
+        none = [row["radius"] for row in rows if not row["margin"]]
+        if none:
+            ax.plot(none, np.zeros(len(none)), "x", color="r", clip_on=False,
+                    label=f"{name}: no margin (fails at the smallest delay)")
+            drawn = True
+    radii = sorted({row["radius"] for rows in rows_by_scenario.values() for row in rows})
     ax.set_xscale("log")
+    if radii:
+        ax.set_xticks(radii, [f"{v:g}" for v in radii])
+        ax.minorticks_off()
     ax.set_ylim(bottom=0)
     ax.set_xlabel("initial radius r")
     ax.set_ylabel(r"empirical delay margin $\bar d(r)$ (s)")
     ax.grid(True, which="both", alpha=0.3)
     if drawn:
-        ax.legend()
+        ax.legend(fontsize=7, loc="best")
     else:
         ax.text(0.5, 0.5, "no radius has a margin > 0", ha="center", va="center",
                 transform=ax.transAxes)

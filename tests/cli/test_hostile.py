@@ -110,6 +110,8 @@ CASES = [
     Case("t-end-inf", ["run", "paper-convex", "--t-end", "inf"], "--t-end"),
     Case("t-end-huge", ["run", "paper-convex", "--t-end", "1e12"], "GiB"),
     Case("t-end-absurd", ["run", "paper-convex", "--t-end", "1e300"], "t_end"),
+    Case("t-end-huge-delay-model", ["run", "paper-convex", "--t-end", "1e9", "--delay-model",
+                                    "periodic:0.03,0.01,2"], "delay table"),
     Case("dt-zero", ["run", "paper-convex", "--dt", "0"], "dt"),
     Case("dt-negative", ["run", "paper-convex", "--dt", "-1"], "dt"),
     Case("dt-nan", ["run", "paper-convex", "--dt", "nan"], "dt"),
