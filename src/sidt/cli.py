@@ -141,8 +141,9 @@ def _add_solver(p: argparse.ArgumentParser) -> None:
 
 
 def _add_scenario(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", help="a built-in scenario name (see 'sidt list') or a scenario "
-                                    ".toml file")
+    p.add_argument("scenario", help="a built-in scenario name (see 'sidt list'), a scenario "
+                                    ".toml file, or a result that carries its scenario (a run's "
+                                    "summary.json or trajectory.nc; reproduce's summary.json#K)")
 
 
 def _add_outputs(p: argparse.ArgumentParser, what: str) -> None:
@@ -292,7 +293,8 @@ def _write_run(result, summary: dict, out: Path) -> None:
     from .plots import plot_result
 
     out.mkdir(parents=True, exist_ok=True)
-    _write_json(out / "summary.json", summary)
+    # (with the scenario that ran: `sidt run out/summary.json` runs it again, bit for bit)
+    _write_json(out / "summary.json", {**summary, "config": result.config})
     result.to_netcdf(str(out / "trajectory.nc"))
     _wrote(out / "trajectory.nc")
     if result.states.shape[0] > 1:

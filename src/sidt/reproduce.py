@@ -106,7 +106,7 @@ def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt:
             # kernel loop compiles for a minute or so: one loop, not two, is the first wait
             r = simulate(prob, kernel=KERNEL)
             s = r.summary()
-            entry = {**s, "paper_x_star": ex.paper_x_star}
+            entry = {**s, "paper_x_star": ex.paper_x_star, "config": r.config}
             if check_dt:
                 rf = simulate(prob.with_(dt=step / 2), kernel=KERNEL)
                 entry["dt_check"] = _dt_check(rf.summary(), s)

@@ -104,3 +104,41 @@ def test_what_a_scenario_cannot_hold_is_refused_on_reading():
     q = _short(delay_model=TimeVaryingDelay(lambda t: 0.01 + 0 * t, 0.01))
     with pytest.raises(ConfigError, match=r"\[delay\]"):
         _reread(q)
+
+
+def test_sidt_run_of_a_result_file_runs_it_again(tmp_path, capsys):
+    from sidt.cli import main
+
+    out = tmp_path / "out"
+    args = ["paper-convex", "--delay", "0.03", "--t-end", "0.5", "--final-window", "0.1",
+            "--switch", "sat", "--json"]
+    assert main(["run", *args, "--out", str(out)]) == 0
+    first = json.loads(capsys.readouterr().out)
+    for src in (out / "summary.json", out / "trajectory.nc"):
+        again = tmp_path / src.stem
+        assert main(["run", str(src), "--json", "--out", str(again)]) == 0
+        second = json.loads(capsys.readouterr().out)
+        assert {k: v for k, v in second.items() if k != "wall_time"} == \
+            {k: v for k, v in first.items() if k != "wall_time"}
+        a = sidt.scenarios.load(str(out / "summary.json"))
+        b = sidt.scenarios.load(str(again / "summary.json"))
+        assert a.to_dict() == b.to_dict()
+    import xarray as xr
+
+    with xr.open_dataset(out / "trajectory.nc") as d1, \
+            xr.open_dataset(tmp_path / "trajectory" / "trajectory.nc") as d2:
+        np.testing.assert_array_equal(d1["x"].values, d2["x"].values)
+
+
+def test_reproduce_summary_picks_a_run(tmp_path):
+    runs = [{"status": "success", "config": _short(delay=d).to_dict()} for d in (0.01, 0.03)]
+    path = tmp_path / "summary.json"
+    path.write_text(json.dumps({"runs": runs}))
+    assert sidt.scenarios.load(f"{path}#1").delay == 0.03
+    with pytest.raises(ConfigError, match=r"holds 2 runs; pick one as .*#K"):
+        sidt.scenarios.load(str(path))
+    with pytest.raises(ConfigError, match=r"K must be one of 0 \.\. 1"):
+        sidt.scenarios.load(f"{path}#5")
+    (tmp_path / "bad.json").write_text("[1, 2]")
+    with pytest.raises(ConfigError, match="no scenario in it"):
+        sidt.scenarios.load(str(tmp_path / "bad.json"))
