@@ -1,4 +1,4 @@
-"""Compiled built-in model functions and the hooks the kernels call.
+"""The array hooks the general kernel calls, composed from the families' formulas.
 
 The simulator kernels call four hooks by name, each over all nodes at once:
 
@@ -9,14 +9,12 @@ The simulator kernels call four hooks by name, each over all nodes at once:
 
 for the state array ``x`` (n, m) and parameter matrix ``p`` (n, P).  For built-in families
 ``p[0, 0]`` is the family code (one family per problem) and the hooks dispatch on it once
-per call, then run a tight loop over the nodes: dispatching per node cost ~10 ns per
-node-step, more than the arithmetic.  Every built-in problem runs one cached compiled
-kernel.  The hooks are inlined into the kernels and their node loops are ``prange``: they
-run in parallel in the node-parallel kernel and serially elsewhere.  Problems with user callables get a kernel copy whose hooks are the user's
-functions (see :mod:`sidt._specialize`).
-
-Adding a built-in family: give it the next code, add a branch to the hooks here, and a
-constructor in :mod:`sidt.plants` or :mod:`sidt.costs`.
+per call, then run a tight loop over the nodes that calls the family's formula
+(:mod:`sidt.families`; dispatching per node cost ~10 ns per node-step, more than the
+arithmetic).  A code no family has fills NaN.  The hooks are inlined into the kernels and
+their node loops are ``prange``: they run in parallel in the node-parallel kernel and
+serially elsewhere.  Problems with user callables get a kernel copy whose hooks are the
+user's functions (see :mod:`sidt._specialize`).
 """
 
 from __future__ import annotations
@@ -24,45 +22,58 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from .families import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
+from .families.dispatch import COSTS, PLANTS
+
 __all__ = ["plant_f", "plant_g", "cost_values", "cost_grad", "cost_hess_row", "PLANT_CODES",
            "COST_CODES"]
 
-PLANT_CODES = {"paper": 0.0, "single-integrator": 1.0, "linear": 2.0}
-COST_CODES = {"quadratic-scalar": 0.0, "table2": 1.0, "quadratic": 2.0}
+#: the built-in families' codes by name (the first entry of each parameter row)
+PLANT_CODES = {name: f.code for name, f in PLANTS.items()}
+COST_CODES = {name: f.code for name, f in COSTS.items()}
 
+_PAPER = paper.CODE
+_SINGLE = single_integrator.CODE
+_LINEAR = linear.CODE
+_GAIN = linear.GAIN_COLUMN
+_QS = quadratic_scalar.CODE
+_T2 = table2.CODE
+_QUAD = quadratic.CODE
 
-# ---------------------------------------------------------------- plants
 _J = dict(cache=True, error_model="numpy", inline="always")
 
 
+# ---------------------------------------------------------------- plants
 @nb.njit(**_J)
 def plant_f(x, p, out):  # pragma: no cover - compiled
     """Drift of a built-in plant for all nodes (dispatch on ``p[0, 0]``)."""
     n, m = x.shape
     code = p[0, 0]
-    if code == 0.0:  # paper: c x^2
+    if code == _PAPER:
         for i in nb.prange(n):
             c = p[i, 1]
             for k in range(m):
-                out[i, k] = c * x[i, k] * x[i, k]
-    elif code == 1.0:  # single integrator
+                out[i, k] = paper.drift(c, x[i, k])
+    elif code == _SINGLE:
         for i in nb.prange(n):
             for k in range(m):
-                out[i, k] = 0.0
-    else:  # linear: a x
+                out[i, k] = single_integrator.drift(0.0, x[i, k])
+    elif code == _LINEAR:
         for i in nb.prange(n):
             c = p[i, 1]
             for k in range(m):
-                out[i, k] = c * x[i, k]
+                out[i, k] = linear.drift(c, x[i, k])
+    else:
+        out[:] = np.nan
 
 
 @nb.njit(**_J)
 def plant_g(x, p, out):  # pragma: no cover - compiled
-    """Input gains of a built-in plant: 1, or ``p[i, 2]`` for ``linear``."""
+    """Input gains of a built-in plant: ``p[i, 2]`` for ``linear``, else 1."""
     n = x.shape[0]
-    if p[0, 0] == 2.0:
+    if p[0, 0] == _LINEAR:
         for i in nb.prange(n):
-            out[i] = p[i, 2]
+            out[i] = p[i, _GAIN]
     else:
         for i in nb.prange(n):
             out[i] = 1.0
@@ -74,32 +85,25 @@ def cost_values(x, p, out):  # pragma: no cover - compiled
     """``phi_i(x_i)`` of a built-in cost for all nodes (dispatch on ``p[0, 0]``)."""
     n, m = x.shape
     code = p[0, 0]
-    if code == 0.0:  # a ||x||^2 + b.x + c
+    if code == _QS:
         for i in nb.prange(n):
             a = p[i, 1]
             s = p[i, 2]
             for k in range(m):
-                s += a * x[i, k] * x[i, k] + p[i, 3 + k] * x[i, k]
+                s += quadratic_scalar.value_term(x[i, k], a, p[i, 3 + k])
             out[i] = s
-    elif code == 1.0:  # ||x - c||^2 + a sum sin^2(x - c)
+    elif code == _T2:
         for i in nb.prange(n):
             a = p[i, 1]
             s = 0.0
             for k in range(m):
-                e = x[i, k] - p[i, 2 + k]
-                sn = np.sin(e)
-                s += e * e + a * sn * sn
+                s += table2.value_term(x[i, k], a, p[i, 2 + k])
             out[i] = s
-    else:  # 1/2 x^T Q x + b.x + c
+    elif code == _QUAD:
         for i in nb.prange(n):
-            s = p[i, 1]
-            for k in range(m):
-                s += p[i, 2 + k] * x[i, k]
-                acc = 0.0
-                for l in range(m):
-                    acc += p[i, 2 + m + k * m + l] * x[i, l]
-                s += 0.5 * x[i, k] * acc
-            out[i] = s
+            out[i] = quadratic.value_row(x, p, i)
+    else:
+        out[:] = np.nan
 
 
 @nb.njit(**_J)
@@ -107,24 +111,22 @@ def cost_grad(x, p, out):  # pragma: no cover - compiled
     """``grad phi_i(x_i)`` of a built-in cost for all nodes."""
     n, m = x.shape
     code = p[0, 0]
-    if code == 0.0:
-        for i in nb.prange(n):
-            a2 = 2.0 * p[i, 1]
-            for k in range(m):
-                out[i, k] = a2 * x[i, k] + p[i, 3 + k]
-    elif code == 1.0:
+    if code == _QS:
         for i in nb.prange(n):
             a = p[i, 1]
             for k in range(m):
-                e = x[i, k] - p[i, 2 + k]
-                out[i, k] = 2.0 * e + a * np.sin(2.0 * e)
-    else:
+                out[i, k] = quadratic_scalar.grad(x[i, k], a, p[i, 3 + k])
+    elif code == _T2:
+        for i in nb.prange(n):
+            a = p[i, 1]
+            for k in range(m):
+                out[i, k] = table2.grad(x[i, k], a, p[i, 2 + k])
+    elif code == _QUAD:
         for i in nb.prange(n):
             for k in range(m):
-                acc = p[i, 2 + k]
-                for l in range(m):
-                    acc += p[i, 2 + m + k * m + l] * x[i, l]
-                out[i, k] = acc
+                out[i, k] = quadratic.grad_row(x, p, i, k)
+    else:
+        out[:] = np.nan
 
 
 @nb.njit(**_J)
@@ -135,14 +137,17 @@ def cost_hess_row(x, i, p, out):  # pragma: no cover - compiled
     for k in range(m):
         for l in range(m):
             out[k, l] = 0.0
-    if code == 0.0:
+    if code == _QS:
         for k in range(m):
-            out[k, k] = 2.0 * p[i, 1]
-    elif code == 1.0:
+            out[k, k] = quadratic_scalar.hess(p[i, 1])
+    elif code == _T2:
         for k in range(m):
-            e = x[i, k] - p[i, 2 + k]
-            out[k, k] = 2.0 + 2.0 * p[i, 1] * np.cos(2.0 * e)
+            out[k, k] = table2.hess(x[i, k], p[i, 1], p[i, 2 + k])
+    elif code == _QUAD:
+        for k in range(m):
+            for l in range(m):
+                out[k, l] = quadratic.hess_row(p, i, k, l, m)
     else:
         for k in range(m):
             for l in range(m):
-                out[k, l] = p[i, 2 + m + k * m + l]
+                out[k, l] = np.nan

@@ -134,6 +134,10 @@ import numpy as np
 import scipy.sparse as sp
 
 from .controllers.sidt import SIDT_LAW
+from .families import linear, paper, quadratic_scalar, single_integrator
+from .families.dispatch import COSTS, PLANTS
+from .families.dispatch import cost_grad as _grad_val, cost_hess as _hess_val
+from .families.dispatch import cost_value as _cost_val, drift as _f_val
 from .hetero import _slot, hermite_weights, split_time
 from ._members import compiled_variant, run_members
 from ._vector_sum import lane_sums16
@@ -176,9 +180,14 @@ TILE_STEPS = 8
 #: the Runge-Kutta methods the fused step implements (at most 4 stages, c in {0, 1/2, 1})
 FAST_METHODS = ("euler", "heun", "rk4")
 
-#: built-in family codes the scalar hooks below implement (see sidt._model_hooks)
-_PLANT_CODES = (0.0, 1.0, 2.0)
-_COST_CODES = (0.0, 1.0, 2.0)
+#: built-in family codes the scalar formulas implement (sidt.families.dispatch)
+_PLANT_CODES = tuple(f.code for f in PLANTS.values())
+_COST_CODES = tuple(f.code for f in COSTS.values())
+# the codes the node loops test (compile-time constants)
+_PAPER = paper.CODE
+_SINGLE = single_integrator.CODE
+_LINEAR = linear.CODE
+_QS = quadratic_scalar.CODE
 
 # kinds of a point (one "point" per distinct delayed time of a step): how u_i is obtained
 _ZERO = 0    # zero history input before t = d: u = 0
@@ -215,68 +224,13 @@ def block_size(n):  # pragma: no cover - compiled (also callable from Python)
 @nb.njit(**_J)
 def _fam_codes(fam, pcode, ccode):  # pragma: no cover - compiled
     """The plant and cost family codes a node loop runs with: ``fam = (0,)`` (the caller
-    checked that they are 0 and 0: the paper's plant, quadratic costs) gives the constants,
-    since ``len(fam)`` is part of the tuple's type, so that copy of the loop is compiled
-    without the hooks' per-node branches; ``fam = ()`` passes the run-time codes on."""
+    checked that they are the paper's plant and quadratic costs) gives those codes as
+    constants, since ``len(fam)`` is part of the tuple's type, so that copy of the loop is
+    compiled without the formulas' per-node branches; ``fam = ()`` passes the run-time
+    codes on."""
     if len(fam) == 1:
-        return 0.0, 0.0
+        return _PAPER, _QS
     return pcode, ccode
-
-
-@nb.njit(**_J)
-def _f_val(pcode, c, y):  # pragma: no cover - compiled
-    """Drift of a built-in plant (m = 1) with coefficient ``c``, as ``plant_f``."""
-    if pcode == 0.0:
-        return c * y * y
-    elif pcode == 1.0:
-        return 0.0
-    return c * y
-
-
-@nb.njit(**_J)
-def _cost_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
-    """phi_i(y) of a built-in cost (m = 1) from its row ``(code, p1, p2, p3)``, as
-    ``cost_values`` computes it (the same operations in the same order)."""
-    if ccode == 0.0:
-        ci = p2
-        ci += p1 * y * y + p3 * y
-        return ci
-    elif ccode == 1.0:
-        e = y - p2
-        sn = np.sin(e)
-        ci = 0.0
-        ci += e * e + p1 * sn * sn
-        return ci
-    ci = p1
-    ci += p2 * y
-    acc = 0.0
-    acc += p3 * y
-    ci += 0.5 * y * acc
-    return ci
-
-
-@nb.njit(**_J)
-def _grad_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
-    """grad phi_i(y) of a built-in cost (m = 1) from its row ``(code, p1, p2, p3)``, as
-    ``cost_grad``."""
-    if ccode == 0.0:
-        return 2.0 * p1 * y + p3
-    elif ccode == 1.0:
-        e = y - p2
-        return 2.0 * e + p1 * np.sin(2.0 * e)
-    acc = p2
-    acc += p3 * y
-    return acc
-
-
-@nb.njit(**_J)
-def _hess_val(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
-    """d/dy of :func:`_grad_val` (Newton steps of the corner search)."""
-    if ccode == 0.0:
-        return 2.0 * p1
-    elif ccode == 1.0:
-        return 2.0 + 2.0 * p1 * np.cos(2.0 * (y - p2))
-    return p3
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -452,14 +406,14 @@ def _block(geo, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, 
     hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    plin = pcode == 2.0
+    plin = pcode == _LINEAR
     e0 = 0.0
     e1 = 0.0
     e2 = 0.0
     nbad = 0.0
     for i in range(lo, hi):
         gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        ci = pp[i, 1] if pcode != _SINGLE else 0.0
         xi0 = 0.0
         xi1 = 0.0
         xi2 = 0.0
@@ -573,12 +527,12 @@ def _block_grid(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
     kind0 = pkind[0]  # (the kinds of the other points: carried or zero)
     kind1 = pkind[1] if npts > 1 else _ZERO
     kind2 = pkind[2] if npts > 2 else _ZERO
-    plin = pcode == 2.0
+    plin = pcode == _LINEAR
     nbad = 0.0
     for ii in range(lo, hi):
         i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
         gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        ci = pp[i, 1] if pcode != _SINGLE else 0.0
         yi = ring_x[sa, i]
         vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
         ni = abs(vi)
@@ -650,12 +604,12 @@ def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, hw, sg, s
     pcode, ccode = _fam_codes(fam, pcode, ccode)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    plin = pcode == 2.0
+    plin = pcode == _LINEAR
     nbad = 0.0
     for ii in range(lo, hi):
         i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
         gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        ci = pp[i, 1] if pcode != _SINGLE else 0.0
         xi0 = carry[i]
         e0 += xi0 * xi0
         xi1 = 0.0
@@ -834,8 +788,8 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
     ``ca`` (both uniform) and linear terms ``cb`` (n,); ``ev`` (3, >= m) and ``uv``
     (>= m,) are scratch rows (the thread's, allocated once per call of the member loop and
     reused by its blocks)."""
-    pcode = 0.0  # the paper's plant, quadratic costs (only)
-    ccode = 0.0
+    pcode = _PAPER  # the paper's plant, quadratic costs (only)
+    ccode = _QS
     D = len(offs)
     m = hi - lo
     # ev: the effort terms of the run's nodes, per point
@@ -1027,8 +981,8 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
     the classic RK4 tableau with its zeros and stage points written out (the member loop
     takes this copy only for that tableau): with them as run-time values the vector loop
     kept their selects (~12 % of the block, D = 2, in cache)."""
-    pcode = 0.0  # the paper's plant, quadratic costs (only)
-    ccode = 0.0
+    pcode = _PAPER  # the paper's plant, quadratic costs (only)
+    ccode = _QS
     s0, s1, ha, hb, sg = sl
     w0, w1, w2, w3 = hw
     h, blowup = stp
@@ -1129,7 +1083,7 @@ def _block_hg_st4(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt,
     :func:`_hg_runs`).  (For D = 2 :func:`_block_hg_st`
     computes each edge's term once; in that form D = 4 ran slower: on a 300 x 300 grid
     and on a 2k-ring of 10^5 nodes, two threads, 1.39x and 1.16x the time of this copy.)"""
-    pcode = 0.0  # the paper's plant, quadratic costs (only)
+    pcode = _PAPER  # the paper's plant, quadratic costs (only)
     yv = scr[_SR_YV]
     vg = scr[_SR_VG:_SR_VG + 2]
     ev = scr[_SR_EV + 1:_SR_EV + 3]  # (points 1 and 2; point 0's sum: see _hg_runs)
@@ -1195,7 +1149,7 @@ def _hg_scratch(base, nv, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, ca, cb, k
     ``-k0 grad phi_k(y_k)`` at point 1 (q = 0) and at point 2, a grid time (q = 1).
     Computed once per block for all its runs: a grid's runs are its rows, and per run the
     rows above and below were computed again (3x the run's nodes on a 300 x 300 grid)."""
-    ccode = 0.0  # quadratic costs (only)
+    ccode = _QS  # quadratic costs (only)
     for kk in range(nv):
         k = nb.uint64(base + kk)
         y = (w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k]
@@ -1774,8 +1728,8 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
     th[_TH + kept + 1] = 1.0
     nsub = kept + 1
     # 3. the substeps
-    gi = pp[i, 2] if pcode == 2.0 else 1.0
-    ci = pp[i, 1] if pcode != 1.0 else 0.0
+    gi = pp[i, 2] if pcode == _LINEAR else 1.0
+    ci = pp[i, 1] if pcode != _SINGLE else 0.0
     ns = cs.shape[0]
     xs = x
     ua = u0
@@ -1896,7 +1850,7 @@ def _block_locate(geo, ring_x, ring_dx, carry, dx_spec, dx_end, pts, pkind, psa,
     th = scratch[blk]
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    plin = pcode == 2.0
+    plin = pcode == _LINEAR
     e0 = 0.0
     e1 = 0.0
     e2 = 0.0
@@ -1904,7 +1858,7 @@ def _block_locate(geo, ring_x, ring_dx, carry, dx_spec, dx_end, pts, pkind, psa,
     nbad = 0.0
     for i in range(lo, hi):
         gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        ci = pp[i, 1] if pcode != _SINGLE else 0.0
         xi0 = 0.0
         xi1 = 0.0
         xi2 = 0.0
@@ -2064,7 +2018,7 @@ def _block_locate_hg(geo, ring_x, ring_dx, carry, dx_spec, dx_end, ha, hb, hw, s
     th = scratch[blk]
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    plin = pcode == 2.0
+    plin = pcode == _LINEAR
     e0 = 0.0
     e1 = 0.0
     e2 = 0.0
@@ -2073,7 +2027,7 @@ def _block_locate_hg(geo, ring_x, ring_dx, carry, dx_spec, dx_end, ha, hb, hw, s
     for ii in range(lo, hi):
         i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
         gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != 1.0 else 0.0
+        ci = pp[i, 1] if pcode != _SINGLE else 0.0
         xi0 = carry[i]
         xi1 = 0.0
         xi2 = 0.0
@@ -2282,7 +2236,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     sigma = ctrl[4]
     use_sat = ctrl[5] > 0.5
     law = (theta, eps, k0, sigma, use_sat)
-    fam00 = pcode == 0.0 and ccode == 0.0  # the paper's plant, quadratic costs
+    fam00 = pcode == _PAPER and ccode == _QS  # the paper's plant, quadratic costs
     # (0,) built from a run-time zero: a literal (0,) is typed Literal[int] in the serial
     # loop and int64 inside the parallel loop's body, which compiled each block once more
     fam1 = (n - n,)
@@ -2379,7 +2333,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     # |g_i| <= g_min fails at the first evaluation of the law, as in the general kernel
     bad = -1
     for i in range(n):
-        gi = pp[i, 2] if pcode == 2.0 else 1.0
+        gi = pp[i, 2] if pcode == _LINEAR else 1.0
         if not (abs(gi) > g_min):
             bad = i
             break

@@ -43,8 +43,10 @@ from ._members import run_members
 from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
-from .kernel_fast import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO, _f_val,
-                          _fam_codes, _grad_val, _rk_combine, _stage_coeffs, classic_rk4,
+from .families import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
+from .families.dispatch import cost_grad as _grad_val, cost_value as _cost_val, drift as _f_val
+from .kernel_fast import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _LINEAR,
+                          _SINGLE, _ZERO, _fam_codes, _rk_combine, _stage_coeffs, classic_rk4,
                           method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
@@ -55,6 +57,11 @@ CHUNK = 64
 MIN_BATCH = 8
 
 _J = dict(cache=True, error_model="numpy")
+_PAPER = paper.CODE
+_QS = quadratic_scalar.CODE
+_T2 = table2.CODE
+_QUAD = quadratic.CODE
+_GAIN = linear.GAIN_COLUMN
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -76,33 +83,37 @@ def _read_lanes(kd, ring_x, ring_dx, dxs, sa, sb, i, tau, w0, w1, w2, w3, W,
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _grad_lanes(ccode, y, p1, p2, p3, W, out):  # pragma: no cover - compiled
-    """``grad phi_i`` for every lane (the fused kernel's ``_grad_val``, family hoisted)."""
-    if ccode == 0.0:
+    """``grad phi_i`` for every lane (the family's formula, the branch on the family
+    hoisted out of the lane loop; NaN for a code no family has)."""
+    if ccode == _QS:
         for w in range(W):
-            out[w] = 2.0 * p1[w] * y[w] + p3[w]
-    elif ccode == 1.0:
+            out[w] = quadratic_scalar.grad(y[w], p1[w], p3[w])
+    elif ccode == _T2:
         for w in range(W):
-            e = y[w] - p2[w]
-            out[w] = 2.0 * e + p1[w] * np.sin(2.0 * e)
+            out[w] = table2.grad(y[w], p1[w], p2[w])
+    elif ccode == _QUAD:
+        for w in range(W):
+            out[w] = quadratic.grad_m1(y[w], p2[w], p3[w])
     else:
         for w in range(W):
-            acc = p2[w]
-            acc += p3[w] * y[w]
-            out[w] = acc
+            out[w] = np.nan
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _fval_lanes(pcode, c, y, W, out):  # pragma: no cover - compiled
-    """The plant drift for every lane (the fused kernel's ``_f_val``, family hoisted)."""
-    if pcode == 0.0:
+    """The plant drift for every lane (the family's formula, the branch hoisted)."""
+    if pcode == _PAPER:
         for w in range(W):
-            out[w] = c * y[w] * y[w]
-    elif pcode == 1.0:
+            out[w] = paper.drift(c, y[w])
+    elif pcode == _SINGLE:
         for w in range(W):
-            out[w] = 0.0
+            out[w] = single_integrator.drift(c, y[w])
+    elif pcode == _LINEAR:
+        for w in range(W):
+            out[w] = linear.drift(c, y[w])
     else:
         for w in range(W):
-            out[w] = c * y[w]
+            out[w] = np.nan
 
 
 @nb.njit(**_J)
@@ -129,21 +140,7 @@ def _accumulate_lanes(ring_x, s, n, W, alive, cp1, cp2, cp3, ccode, xs, wmin, wm
     for i in range(n):
         for w in range(W):
             v = ring_x[s, i, w]
-            # phi_i(v), as sidt._model_hooks.cost_values for m = 1
-            if ccode == 0.0:
-                ci = cp2[i, w]
-                ci += cp1[i, w] * v * v + cp3[i, w] * v
-            elif ccode == 1.0:
-                e = v - cp2[i, w]
-                sn = np.sin(e)
-                ci = 0.0
-                ci += e * e + cp1[i, w] * sn * sn
-            else:
-                ci = cp1[i, w]
-                ci += cp2[i, w] * v
-                acc = 0.0
-                acc += cp3[i, w] * v
-                ci += 0.5 * v * acc
+            ci = _cost_val(ccode, v, cp1[i, w], cp2[i, w], cp3[i, w])  # phi_i(v)
             live = alive[w]
             lo = wmin[i, w]
             wmin[i, w] = v if (live and v < lo) else lo
@@ -188,7 +185,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
     ccode = cost_p[0, 0, 0]
     pcode, ccode = _fam_codes(fam, pcode, ccode)
     use_sat = ctrl_p[b0, 5] > 0.5
-    plin = pcode == 2.0
+    plin = pcode == _LINEAR
     # per-member parameters, member axis innermost
     theta = np.empty(W)
     eps = np.empty(W)
@@ -346,7 +343,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
                         nv[i, w] = abs(vi)
                 for i in range(n):
                     gi = pp[i, 2] if plin else 1.0
-                    fi = pp[i, 1] if pcode != 1.0 else 0.0
+                    fi = pp[i, 1] if pcode != _SINGLE else 0.0
                     for w in range(W):
                         out[w] = vv[i, w]
                     for e in range(indptr[i], indptr[i + 1]):
@@ -386,7 +383,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
         # so that the lane loop has no branch on the tableau and is vectorised
         for i in range(n):
             gi = pp[i, 2] if plin else 1.0
-            fi = pp[i, 1] if pcode != 1.0 else 0.0
+            fi = pp[i, 1] if pcode != _SINGLE else 0.0
             if rk4c:
                 for w in range(W):
                     x = ring_x[s0, i, w]
@@ -503,7 +500,7 @@ def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, 
     B = hist_x.shape[0]
     nch = (B + chunk - 1) // chunk
     # the paper's plant with quadratic costs: the chunk loop compiled for those families
-    fam = (0,) if pp[0, 0] == 0.0 and cost_p[0, 0, 0] == 0.0 else ()
+    fam = (0,) if pp[0, 0] == _PAPER and cost_p[0, 0, 0] == _QS else ()
 
     def one(c: int) -> tuple:
         b0 = c * chunk
@@ -533,7 +530,8 @@ def supports(problems: Sequence[Any], splits: Sequence[tuple[int, float]], ctrl_
     if len({float(p.costs.params[0, 0]) for p in problems}) != 1:
         return "the members' cost families differ (a chunk runs one family)"
     first = problems[0]
-    g = first.plant.params[:, 2] if float(first.plant.params[0, 0]) == 2.0 else np.ones(1)
+    g = (first.plant.params[:, _GAIN] if float(first.plant.params[0, 0]) == _LINEAR
+         else np.ones(1))
     if np.any(~(np.abs(g) > first.plant.g_min)):
         return "an input gain is singular (the fused kernel reports it)"
     return None

@@ -1,0 +1,84 @@
+"""The built-in families' scalar formulas (m = 1) selected by family code.
+
+The fused and lock-step kernels evaluate the model node by node on scalars through these
+functions (inlined); the general kernel's array hooks (:mod:`sidt._model_hooks`) call the
+same family functions for any m.  A code that no built-in family has gives NaN (a run
+then stops as diverged); :func:`sidt.kernel.supports` refuses such a problem before any
+kernel runs.  Adding a family: one module with its functions and ``FAMILY``, a branch in
+each function here and in the hooks, and its entry in :data:`PLANTS` / :data:`COSTS`.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from . import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
+
+__all__ = ["PLANTS", "COSTS", "drift", "cost_value", "cost_grad", "cost_hess"]
+
+#: the built-in plant and cost families by name
+PLANTS = {f.FAMILY.name: f.FAMILY for f in (paper, single_integrator, linear)}
+COSTS = {f.FAMILY.name: f.FAMILY for f in (quadratic_scalar, table2, quadratic)}
+
+_PAPER = paper.CODE
+_SINGLE = single_integrator.CODE
+_LINEAR = linear.CODE
+_QS = quadratic_scalar.CODE
+_T2 = table2.CODE
+_QUAD = quadratic.CODE
+
+_J = dict(cache=True, error_model="numpy", inline="always")
+
+
+@nb.njit(**_J)
+def drift(pcode, c, y):  # pragma: no cover - compiled
+    """The plant drift of state ``y`` with the row's coefficient ``c`` (``p[i, 1]``; 0.0
+    for the single integrator, whose row has none)."""
+    if pcode == _PAPER:
+        return paper.drift(c, y)
+    elif pcode == _SINGLE:
+        return single_integrator.drift(c, y)
+    elif pcode == _LINEAR:
+        return linear.drift(c, y)
+    return np.nan
+
+
+@nb.njit(**_J)
+def cost_value(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
+    """``phi_i(y)`` from the row ``(code, p1, p2, p3)``."""
+    if ccode == _QS:
+        ci = p2
+        ci += quadratic_scalar.value_term(y, p1, p3)
+        return ci
+    elif ccode == _T2:
+        ci = 0.0
+        ci += table2.value_term(y, p1, p2)
+        return ci
+    elif ccode == _QUAD:
+        return quadratic.value_m1(y, p1, p2, p3)
+    return np.nan
+
+
+@nb.njit(**_J)
+def cost_grad(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
+    """``grad phi_i(y)`` from the row ``(code, p1, p2, p3)``."""
+    if ccode == _QS:
+        return quadratic_scalar.grad(y, p1, p3)
+    elif ccode == _T2:
+        return table2.grad(y, p1, p2)
+    elif ccode == _QUAD:
+        return quadratic.grad_m1(y, p2, p3)
+    return np.nan
+
+
+@nb.njit(**_J)
+def cost_hess(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
+    """d/dy of :func:`cost_grad` (the corner search's Newton steps)."""
+    if ccode == _QS:
+        return quadratic_scalar.hess(p1)
+    elif ccode == _T2:
+        return table2.hess(y, p1, p2)
+    elif ccode == _QUAD:
+        return quadratic.hess_m1(p3)
+    return np.nan
