@@ -23,7 +23,8 @@ import numba as nb
 import numpy as np
 
 from .families import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
-from .families.dispatch import COSTS, PLANTS
+from .families.dispatch import COSTS, LINEAR as _LINEAR, PAPER as _PAPER, PLANTS, QS as _QS
+from .families.dispatch import QUAD as _QUAD, SINGLE as _SINGLE, T2 as _T2
 
 __all__ = ["plant_f", "plant_g", "cost_values", "cost_grad", "cost_hess_row", "PLANT_CODES",
            "COST_CODES"]
@@ -32,13 +33,7 @@ __all__ = ["plant_f", "plant_g", "cost_values", "cost_grad", "cost_hess_row", "P
 PLANT_CODES = {name: f.code for name, f in PLANTS.items()}
 COST_CODES = {name: f.code for name, f in COSTS.items()}
 
-_PAPER = paper.CODE
-_SINGLE = single_integrator.CODE
-_LINEAR = linear.CODE
 _GAIN = linear.GAIN_COLUMN
-_QS = quadratic_scalar.CODE
-_T2 = table2.CODE
-_QUAD = quadratic.CODE
 
 _J = dict(cache=True, error_model="numpy", inline="always")
 

@@ -134,8 +134,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from .controllers.sidt import SIDT_LAW
-from .families import linear, paper, quadratic_scalar, single_integrator
-from .families.dispatch import COSTS, PLANTS
+from .families.dispatch import COSTS, LINEAR as _LINEAR, PAPER as _PAPER, PLANTS, QS as _QS
+from .families.dispatch import SINGLE as _SINGLE
 from .families.dispatch import cost_grad as _grad_val, cost_hess as _hess_val
 from .families.dispatch import cost_value as _cost_val, drift as _f_val
 from .hetero import _slot, hermite_weights, split_time
@@ -183,11 +183,6 @@ FAST_METHODS = ("euler", "heun", "rk4")
 #: built-in family codes the scalar formulas implement (sidt.families.dispatch)
 _PLANT_CODES = tuple(f.code for f in PLANTS.values())
 _COST_CODES = tuple(f.code for f in COSTS.values())
-# the codes the node loops test (compile-time constants)
-_PAPER = paper.CODE
-_SINGLE = single_integrator.CODE
-_LINEAR = linear.CODE
-_QS = quadratic_scalar.CODE
 
 # kinds of a point (one "point" per distinct delayed time of a step): how u_i is obtained
 _ZERO = 0    # zero history input before t = d: u = 0

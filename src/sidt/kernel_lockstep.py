@@ -44,9 +44,11 @@ from .hetero import _slot, hermite_weights
 from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
 from .families import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
-from .families.dispatch import cost_grad as _grad_val, cost_value as _cost_val, drift as _f_val
-from .kernel_fast import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _LINEAR,
-                          _SINGLE, _ZERO, _fam_codes, _rk_combine, _stage_coeffs, classic_rk4,
+from .families.dispatch import LINEAR as _LINEAR, PAPER as _PAPER, QS as _QS, QUAD as _QUAD
+from .families.dispatch import SINGLE as _SINGLE, T2 as _T2
+from .families.dispatch import cost_value as _cost_val, drift as _f_val
+from .kernel_fast import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO,
+                          _fam_codes, _rk_combine, _stage_coeffs, classic_rk4,
                           method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
@@ -57,10 +59,6 @@ CHUNK = 64
 MIN_BATCH = 8
 
 _J = dict(cache=True, error_model="numpy")
-_PAPER = paper.CODE
-_QS = quadratic_scalar.CODE
-_T2 = table2.CODE
-_QUAD = quadratic.CODE
 _GAIN = linear.GAIN_COLUMN
 
 

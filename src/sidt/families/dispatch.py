@@ -15,18 +15,21 @@ import numpy as np
 
 from . import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
 
-__all__ = ["PLANTS", "COSTS", "drift", "cost_value", "cost_grad", "cost_hess"]
+__all__ = ["PLANTS", "COSTS", "drift", "cost_value", "cost_grad", "cost_hess", "PAPER", "SINGLE",
+           "LINEAR", "QS", "T2", "QUAD"]
 
 #: the built-in plant and cost families by name
 PLANTS = {f.FAMILY.name: f.FAMILY for f in (paper, single_integrator, linear)}
 COSTS = {f.FAMILY.name: f.FAMILY for f in (quadratic_scalar, table2, quadratic)}
 
-_PAPER = paper.CODE
-_SINGLE = single_integrator.CODE
-_LINEAR = linear.CODE
-_QS = quadratic_scalar.CODE
-_T2 = table2.CODE
-_QUAD = quadratic.CODE
+# the families' codes, compile-time constants of the dispatch (and of the kernels that
+# test a family: they import these names)
+PAPER = paper.CODE
+SINGLE = single_integrator.CODE
+LINEAR = linear.CODE
+QS = quadratic_scalar.CODE
+T2 = table2.CODE
+QUAD = quadratic.CODE
 
 _J = dict(cache=True, error_model="numpy", inline="always")
 
@@ -35,11 +38,11 @@ _J = dict(cache=True, error_model="numpy", inline="always")
 def drift(pcode, c, y):  # pragma: no cover - compiled
     """The plant drift of state ``y`` with the row's coefficient ``c`` (``p[i, 1]``; 0.0
     for the single integrator, whose row has none)."""
-    if pcode == _PAPER:
+    if pcode == PAPER:
         return paper.drift(c, y)
-    elif pcode == _SINGLE:
+    elif pcode == SINGLE:
         return single_integrator.drift(c, y)
-    elif pcode == _LINEAR:
+    elif pcode == LINEAR:
         return linear.drift(c, y)
     return np.nan
 
@@ -47,15 +50,15 @@ def drift(pcode, c, y):  # pragma: no cover - compiled
 @nb.njit(**_J)
 def cost_value(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
     """``phi_i(y)`` from the row ``(code, p1, p2, p3)``."""
-    if ccode == _QS:
+    if ccode == QS:
         ci = p2
         ci += quadratic_scalar.value_term(y, p1, p3)
         return ci
-    elif ccode == _T2:
+    elif ccode == T2:
         ci = 0.0
         ci += table2.value_term(y, p1, p2)
         return ci
-    elif ccode == _QUAD:
+    elif ccode == QUAD:
         return quadratic.value_m1(y, p1, p2, p3)
     return np.nan
 
@@ -63,11 +66,11 @@ def cost_value(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
 @nb.njit(**_J)
 def cost_grad(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
     """``grad phi_i(y)`` from the row ``(code, p1, p2, p3)``."""
-    if ccode == _QS:
+    if ccode == QS:
         return quadratic_scalar.grad(y, p1, p3)
-    elif ccode == _T2:
+    elif ccode == T2:
         return table2.grad(y, p1, p2)
-    elif ccode == _QUAD:
+    elif ccode == QUAD:
         return quadratic.grad_m1(y, p2, p3)
     return np.nan
 
@@ -75,10 +78,10 @@ def cost_grad(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
 @nb.njit(**_J)
 def cost_hess(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
     """d/dy of :func:`cost_grad` (the corner search's Newton steps)."""
-    if ccode == _QS:
+    if ccode == QS:
         return quadratic_scalar.hess(p1)
-    elif ccode == _T2:
+    elif ccode == T2:
         return table2.hess(y, p1, p2)
-    elif ccode == _QUAD:
+    elif ccode == QUAD:
         return quadratic.hess_m1(p3)
     return np.nan
