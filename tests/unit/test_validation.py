@@ -294,7 +294,7 @@ def test_from_edges_weights_argument_and_duplicates():
 def test_copies_with_the_same_costs_share_one_optimum(monkeypatch):
     """with_ copies without new costs compute the optimum at most once between them (and
     their base), whether or not the base has computed it yet; new costs get their own."""
-    import sidt.problem as problem_mod
+    import sidt.analysis.optimum as problem_mod  # (Problem.optimum calls it from there)
 
     calls = []
     real = problem_mod.find_optimum
