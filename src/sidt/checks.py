@@ -15,7 +15,18 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["real", "integer", "text", "real_array", "short"]
+__all__ = ["real", "integer", "text", "real_array", "short", "fits"]
+
+
+def fits(n_bytes: float, what: str, fix: str) -> None:
+    """Refuse, before allocating, ``n_bytes`` for ``what`` when that exceeds half the memory
+    available now (the message gives both sizes readably and says ``fix``)."""
+    from .simulate import _available_memory, _fmt_bytes
+
+    avail = _available_memory()
+    if avail is not None and n_bytes > 0.5 * avail:
+        raise ConfigError(f"{what} needs about {_fmt_bytes(n_bytes)}, more than the "
+                          f"{_fmt_bytes(avail)} available; {fix}")
 
 
 def short(value: Any, limit: int = 60) -> str:

@@ -280,6 +280,9 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
             rows, cols, vals = zip(*[(int(a), int(b), float(c)) for a, b, c in edge])
         except (TypeError, ValueError):
             raise ConfigError("[delay] edge must be a number or a list of [i, j, tau]") from None
+        bad = [k for k, (a, b) in enumerate(zip(rows, cols)) if max(a, b) >= net.n]
+        if bad:
+            raise ConfigError(f"[delay] edge[{bad[0]}] names a node outside 0..{net.n - 1}")
         edge = sp.csr_matrix((vals, (rows, cols)), shape=(net.n, net.n))
     hsec = data.get("history", {})
     _check_keys(hsec, _SECTIONS["history"], "history")

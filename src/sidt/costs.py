@@ -186,8 +186,12 @@ def _spec_values(arr: np.ndarray) -> Any:
 
 def _sizes(n: Any, dim: Any) -> tuple[int, Any]:
     """``n`` (>= 1) and ``dim`` (>= 1, or None) checked as integers."""
-    return (checks.integer(n, "n", minimum=1),
-            None if dim is None else checks.integer(dim, "costs.dim", minimum=1))
+    n = checks.integer(n, "n", minimum=1)
+    dim = None if dim is None else checks.integer(dim, "costs.dim", minimum=1)
+    # a few (n, dim) float arrays per cost family and in every run
+    checks.fits(8 * 8.0 * n * (dim or 1), f"costs of {n} nodes in dimension {dim or 1}",
+                "check n and costs.dim")
+    return n, dim
 
 
 def quadratic_scalar(n: int, a: Any, b: Any, c: Any = 0.0, dim: int = 1) -> Costs:

@@ -116,7 +116,10 @@ class TimeVaryingDelay(DelayModel):
         if not (0 <= d_min <= d_max) or hold <= 0:
             raise ConfigError("piecewise_random needs 0 <= d_min <= d_max and hold > 0")
         rng = np.random.default_rng(seed)
-        count = int(horizon / hold * 2 + 16)
+        count = horizon / hold * 2 + 16
+        checks.fits(8 * 3 * count, f"a piecewise-random delay holding {hold:g} on average over "
+                    f"{horizon:g} s ({count:.3g} switches)", "make hold longer")
+        count = int(count)
         switches = np.cumsum(rng.exponential(hold, size=count))
         values = rng.uniform(d_min, d_max, size=count + 1)
 
@@ -176,6 +179,8 @@ class SampledDelay(DelayModel):
         """The sampling instants up to ``t_end`` (negative-time ones included: the history
         is sampled too)."""
         k0 = -int(np.ceil((self.d_max + self.period) / self.period)) - 1
+        checks.fits(8 * 4 * (t_end / self.period - k0), f"sampling every {self.period:g} s "
+                    f"up to t = {t_end:g}", "make the sampling period longer")
         k = np.arange(k0, int(np.ceil(t_end / self.period)) + 2)
         jit = np.random.default_rng(self.seed).uniform(0.0, self.jitter, size=k.size) \
             if self.jitter > 0 else np.zeros(k.size)
@@ -200,7 +205,9 @@ def delay_table(model: DelayModel, nsteps: int, h: float, cs: np.ndarray) -> np.
 
     Raises ConfigError, before allocating, when the table (a few arrays of ``nsteps`` x
     stages floats) would not fit in the available memory."""
-    _check_table_size(nsteps, cs.size, h)
+    checks.fits(6 * 8.0 * nsteps * max(1, cs.size),   # the table and its temporaries
+                f"a time-varying delay over {nsteps:.3g} steps of dt = {h:g} (its delay table)",
+                "shorten t_end or enlarge dt")
     base = np.arange(nsteps, dtype=float)[:, None] * h
     out = np.empty((nsteps, cs.size))
     for j, c in enumerate(cs):
@@ -226,15 +233,3 @@ def delay_table(model: DelayModel, nsteps: int, h: float, cs: np.ndarray) -> np.
         )
     return out
 
-
-def _check_table_size(nsteps: int, stages: int, h: float) -> None:
-    """Refuse a delay table that cannot fit (it and its temporaries: ~6 copies)."""
-    from .simulate import _available_memory, _fmt_bytes
-
-    need = 6 * 8 * nsteps * max(1, stages)
-    avail = _available_memory()
-    if avail is not None and need > 0.5 * avail:
-        raise ConfigError(
-            f"a time-varying delay over {nsteps:.3g} steps of dt = {h:g} needs a delay table of "
-            f"about {_fmt_bytes(need)}, more than the {_fmt_bytes(avail)} available; shorten "
-            "t_end or enlarge dt")

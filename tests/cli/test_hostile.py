@@ -189,6 +189,7 @@ CASES = [
     Case("dim-fraction", ["run", S], "dim", {S: scen("dim", "dim = 1.5")}),
     Case("dim-bool", ["run", S], "dim", {S: scen("dim", "dim = true")}),
     Case("dim-zero", ["run", S], "dim", {S: scen("dim", "dim = 0")}),
+    Case("dim-huge", ["run", S], "GiB", {S: scen("dim", "dim = 1000000000")}),
     Case("theta-bool", ["run", S], "theta", {S: scen("theta", "theta = true")}),
     Case("theta-string", ["run", S], "theta", {S: scen("theta", 'theta = "0.1"')}),
     Case("eps-list", ["run", S], "eps", {S: scen("eps", "eps = [1.0]")}),
@@ -241,6 +242,13 @@ CASES = [
          {S: scen("value = 0.0", 'kind = "periodic"\nd0 = "a"\namplitude = 0.001\nomega = 1')}),
     Case("actuator-string", ["run", S], "actuator", {S: scen("value = 0.0", 'actuator = "x"')}),
     Case("edge-delay-string", ["run", S], "edge", {S: scen("value = 0.0", 'edge = "x"')}),
+    Case("edge-delay-node-outside", ["run", S], "outside",
+         {S: scen("value = 0.0", "edge = [[0, 9, 0.01]]")}),
+    Case("random-delay-hold-tiny", ["run", S], "hold",
+         {S: scen("value = 0.0", 'kind = "piecewise-random"\nd_min = 0.01\nd_max = 0.02\n'
+                                 'hold = 1e-300')}),
+    Case("sampled-period-tiny", ["run", S], "period",
+         {S: scen("value = 0.0", 'kind = "sampled"\nperiod = 1e-300')}),
     # ---------------------------------------------------------------- sweep files
     Case("sweep-file-dir", ["sweep", "{w}/d.toml", "--dry-run"], "directory", {"d.toml": "dir"}),
     Case("sweep-file-not-utf8", ["sweep", "w.toml", "--dry-run"], "UTF-8",
