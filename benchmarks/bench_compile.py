@@ -6,7 +6,7 @@ disk).  Each case runs in its own interpreter with an empty numba cache director
 are 10-100 steps); then a second interpreter with the cache that the first one wrote
 times the same call again (the cache load).
 
-Cases (the loop each compiles, see ``sidt._members``):
+Cases (the loop each compiles, see ``sidt.engine.members``):
 
 * ``general``: the general kernel's member loop (``kernel="general"``, RK4, d = 0: the loop
   ``sidt reproduce`` uses for all of its runs);

@@ -155,7 +155,7 @@ def kernel_cache_present() -> bool | None:
     if spec is None or not spec.submodule_search_locations:
         return None
     pyc = Path(list(spec.submodule_search_locations)[0]) / "__pycache__"
-    return any(pyc.glob("kernel*member*.nbi"))  # (the member loops, sidt._members)
+    return any(pyc.glob("kernel*member*.nbi"))  # (the member loops, sidt.engine.members)
 
 
 _COLD_CHILD = r"""

@@ -9,7 +9,7 @@ Every member saves every 100th step (t = 0, 0.1, ..., 60), in both modes.
 Measured in the same process, after a warm-up of each compiled entry:
 
 * ``batch``: one ``sidt.simulate_batch(problems)`` with sidt's defaults (``kernel="auto"``
-  runs such a batch on the lock-step kernel, ``sidt.kernel_lockstep``: members innermost,
+  runs such a batch on the lock-step kernel, ``sidt.engine.lockstep``: members innermost,
   vectorised, chunks of 64 members on numba's threads);
 * ``batch, serial``: the same on one thread (``parallel="serial"``, if available), over the
   first ``--serial-members`` members: the gain of batching without threads;
@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     # warm-up: every compiled entry used below
     t0 = time.perf_counter()
-    # (16 members: a batch of 8 or more runs on the lock-step kernel, sidt.kernel_lockstep)
+    # (16 members: a batch of 8 or more runs on the lock-step kernel, sidt.engine.lockstep)
     sidt.simulate_batch([p.with_(t_end=0.1, final_window=0.1) for p in problems[:16]], **kw)
     sidt.simulate(problems[0].with_(t_end=0.1, final_window=0.1), **kw)
     if has_parallel:

@@ -182,7 +182,7 @@ def main(argv: list[str] | None = None) -> dict:
 
     import numba
 
-    from sidt import kernel_fast
+    from sidt.engine import fused as kernel_fast
 
     # one problem: only parallel="nodes" uses the threads, one node block each at most
     nblk = -(-n // kernel_fast.block_size(n))

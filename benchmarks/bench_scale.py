@@ -58,7 +58,7 @@ cases are run a second time with ``parallel="serial"`` for comparison.  The targ
 judged on the default mode.
 
 Kernels: every case runs ``sidt.simulate(kernel=...)`` with ``--kernel`` (default ``auto``:
-the fused kernel of ``sidt.kernel_fast`` for this workload); at the largest n the default
+the fused kernel of ``sidt.engine.fused`` for this workload); at the largest n the default
 case is repeated with ``kernel="general"`` (default mode and serial), so both kernels are
 measured in the same run.  A target checks that the default multi-thread run at n = 10^6
 is >= 1.6x faster than the same kernel on one thread.
@@ -103,7 +103,7 @@ ratio says how far the run is from what the hardware could allow.
 
 Memory estimate: the delay buffer sidt allocates, (d/dt + 3) n m 8 bytes of states (sidt's
 ring has d/dt + 3 slots; the fused kernel's RK4 ring d/dt + 2 + min(TILE_STEPS, d/dt - 1)
-for its step tiles, ``sidt.kernel_fast.ring_slots``: 60 at d/dt = 50), times 2 for RK4,
+for its step tiles, ``sidt.engine.fused.ring_slots``: 60 at d/dt = 50), times 2 for RK4,
 which also stores derivatives.  The peak above the baseline is also divided by the issue's
 own formula, (d/dt + 1) n m 8 bytes (times 2 for RK4), and printed with the targets
 (``vs_issue_formula``).
@@ -191,10 +191,10 @@ def model(method: str, deg: int = DEG, layout: str = "csr") -> dict:
 
 def data_layout(sidt, p, kernel: str) -> str:
     """``"stencil"`` when the fused kernel runs (nearly) every node of ``p`` in its stencil
-    copies (``sidt.kernel_fast.stencil_runs``; the paper's plant and quadratic costs with
+    copies (``sidt.engine.fused.stencil_runs``; the paper's plant and quadratic costs with
     uniform coefficient and quadratic weight), else ``"csr"``."""
     try:
-        from sidt import kernel_fast as KF
+        from sidt.engine import fused as KF
         runs = KF.stencil_runs
     except (ImportError, AttributeError):
         return "csr"
@@ -396,11 +396,11 @@ def parallel_mode(sidt, n: int, requested: str | None) -> tuple[dict, str, int]:
 
 def _ring_slots(kernel: str, K: int, rk4: bool, layout: str) -> int:
     """Slots of the ring the run allocates: the fused kernel's on the stencil layout (its
-    RK4 step tiles keep more, ``sidt.kernel_fast.ring_slots``), else K + 3."""
+    RK4 step tiles keep more, ``sidt.engine.fused.ring_slots``), else K + 3."""
     import importlib
 
     try:
-        slots = importlib.import_module("sidt.kernel_fast").ring_slots
+        slots = importlib.import_module("sidt.engine.fused").ring_slots
     except (ImportError, AttributeError):
         return K + 3
     return int(slots(K, rk4)) if kernel in ("auto", "fast") and layout == "stencil" else K + 3

@@ -14,7 +14,7 @@ per call, then run a tight loop over the nodes that calls the family's formula
 arithmetic).  A code no family has fills NaN.  The hooks are inlined into the kernels and
 their node loops are ``prange``: they run in parallel in the node-parallel kernel and
 serially elsewhere.  Problems with user callables get a kernel copy whose hooks are the
-user's functions (see :mod:`sidt._specialize`).
+user's functions (see :mod:`sidt.engine.specialize`).
 """
 
 from __future__ import annotations

@@ -94,7 +94,7 @@ class Problem:
         ``delay``, which is then set to the model's ``d_max`` (for reporting).
     actuator_delays : array_like (n,), optional
         Heterogeneous delays: node i's input was computed ``d_i`` earlier (see
-        :mod:`sidt.hetero` for exactly which signals each delay acts on).
+        :mod:`sidt.engine.hetero` for exactly which signals each delay acts on).
     edge_delays : float, array_like (n, n) or scipy sparse, optional
         Communication delay ``tau_ij`` of what node i receives from neighbour j (a scalar
         applies to every edge; a 1-D array gives one value per CSR entry of the network).  With either of these, ``delay`` and ``delay_model`` must be

@@ -11,7 +11,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import kernel as K
+from .engine import abi, general as K
 from .errors import ConfigError, SimulationError
 from .delays import delay_table
 from .integrators import get_method
@@ -136,7 +136,7 @@ def simulate(
         Use of the cores (see :func:`simulate_batch`); results do not depend on it.
     kernel : {"auto", "fast", "lockstep", "general"}
         Which compiled kernel runs (see :func:`simulate_batch`); results do not depend on it
-        (bitwise), except on networks of more than ``kernel_fast.ONE_BLOCK_MAX`` nodes
+        (bitwise), except on networks of more than ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes
         (the fast kernel's control effort, and RK4 on rings, whose fast copy uses fused
         multiply-adds and adds each node's edge terms in another order: equal to
         rounding) and with ``kinks="locate"``: the fast kernel
@@ -219,24 +219,24 @@ def simulate_batch(
     one large network on otherwise idle cores — about 2x on 2 idle cores at n = 10^6, much
     slower when the cores are shared), or ``serial`` (one thread).  Members run on as many
     threads as numba's thread count (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``;
-    :mod:`sidt._members`), node loops on numba's own threads.  All modes give identical
+    :mod:`sidt.engine.members`), node loops on numba's own threads.  All modes give identical
     results.
 
     ``kernel`` picks the compiled loop: ``fast`` is the fused one-pass-per-step kernel of
-    :mod:`sidt.kernel_fast` (built-in plant and cost families, the SIDT law or
+    :mod:`sidt.engine.fused` (built-in plant and cost families, the SIDT law or
     gradient-consensus, a constant delay ``d >= dt`` (``>= 2 dt`` for rk4), no per-node /
     per-edge delays, state dimension 1); it raises :class:`sidt.ConfigError` saying why
-    when the batch is outside that scope.  ``lockstep`` (:mod:`sidt.kernel_lockstep`)
+    when the batch is outside that scope.  ``lockstep`` (:mod:`sidt.engine.lockstep`)
     runs the members of such a batch together, the member axis innermost (vectorised),
-    when there are at least ``kernel_lockstep.MIN_BATCH`` members of at most
-    ``kernel_fast.ONE_BLOCK_MAX`` nodes sharing the delay and the switch, with ``kinks="step"``;
+    when there are at least ``sidt.engine.lockstep.MIN_BATCH`` members of at most
+    ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes sharing the delay and the switch, with ``kinks="step"``;
     bitwise the fused kernel's results.  ``general`` is the kernel for everything.
     ``auto`` (default) takes ``lockstep``, else ``fast``, else ``general``, as they apply.  With
     ``kinks="step"`` both give the same results, bit for bit, except on networks larger than
-    ``sidt.kernel_fast.ONE_BLOCK_MAX`` nodes: the control effort, which the fast kernel sums
+    ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes: the control effort, which the fast kernel sums
     block by block, and RK4 on rings (node i linked to i +- 1), whose stencil copy the fast
     kernel compiles with fused multiply-adds and one sum reordered there
-    (``sidt.kernel_fast``, "Fused multiply-adds"): rounding differences only, which with the
+    (``sidt.engine.fused``, "Fused multiply-adds"): rounding differences only, which with the
     sign switch can grow to the
     chattering's size.  With ``kinks="locate"`` the fast kernel splits
     each node's step at its own corners and the general kernel the whole network's step
@@ -336,7 +336,7 @@ def simulate_batch(
         raise ConfigError(f"sidt cannot run this problem: {why_general}")
     why_not = None
     if kernel != "general":
-        from . import kernel_fast as KF
+        from .engine import fused as KF
 
         why_not = KF.supports(problems, rk, splits, use_tab, hetero, ctrl_p)
         if why_not is not None and kernel in ("fast", "lockstep"):
@@ -345,7 +345,7 @@ def simulate_batch(
     use_fast = kernel != "general" and why_not is None
     use_lock = False
     if use_fast and kernel in ("auto", "lockstep"):
-        from . import kernel_lockstep as KL
+        from .engine import lockstep as KL
 
         why_lock = KL.supports(problems, splits, ctrl_p, opts.kinks == "locate")
         if why_lock is not None and kernel == "lockstep":
@@ -375,7 +375,7 @@ def simulate_batch(
     win_min = np.full((B, n, m), np.inf)
     win_max = np.full((B, n, m), -np.inf)
     win_mean = np.zeros((B, m))
-    stats = np.zeros((B, K.N_STATS))
+    stats = np.zeros((B, abi.N_STATS))
     cost_p = (np.ascontiguousarray(first.costs.params)[None] if B == 1 else  # (no copy)
               np.ascontiguousarray(np.stack([p.costs.params for p in problems])))
     xstar = np.ascontiguousarray(np.stack([o.x_star for o in optima]).astype(float))
@@ -429,7 +429,7 @@ def simulate_batch(
     results = []
     for b, problem in enumerate(problems):
         # (B > 1: each result owns a copy of its trajectory, not a view of the whole batch's)
-        states = out_x[:, b] if B == 1 else out_x[:int(stats[b, K.S_SAVED]), b].copy()
+        states = out_x[:, b] if B == 1 else out_x[:int(stats[b, abi.S_SAVED]), b].copy()
         results.append(_finish(problem, opts, optima[b], stats[b], save, states, last_x[b],
                                win_min[b], win_max[b], win_mean[b], nwin, h, wall / B,
                                compile_s / B, throw))
@@ -465,7 +465,7 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
         The kernel that runs (each keeps its own work arrays).
     threads : int
         numba threads: members run in parallel, and each member (a chunk of
-        ``kernel_lockstep.CHUNK`` members in lock step) holds its ring only while it
+        ``sidt.engine.lockstep.CHUNK`` members in lock step) holds its ring only while it
         runs, so at most ``threads`` members' (chunks') rings exist at once.
     mode : {"members", "nodes"}
         ``"nodes"``: one member at a time (its node loops on the threads).
@@ -475,8 +475,8 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
     dict
         ``delay_buffer``: the rings of past states alive at once, (K + 3) x members x n x m
         floats, doubled for Hermite interpolation (the fused kernel's RK4 ring keeps up to
-        ``sidt.kernel_fast.TILE_STEPS - 1`` more slots for its step tiles:
-        :func:`sidt.kernel_fast.ring_slots`); ``history``: the initial history on the
+        ``sidt.engine.fused.TILE_STEPS - 1`` more slots for its step tiles:
+        :func:`sidt.engine.fused.ring_slots`); ``history``: the initial history on the
         grid (values and derivatives, every member); ``saved``: the decimated trajectory;
         ``work``: the kernel's stage and scratch arrays plus the per-member result arrays;
         ``total``.
@@ -502,7 +502,7 @@ def _members_alive(B: int, kernel: str, threads: int, mode: str) -> int:
     if mode == "nodes":
         return 1
     if kernel == "lockstep":
-        from .kernel_lockstep import CHUNK
+        from .engine.lockstep import CHUNK
 
         return min(B, CHUNK * max(1, threads))
     return min(B, max(1, threads))
@@ -526,7 +526,7 @@ def _ring_slots(k_delay: int, hermite: bool, kernel: str) -> int:
     """Slots of one member's ring in ``kernel``."""
     if kernel != "fast":
         return k_delay + 3
-    from .kernel_fast import ring_slots
+    from .engine.fused import ring_slots
 
     return ring_slots(k_delay, hermite)
 
@@ -578,25 +578,25 @@ def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, sav
             out_x: np.ndarray, last_x: np.ndarray, wmin: np.ndarray, wmax: np.ndarray,
             wmean: np.ndarray, nwin: int, h: float, wall: float, compile_s: float,
             throw: bool) -> Result:
-    code = int(st[K.S_STATUS])
-    saved = int(st[K.S_SAVED])
+    code = int(st[abi.S_STATUS])
+    saved = int(st[abi.S_SAVED])
     times = save[:saved] * h
     states = np.ascontiguousarray(out_x[:saved])
     config = problem.to_dict()
     config["simulation"].update(dataclasses.asdict(opts))  # the options this run used
     t_fail = None
-    if code == K.STATUS_OK:
+    if code == abi.STATUS_OK:
         status, message = Status.SUCCESS, f"reached t_end = {problem.t_end:g}"
         last_time = problem.t_end
-    elif code == K.STATUS_DIVERGED:
-        t_fail = float(st[K.S_FAIL_STEP] * h)
-        last_time = float(st[K.S_LAST_STEP] * h)
+    elif code == abi.STATUS_DIVERGED:
+        t_fail = float(st[abi.S_FAIL_STEP] * h)
+        last_time = float(st[abi.S_LAST_STEP] * h)
         status = Status.DIVERGED
         message = (f"diverged at t = {t_fail:.6g}: a state left |x| <= {opts.blowup:g} (or became "
                    f"non-finite); trajectory kept up to t = {last_time:.6g}")
     else:
-        t_fail = float(st[K.S_FAIL_STEP] * h)
-        node = int(st[K.S_FAIL_NODE])
+        t_fail = float(st[abi.S_FAIL_STEP] * h)
+        node = int(st[abi.S_FAIL_NODE])
         y = last_x[node]
         gval = problem.plant.gain(last_x)[node]
         message = (f"input gain g_{node}(x) = {gval:.3g} at node {node}, x = {np.array2string(y, precision=4)}, "
@@ -624,8 +624,8 @@ def _metrics(problem: Problem, opt: Any, status: Status, st: np.ndarray, wmin: n
         "final_window": problem.final_window,
         "window_start": problem.t_end - problem.final_window,
     }
-    count = st[K.S_WIN_COUNT]
-    base["control_effort"] = float(st[K.S_EFFORT])
+    count = st[abi.S_WIN_COUNT]
+    base["control_effort"] = float(st[abi.S_EFFORT])
     keys = ("final_mean", "consensus_error", "final_spread", "optimality_gap", "ultimate_bound", "cost_gap")
     if status is not Status.SUCCESS or count == 0:
         return {**base, **{k: None for k in keys}}
@@ -633,11 +633,11 @@ def _metrics(problem: Problem, opt: Any, status: Status, st: np.ndarray, wmin: n
     return {
         **base,
         "final_mean": final_mean,
-        "consensus_error": float(st[K.S_MAX_CONS]),
+        "consensus_error": float(st[abi.S_MAX_CONS]),
         "final_spread": float(np.max(wmax - wmin)),
         "optimality_gap": float(np.linalg.norm(final_mean - opt.x_star)),
-        "ultimate_bound": float(st[K.S_MAX_UB]),
-        "cost_gap": float(st[K.S_SUM_COST] / count - opt.phi_star),
+        "ultimate_bound": float(st[abi.S_MAX_UB]),
+        "cost_gap": float(st[abi.S_SUM_COST] / count - opt.phi_star),
     }
 
 

@@ -145,11 +145,11 @@ def window_states(draw):
 @given(window_states(), st.integers(0, 2))
 @example((np.array([np.nan, np.nan]), np.zeros((2, 4)), 0.0, np.array([0.5])), 1)  # no number
 def test_fused_window_pass_equals_general_accumulate(case, calls):
-    """sidt.kernel_fast's final-window pass (one pass over the nodes, the sums in node
+    """sidt.engine.fused's final-window pass (one pass over the nodes, the sums in node
     order, the largest distances taken at the smallest and largest state) gives the general
     kernel's ``_accumulate`` statistics bit for bit, from running values."""
-    from sidt import kernel as KG
-    from sidt import kernel_fast as KF
+    from sidt.engine import general as KG
+    from sidt.engine import fused as KF
 
     x, cp, code, xstar = case
     n = x.size
@@ -181,7 +181,7 @@ def test_an_edge_term_and_its_mirror_are_the_law_at_both_ends(vals, ta, eps, sig
     to the other end's, equal the law's per-slot update there (the CSR blocks' operations,
     written out below in Python floats), as the ring's RK4 stencil copy uses them; only a
     zero's sign may differ, where the sum itself is zero."""
-    from sidt import kernel_fast as KF
+    from sidt.engine import fused as KF
 
     def slot(out, ni, yi, yj, vj):  # kernel_fast._block's edge-slot update, as written there
         wp = eps * (ni + abs(vj))

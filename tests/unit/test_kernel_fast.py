@@ -1,9 +1,9 @@
-"""The fused kernel (``kernel="fast"``, :mod:`sidt.kernel_fast`) against the general one.
+"""The fused kernel (``kernel="fast"``, :mod:`sidt.engine.fused`) against the general one.
 
 Tolerance: none.  The fused step performs the general kernel's floating-point operations
 per node in the same order, so states, times, final states, status, failure times and all
 metrics must be *equal* (``np.array_equal``; NaN padding compared as equal).  The
-documented exceptions, on networks larger than ``sidt.kernel_fast.ONE_BLOCK_MAX`` nodes: the
+documented exceptions, on networks larger than ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes: the
 control effort (summed block by block), checked to 1e-12 relative there; and RK4 on rings,
 whose stencil copy there is compiled with fused multiply-adds (``kernel_fast``, "Fused
 multiply-adds"): states and metrics checked to 1e-12 (:func:`assert_close`).
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import sidt
-from sidt import kernel as K, kernel_fast as KF
+from sidt.engine import fused as KF, general as K
 
 METHODS = ("euler", "heun", "rk4")
 

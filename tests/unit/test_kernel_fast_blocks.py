@@ -1,6 +1,6 @@
 """The dispatch-free located block against the general one, called directly.
 
-``sidt.kernel_fast._block_locate_hg`` is ``_block_locate`` for RK4's usual step (points
+``sidt.engine.fused._block_locate_hg`` is ``_block_locate`` for RK4's usual step (points
 carried / Hermite / grid) written out without the per-point dispatch.  Located runs are not
 the general kernel's (per-node against global splits), so the fused-vs-general equality
 tests cannot see a slip in it; here both blocks run on the same ring-buffer contents, kink
@@ -19,8 +19,8 @@ import numpy as np
 import pytest
 
 import sidt
-from sidt import kernel_fast as KF
-from sidt.hetero import hermite_weights
+from sidt.engine import fused as KF
+from sidt.engine.ring import hermite_weights
 from sidt.integrators import get_method
 
 from .test_kernel_fast import assert_close
@@ -86,14 +86,14 @@ def _run_blocks(common, law, rk, stage_pt, where):
                 ptau = np.array([0.0, 0.5, 0.0])
                 pw = np.zeros((3, 4))
                 pw[1] = w
-                # (scalars in tuples: kernel_fast's "Calls of at most 30 arguments")
+                # (scalars in tuples: the fused kernel's "Calls of at most 30 arguments")
                 ret = KF._block_locate((blk, bsz, N, s0, s1), arr["ring_x"], arr["ring_dx"],
                                        arr["carry"], dx_spec.copy(), dx_end, (True, 3, 2, 4, 2, 1),
                                        pkind, psa, psb, ptau, pw, stage_pt, A, bw, (H, 1e6, False),
                                        *law[:7], tuple(law[7:]), (sv0, R, kspec), cs, arr["ecode"],
                                        arr["ocode"], scratch)
             else:
-                # (its scalars in tuples: kernel_fast's "Calls of at most 30 arguments")
+                # (its scalars in tuples: the fused kernel's "Calls of at most 30 arguments")
                 ret = KF._block_locate_hg((blk, bsz, N, s0, s1), arr["ring_x"], arr["ring_dx"],
                                           arr["carry"], dx_spec.copy(), dx_end, sa, sb,
                                           (w[0], w[1], w[2], w[3]), sb, stage_pt, 4, A, bw,

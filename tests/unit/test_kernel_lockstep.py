@@ -1,4 +1,4 @@
-"""The lock-step batch kernel (``kernel="lockstep"``, :mod:`sidt.kernel_lockstep`).
+"""The lock-step batch kernel (``kernel="lockstep"``, :mod:`sidt.engine.lockstep`).
 
 Tolerance: none.  Each member's arithmetic is the fused kernel's, so every result of a
 lock-step batch must equal (bit for bit) the same member run alone on the general kernel
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import sidt
-from sidt import kernel_lockstep as KL
+from sidt.engine import lockstep as KL
 
 from .test_kernel_fast import assert_same, paper
 

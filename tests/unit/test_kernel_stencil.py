@@ -1,4 +1,4 @@
-"""The fused kernel's stencil copies (``sidt.kernel_fast``, "Stencil runs").
+"""The fused kernel's stencil copies (``sidt.engine.fused``, "Stencil runs").
 
 Nodes whose CSR row is ``i + off`` (the inside of a ring, a 2k-regular ring, a 2-D grid)
 run in vectorised copies of the dispatch-free blocks.  The copies perform the CSR blocks'
@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 import sidt
-from sidt import kernel_fast as KF
+from sidt.engine import fused as KF
 
 import functools
 
@@ -224,7 +224,7 @@ def _theta_slot1(net, theta: float) -> np.ndarray:
 @functools.cache
 def _reordered_uncontracted():
     """The contracted copy's operations (the edge terms' sum reordered) compiled without
-    the contract flag: what :func:`sidt.kernel_fast._block_hg_st_fma` computes on a CPU
+    the contract flag: what :func:`sidt.engine.fused._block_hg_st_fma` computes on a CPU
     without FMA instructions."""
     import numba
 
@@ -260,8 +260,8 @@ def _random_rk4_step(n: int, seed: int):
 @pytest.mark.parametrize("case", ["ring", "ring-blocks", "2k-ring-blocks", "circulant-blocks"])
 def test_point0_effort_is_the_previous_steps_point2_sum(case):
     """RK4's stencil steps do not square and add the carried feedback (point 0) again: the
-    member loop hands :func:`sidt.kernel_fast._hg_runs` the block's point-2 sum of the step
-    before (inside a step tile) or :func:`sidt.kernel_fast._carry_effort`'s sum of the carry
+    member loop hands :func:`sidt.engine.fused._hg_runs` the block's point-2 sum of the step
+    before (inside a step tile) or :func:`sidt.engine.fused._carry_effort`'s sum of the carry
     (one step at a time, a tile's first step).  Both must be the same bits.  Called directly
     on random ring contents: each block's step returns the ``e0`` it was given and a point-2
     sum equal to ``_carry_effort`` of the carry it leaves, and both follow the documented
@@ -399,7 +399,7 @@ def test_stencil_runs_of_several_blocks_agree_with_the_general_kernel(method):
 @pytest.mark.parametrize("switch", ["sat", "sign"])
 def test_rings_of_several_blocks_and_the_contracted_rk4_copy(switch):
     """A ring of several blocks: Euler and Heun give the general kernel's states bit for
-    bit; RK4 takes the contracted copy (:func:`sidt.kernel_fast._block_hg_st_fma`, "Fused
+    bit; RK4 takes the contracted copy (:func:`sidt.engine.fused._block_hg_st_fma`, "Fused
     multiply-adds"), whose states agree with it to rounding and are not its bits (its
     reordered sum; on a CPU with FMA instructions its fused pairs too).  Node-parallel runs equal serial ones bit for bit, and
     so does a batch member its single run."""
@@ -423,7 +423,7 @@ def test_rings_of_several_blocks_and_the_contracted_rk4_copy(switch):
 
 def test_rk4_stencil_copy_is_taken_for_the_classic_tableau_only():
     """The RK4 stencil copy writes out the classic tableau's zeros and stage points, so the
-    member loop takes it only when :func:`sidt.kernel_fast.classic_rk4` holds.  Its results
+    member loop takes it only when :func:`sidt.engine.fused.classic_rk4` holds.  Its results
     equal the CSR block's, so the equality tests alone could not tell if it were never
     taken: RK4 must pass the check, and a changed tableau or stage point must not."""
     from sidt.integrators import Euler, Heun, RK4
@@ -448,10 +448,10 @@ def test_rk4_stencil_copy_is_taken_for_the_classic_tableau_only():
 
 
 def _tile_runs(monkeypatch, p, tiles=(1, 2, 3, 8, 50), **kw):
-    """``p`` run with each ``sidt.kernel_fast.TILE_STEPS`` in ``tiles`` (1: no tiles)."""
+    """``p`` run with each ``sidt.engine.fused.TILE_STEPS`` in ``tiles`` (1: no tiles)."""
     out = []
     for tile in tiles:
-        monkeypatch.setattr(KF, "TILE_STEPS", tile)
+        monkeypatch.setattr(KF.api, "TILE_STEPS", tile)  # (run reads it there)
         out.append(sidt.simulate(p, kernel="fast", method="rk4", throw=False, **kw))
     return out
 
@@ -514,7 +514,7 @@ def test_step_tiles_stop_at_a_divergence(monkeypatch):
 
 
 def test_tile_slots_and_ring_slots():
-    """A tile's steps and slots (:func:`sidt.kernel_fast._tile_slots`): as many steps as
+    """A tile's steps and slots (:func:`sidt.engine.fused._tile_slots`): as many steps as
     asked in the steady state, the slots of ``point_kind``; with zero history input from
     step K on, and none at step 2K - 1 (its Hermite point ends at the derivative switched
     at t = d); and the ring's slots for them."""

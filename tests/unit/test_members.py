@@ -8,8 +8,8 @@ import numba as nb
 import numpy as np
 import pytest
 
-from sidt import kernel as K
-from sidt._members import compile_for, compiled_variant, run_members
+from sidt.engine import general as K
+from sidt.engine.members import compile_for, compiled_variant, run_members
 
 _GUARD = True
 

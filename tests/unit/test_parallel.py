@@ -92,7 +92,7 @@ def test_memory_estimate_and_early_failure(monkeypatch):
     assert (sim_mod.memory_estimate(B=1, kernel="fast", **kw)["work"]
             < sim_mod.memory_estimate(B=1, kernel="general", **kw)["work"])
     # the fused kernel's RK4 ring keeps its step tiles' slots too (Euler and Heun do not)
-    from sidt import kernel_fast as KF
+    from sidt.engine import fused as KF
 
     assert KF.ring_slots(50, True) == 50 + 2 + KF.TILE_STEPS
     assert sim_mod.memory_estimate(B=1, kernel="fast", **kw)["delay_buffer"] == \

@@ -7,7 +7,7 @@ import pytest
 
 import sidt
 from sidt.errors import ConfigError
-from sidt.kernel import kernel_for, member_loop_name
+from sidt.engine.general import kernel_for, member_loop_name
 from tests.user_model import paper_costs, paper_plant, user_costs, user_plant
 
 

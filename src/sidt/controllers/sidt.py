@@ -63,7 +63,7 @@ class SIDT:
 def edge_term(out, i, ya, ia, yb, ib, ta, wp, sigma, use_sat):  # pragma: no cover - compiled
     """Add one edge's share of the SIDT law to ``out[i]``, with ``s = yb[ib] - ya[ia]``:
     ``ta s + wp S(s)``, ``S`` = componentwise sign or ``sat_sigma(s) = s / max(sigma, ||s||)``.
-    Shared by the uniform-delay law and the heterogeneous-delay law (:mod:`sidt.hetero`)."""
+    Shared by the uniform-delay law and the heterogeneous-delay law (:mod:`sidt.engine.hetero`)."""
     m = out.shape[1]
     if use_sat:
         if m == 1:

@@ -1,6 +1,6 @@
 """Lock-step batches: many members of one network advanced together, the member axis innermost.
 
-The fused kernel (:mod:`sidt.kernel_fast`) runs each batch member as its own loop: for a
+The fused kernel (:mod:`sidt.engine.fused`) runs each batch member as its own loop: for a
 small network such as the paper's five nodes most of a step is fixed cost (the step's
 schedule, a call of the node pass) and the node pass is scalar code.  When the members of
 a batch share the delay (so every step reads the same ring slots with the same
@@ -20,14 +20,14 @@ of the paper's example, RK4, 60 000 steps, two threads): kernel time 3.69 s befo
 three changes, 1.98 s after (the whole call, results included: 4.17 s and 2.35 s).
 
 Members are processed in chunks of :data:`CHUNK` (the chunks on threads, see
-:mod:`sidt._members`).  Each member's arithmetic is exactly the fused kernel's (the same
+:mod:`sidt.engine.members`).  Each member's arithmetic is exactly the fused kernel's (the same
 operations in the same order, no reassociation, no ``fastmath``), so results are bitwise
 equal to single runs; only the order in which independent members are computed changes.
 A member that diverges is recorded (status, time, last finite state, saved count) and then
 carried along on zeros with its outputs frozen: the other members run on.
 
 Scope (:func:`supports`): the fused kernel's scope with ``kinks="step"``, at least
-:data:`MIN_BATCH` members of at most ``kernel_fast.ONE_BLOCK_MAX`` nodes, one ``(K, frac)`` split of the delay for all members, one switch
+:data:`MIN_BATCH` members of at most ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes, one ``(K, frac)`` split of the delay for all members, one switch
 (sign or sat) for all, and input gains away from zero (a singular gain runs on the fused
 kernel, which reports it).
 """
@@ -39,15 +39,15 @@ from typing import Any, Sequence
 import numba as nb
 import numpy as np
 
-from ._members import run_members
-from .hetero import _slot, hermite_weights
-from .kernel import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
+from .members import run_members
+from .ring import _slot, hermite_weights
+from .abi import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
                      S_SAVED, S_STATUS, S_SUM_COST, S_WIN_COUNT, STATUS_DIVERGED, STATUS_OK)
-from .families import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
-from .families.dispatch import LINEAR as _LINEAR, PAPER as _PAPER, QS as _QS, QUAD as _QUAD
-from .families.dispatch import SINGLE as _SINGLE, T2 as _T2
-from .families.dispatch import cost_value as _cost_val, drift as _f_val
-from .kernel_fast import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO,
+from ..families import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
+from ..families.dispatch import LINEAR as _LINEAR, PAPER as _PAPER, QS as _QS, QUAD as _QUAD
+from ..families.dispatch import SINGLE as _SINGLE, T2 as _T2
+from ..families.dispatch import cost_value as _cost_val, drift as _f_val
+from .fused import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO,
                           _fam_codes, _rk_combine, _stage_coeffs, classic_rk4,
                           method_points, point_kind)
 
@@ -118,7 +118,7 @@ def _fval_lanes(pcode, c, y, W, out):  # pragma: no cover - compiled
 def _accumulate_lanes(ring_x, s, n, W, alive, cp1, cp2, cp3, ccode, xs, wmin, wmax, wacc, mean,
                       cost):  # pragma: no cover - compiled
     """The final-window statistics of every live member of the chunk at ring slot ``s``:
-    :func:`sidt.kernel._accumulate` for m = 1 (the same operations in the same order), into
+    :func:`sidt.engine.general._accumulate` for m = 1 (the same operations in the same order), into
     the chunk's lane copies (member axis innermost, so that the lane loops are vectorised):
     ``wmin, wmax`` (n, W) the window's extremes, ``wacc`` (5, W) the sum of the means, the
     largest consensus error and distance to ``xs`` (the optimum, per lane), the sum of the
@@ -173,7 +173,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
            win_mean_sum, stats, fam):  # pragma: no cover - compiled
     """Members ``b0 .. b0 + W - 1`` in lock step, every step; outputs written in place.
     ``fam = (0,)``: the paper's plant with quadratic costs, compiled with the family codes
-    as constants (``len(fam)`` is part of its type; as in sidt.kernel_fast); ``()``: any."""
+    as constants (``len(fam)`` is part of its type; as in sidt.engine.fused); ``()``: any."""
     n = hist_x.shape[2]
     H = hist_x.shape[1]
     ns = cs.shape[0]
@@ -256,7 +256,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
     have_carry = False
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    # (RK4's stencil copy in sidt.kernel_fast takes the same test; Hermite always)
+    # (RK4's stencil copy in sidt.engine.fused takes the same test; Hermite always)
     rk4c = classic_rk4(ns, A, stage_pt) and hermite
 
     ptr = 0
@@ -278,7 +278,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
         s0 = _slot(step, R)
         s1 = _slot(step + 1, R)
         carry_invalid = False
-        # the step's schedule (sidt.kernel_fast._member_fast): shared by all members
+        # the step's schedule (sidt.engine.fused._member_fast): shared by all members
         for p in range(npts):
             kd, ka, tau, left = point_kind(pt_c[p], step, K, frac, have_carry, zero_hist,
                                            hermite, kspec)
@@ -376,7 +376,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
             for i in range(n):
                 for w in range(W):
                     eff[p, w] += xi[p, i, w] * xi[p, i, w]
-        # stages and combination (sidt.kernel_fast._block's operations, per lane); the
+        # stages and combination (sidt.engine.fused._block's operations, per lane); the
         # classic RK4 tableau written out (its zeros skipped, as _rk_combine skips them),
         # so that the lane loop has no branch on the tableau and is vectorised
         for i in range(n):
@@ -491,8 +491,8 @@ def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, 
                  zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
                  win_max, win_mean_sum, stats, chunk, threads) -> float:
     """All members, ``chunk`` at a time in lock step, the chunks on up to ``threads``
-    threads (:func:`sidt._members.run_members`; arrays shaped as for
-    :func:`sidt.kernel_fast.run_batch_fast`, ``K, frac`` shared scalars).
+    threads (:func:`sidt.engine.members.run_members`; arrays shaped as for
+    :func:`sidt.engine.fused.run_batch_fast`, ``K, frac`` shared scalars).
     Each chunk writes only its members' slices: results do not depend on the threads.
     Returns the seconds spent compiling (or loading) the chunk loop before the run."""
     B = hist_x.shape[0]

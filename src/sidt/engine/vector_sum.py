@@ -1,7 +1,7 @@
 """Sixteen interleaved partial sums of an array row in four 4-wide vectors, for njit kernels.
 
 The fused kernel adds a stencil run's control-effort terms in interleaved lanes
-(:func:`sidt.kernel_fast._lane_sum`: lane l takes the terms q with q mod 16 = l), so that
+(:func:`sidt.engine.fused._lane_sum`: lane l takes the terms q with q mod 16 = l), so that
 the order of the additions depends on the network alone, never on the threads.  Written as
 scalar chains, LLVM keeps them scalar (its SLP vectoriser does not start from loop phis,
 and reassociation, which would let the loop vectoriser in, would let it choose the order):

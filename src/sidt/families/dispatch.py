@@ -3,7 +3,7 @@
 The fused and lock-step kernels evaluate the model node by node on scalars through these
 functions (inlined); the general kernel's array hooks (:mod:`sidt._model_hooks`) call the
 same family functions for any m.  A code that no built-in family has gives NaN (a run
-then stops as diverged); :func:`sidt.kernel.supports` refuses such a problem before any
+then stops as diverged); :func:`sidt.engine.general.supports` refuses such a problem before any
 kernel runs.  Adding a family: one module with its functions and ``FAMILY``, a branch in
 each function here and in the hooks, and its entry in :data:`PLANTS` / :data:`COSTS`.
 """
