@@ -28,6 +28,8 @@ from .store import Store
 __all__ = ["SweepStats", "run_sweep", "make_chunks", "default_chunk_size", "default_workers"]
 
 MAX_DEFAULT_CHUNK = 32
+#: a local cluster may oversubscribe the cores this many times at most
+MAX_THREADS_PER_CORE = 4
 
 
 @dataclass
@@ -242,6 +244,11 @@ def run_sweep(plan: SweepPlan, store_path, *, scheduler: str | None = None,
         raise ConfigError(f"--workers must be >= 1, got {workers}")
     if threads_per_worker < 1:
         raise ConfigError(f"--threads-per-worker must be >= 1, got {threads_per_worker}")
+    most = MAX_THREADS_PER_CORE * default_workers()
+    if not scheduler and (workers or 1) * threads_per_worker > most:
+        raise ConfigError(f"--workers x --threads-per-worker = {(workers or 1) * threads_per_worker}"
+                          f" threads on this machine's {default_workers()} cores; at most {most} "
+                          "(a larger cluster: start workers elsewhere and pass --scheduler)")
     if chunk_size is not None and chunk_size < 1:
         raise ConfigError(f"--chunk-size must be >= 1, got {chunk_size}")
 
