@@ -482,6 +482,15 @@ def _check_out(path: Path | None, flag: str = "--out") -> None:
                           f"{str(parent)!r})")
 
 
+def _check_scenario_path(scenario: str | None) -> None:
+    """A folder given as the scenario is named as such (not as an unknown scenario)."""
+    from .errors import ConfigError
+
+    if scenario is not None and Path(scenario).is_dir():
+        raise ConfigError(f"scenario {scenario!r} is a directory; give a built-in name (see "
+                          "'sidt list') or a scenario .toml file")
+
+
 def _wrote(path: Path) -> None:
     sys.stderr.write(f"wrote {path}\n")
 
@@ -584,6 +593,7 @@ def _dispatch(args: argparse.Namespace) -> int:
     from .sweep.cli import COMMANDS as SWEEP_COMMANDS, run as run_sweep
 
     _check_out(getattr(args, "out", None))   # before any computation
+    _check_scenario_path(getattr(args, "scenario", None))
     if args.command in SWEEP_COMMANDS:
         return run_sweep(args)
     return {"run": _cmd_run, "reproduce": _cmd_reproduce, "list": _cmd_list,

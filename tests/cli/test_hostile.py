@@ -174,6 +174,7 @@ CASES = [
     # ---------------------------------------------------------------- scenario files
     Case("scenario-dir", ["run", "{w}/d.toml"], "directory", {"d.toml": "dir"}),
     Case("scenario-missing", ["run", "{w}/none.toml"], "does not exist"),
+    Case("scenario-plain-dir", ["check", "{w}/folder"], "directory", {"folder": "dir"}),
     Case("scenario-not-utf8", ["run", S], "UTF-8", {S: b"name = \"\xff\xfe\"\n"}),
     Case("scenario-binary", ["run", S], "", {S: bytes(range(256))}),
     Case("scenario-empty", ["run", S], "network", {S: ""}),
