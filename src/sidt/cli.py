@@ -150,8 +150,12 @@ def _add_outputs(p: argparse.ArgumentParser, what: str) -> None:
     p.add_argument("--out", type=Path, help=f"write {what} into this folder (default: write "
                                             "no files)")
     p.add_argument("--json", action="store_true", help="print the results as one JSON object")
+    _add_no_progress(p)
+
+
+def _add_no_progress(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true",
-                   help="no progress bar (it is off anyway when stderr is not a terminal)")
+                   help="no progress display (it is off anyway when stderr is not a terminal)")
 
 
 def _sub(sub, name: str, help: str, example: str, **kw) -> argparse.ArgumentParser:
@@ -188,6 +192,7 @@ def _build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", type=Path, help="write summary.json, trajectory.nc and the figures "
                                             "here (default: write no files)")
     r.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    _add_no_progress(r)
 
     rp = _sub(sub, "reproduce", "reproduce the paper's two examples",
               "sidt reproduce --out results")
@@ -195,8 +200,7 @@ def _build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--dt", type=_positive_float, help="step size (default: the scenarios' 1e-3)")
     rp.add_argument("--no-dt-check", action="store_true", help="skip the dt/2 re-runs")
     rp.add_argument("--json", action="store_true", help="print the summary JSON")
-    rp.add_argument("--no-progress", action="store_true",
-                    help="no progress bar (it is off anyway when stderr is not a terminal)")
+    _add_no_progress(rp)
 
     mg = _sub(sub, "margin", "empirical delay margins d_bar(r) over initial balls",
               "sidt margin paper-convex --radii 0.5,1,2 --histories 8 --out margins")
@@ -271,7 +275,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
     problem = scenarios.load(args.scenario, **overrides)
     if args.delay_model is not None:
         problem = problem.with_(delay_model=_make_delay_model(args.delay_model, args.delay))
-    result = simulate(problem)
+    with _Progress(_progress_on(args), "run") as bar:
+        bar.note(f"simulating {problem.name} to t = {problem.t_end:g} (the first run of a "
+                 "process compiles or loads the kernel)", 0)
+        result = simulate(problem)
     summary = result.summary()
     if args.out is not None:
         _write_run(result, summary, args.out)
