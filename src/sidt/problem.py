@@ -299,8 +299,8 @@ class Problem:
         if self.delay_model is None:
             return {"value": self.delay}
         desc = dict(self.delay_model.describe())
-        if desc.get("kind") != "piecewise-random":  # (where d_max is not a parameter, it
-            desc.pop("d_max", None)                 # is derived: the reader recomputes it)
+        if desc.get("kind") in ("periodic", "sampled"):  # (d_max derived from the
+            desc.pop("d_max")                            # parameters: not a key there)
         if desc.get("kind") == "sampled":
             desc["value"] = desc.pop("delay")
         return desc
