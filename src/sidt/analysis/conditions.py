@@ -96,6 +96,8 @@ def check_conditions(problem: Problem, radius: float | None = None, *, n_samples
     if radius is not None:
         radius = checks.real(radius, "radius", positive=True)
     n_samples = checks.integer(n_samples, "n_samples", minimum=1)
+    checks.fits(8.0 * 8 * n_samples * problem.n * problem.dim,
+                f"{n_samples} sample points of {problem.n} nodes", "use fewer samples")
     costs, plant, n, m = problem.costs, problem.plant, problem.n, problem.dim
     xs = problem.optimum.x_star
     if radius is None:

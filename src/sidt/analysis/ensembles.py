@@ -73,6 +73,8 @@ def ball_histories(x_star: np.ndarray, n: int, radius: float, *, n_random: int =
     radius = checks.real(radius, "radius", positive=True)
     n_random = checks.integer(n_random, "n_random", minimum=0)
     seed = checks.integer(seed, "seed", minimum=0)
+    checks.fits(8.0 * 64 * (n_random + 4) * n * np.size(x_star),
+                f"{n_random} random histories of {n} nodes", "use fewer histories")
     xs = np.asarray(x_star, dtype=float).reshape(-1)
     m = xs.size
     e = _unit(m)

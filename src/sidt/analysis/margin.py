@@ -125,6 +125,7 @@ def delay_margin(problem: Problem, radius: float, *, histories: Sequence[Labelle
     d_max = checks.real(d_max, "d_max", positive=True)
     n_grid = checks.integer(n_grid, "n_grid", minimum=1)
     refine = checks.integer(refine, "refine", minimum=0)
+    checks.fits(200.0 * n_grid, f"a delay scan of {n_grid} intervals", "use a smaller n_grid")
     if histories is None:
         histories = ball_histories(problem.optimum.x_star, problem.n, radius, n_random=n_random,
                                    seed=seed)
