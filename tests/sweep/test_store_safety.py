@@ -94,3 +94,38 @@ def test_a_foreign_sqlite_file_is_refused_unmodified(tmp_path):
         Store(path).lock()
     assert path.read_bytes() == data and path.stat().st_mtime_ns == mtime
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.toml", "mine.sqlite"]
+
+
+def _truncate(path):
+    with open(path, "r+b") as fh:
+        fh.truncate(path.stat().st_size // 2)
+
+
+def _sql(statement):
+    def damage(path):
+        con = sqlite3.connect(path)
+        con.execute(statement)
+        con.commit()
+        con.close()
+    return damage
+
+
+@pytest.mark.parametrize("damage", [_truncate,
+                                    _sql("UPDATE meta SET value = '{bad' WHERE name = 'axes'"),
+                                    _sql("DROP TABLE runs")], ids=["truncated", "meta", "no-runs"])
+@pytest.mark.parametrize("command", ["sweep-report", "sweep"])
+def test_a_damaged_store_is_one_line(tmp_path, capsys, damage, command):
+    f, plan = _plan(tmp_path)
+    store = _new_store(tmp_path / "s.sqlite", plan)
+    store.con.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+    store.close()
+    damage(tmp_path / "s.sqlite")
+    data = (tmp_path / "s.sqlite").read_bytes()
+    argv = (["sweep-report", str(tmp_path / "s.sqlite"), "--out", str(tmp_path / "rep")]
+            if command == "sweep-report" else
+            ["sweep", str(f), "--store", str(tmp_path / "s.sqlite"), "--resume", "--workers", "1"])
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("sidt: error:") and "Traceback" not in err[0]
+    assert (tmp_path / "s.sqlite").read_bytes() == data
+    assert not (tmp_path / "rep").exists()

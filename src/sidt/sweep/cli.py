@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sqlite3
 import sys
 from pathlib import Path
 from typing import Sequence
@@ -145,6 +146,8 @@ def _store_status(plan, path: Path) -> str:
     con = _connect(path, readonly=True)
     try:
         done = con.execute("SELECT count(*) FROM runs").fetchone()[0]
+    except sqlite3.DatabaseError as exc:
+        return f"store {path}: damaged ({exc}); choose another path"
     finally:
         con.close()
     return (f"store {path}: this sweep, {done}/{len(plan.runs)} runs done "

@@ -13,9 +13,11 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
+import sqlite3
 import time
 import uuid
 from dataclasses import dataclass, field
@@ -132,6 +134,10 @@ def _open_store(plan: SweepPlan, path, resume: bool) -> tuple[Store, set]:
                               "choose another --store path")
         store.initialize(plan)
         return store, set()
+    except (sqlite3.DatabaseError, json.JSONDecodeError) as exc:
+        store.discard()
+        raise ConfigError(f"store {str(store.path)!r} is damaged ({exc}); choose another "
+                          "--store path") from None
     except BaseException:
         store.discard()
         raise

@@ -188,6 +188,9 @@ def read_runs(path: str | Path):
     con = _connect(Path(path), readonly=True)
     try:
         return pd.read_sql_query("SELECT * FROM runs ORDER BY idx", con)
+    except (sqlite3.DatabaseError, pd.errors.DatabaseError) as exc:
+        raise ConfigError(f"{path} is a damaged sidt store: its runs cannot be read "
+                          f"({' '.join(str(exc).split())})") from None
     finally:
         con.close()
 
