@@ -86,7 +86,6 @@ def _list_of(item):
     return parse
 
 
-_float_list = _list_of(_finite_float)
 _delay_list = _list_of(_nonneg_float)
 _positive_list = _list_of(_positive_float)
 

@@ -68,17 +68,17 @@ def test_errors_leave_no_lock_file_and_no_new_store(tmp_path, capsys):
     assert (tmp_path / "s.sqlite").read_bytes() == digest
 
 
-def test_a_store_created_by_a_failed_start_is_removed(tmp_path):
+def test_a_store_created_by_a_failed_start_is_removed(tmp_path, monkeypatch):
+    from sidt.sweep import runner
+
     _, plan = _plan(tmp_path)
-    from sidt.sweep.runner import _open_store
 
-    class Boom(Exception):
-        pass
+    def no_cluster(*_args, **_kw):
+        raise ConfigError("cannot reach the Dask scheduler (test)")
 
-    path = tmp_path / "new.sqlite"
-    store, _ = _open_store(plan, path, resume=False)
-    assert path.exists() and store.created
-    store.discard()
+    monkeypatch.setattr(runner, "_start_client", no_cluster)
+    with pytest.raises(ConfigError, match="cannot reach"):
+        runner.run_sweep(plan, tmp_path / "new.sqlite", progress=False, echo=lambda _s: None)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.toml"]
 
 
