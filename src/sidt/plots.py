@@ -24,10 +24,16 @@ def _rows(rows: int, cols: int):
 def _save(fig, path: str | Path, title: str = "") -> Path:
     """Title, lay out, write (PNG at 120 dpi, plus the same figure as SVG next to it, for
     papers) and close ``fig``; return the PNG's path."""
+    path = Path(path)
+    if path.is_dir() or not path.parent.is_dir():
+        plt.close(fig)
+        from .errors import ConfigError
+
+        raise ConfigError(f"figure path {str(path)!r} " + ("is a directory" if path.is_dir() else
+                          "is in a folder that does not exist"))
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    path = Path(path)
     fig.savefig(path, dpi=120, bbox_inches="tight")
     fig.savefig(path.with_suffix(".svg"), bbox_inches="tight")
     plt.close(fig)

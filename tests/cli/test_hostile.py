@@ -413,6 +413,8 @@ API_CASES: list[tuple[str, Callable[[], object], str]] = [
     ("ball-n-random-string",
      lambda: sidt.analysis.ball_histories(np.array([0.0]), 3, 1.0, n_random="a"), "n_random"),
     ("to_netcdf-directory", lambda: sidt.simulate(_tiny()).to_netcdf("."), "directory"),
+    ("plot-missing-folder",
+     lambda: _plots().plot_result(sidt.simulate(_tiny()), "no/such/x.png"), "folder"),
     ("with-t_end-string", lambda: _tiny().with_(t_end="abc"), "t_end"),
     ("problem-from-dict-costs-list",
      lambda: sidt.config.problem_from_dict({"network": {"laplacian": [[1, -1], [-1, 1]]},
@@ -435,6 +437,12 @@ def _compare():
     from sidt.analysis.compare import compare
 
     return compare
+
+
+def _plots():
+    import sidt.plots
+
+    return sidt.plots
 
 
 @pytest.mark.parametrize("make, frag", [
