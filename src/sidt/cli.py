@@ -274,6 +274,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     problem = scenarios.load(args.scenario, **overrides)
     if args.delay_model is not None:
         problem = problem.with_(delay_model=_make_delay_model(args.delay_model, args.delay))
+    _check_run_options(args, problem)
     with _Progress(_progress_on(args), "run") as bar:
         bar.note(f"simulating {problem.name} to t = {problem.t_end:g} (the first run of a "
                  "process compiles or loads the kernel)", 0)
@@ -292,6 +293,20 @@ def _cmd_run(args: argparse.Namespace) -> int:
                 continue   # the sign law has no boundary layer
             print(f"{key:16s} {_human(summary.get(key))}")
     return 0 if result.success else 1
+
+
+def _check_run_options(args: argparse.Namespace, problem) -> None:
+    """An option that would be silently ignored is an error naming what to do instead."""
+    from .errors import ConfigError
+
+    switch = getattr(problem.controller, "switch", None)
+    if args.sigma is not None and switch != "sat":
+        raise ConfigError(f"--sigma sets the boundary layer of the sat law, but the law here is "
+                          f"{switch!r}: add --switch sat (or drop --sigma)")
+    if args.delay is not None and args.delay_model is not None \
+            and args.delay_model[0] != "sampled":
+        raise ConfigError(f"--delay does not apply to --delay-model {args.delay_model[0]} (its "
+                          "delay is d(t)); drop --delay")
 
 
 def _write_run(result, summary: dict, out: Path) -> None:
