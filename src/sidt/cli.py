@@ -425,6 +425,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     if unknown:
         raise ConfigError(f"--controllers: controller kind must be one of "
                           f"{', '.join(CONTROLLERS)}; got {unknown[0]!r}")
+    if args.time_varying is not None and not any(d > 0 for d in args.delays):
+        raise ConfigError("--time-varying adds d(t) variants of the delays > 0, but --delays "
+                          "has none; add a delay > 0 (or drop --time-varying)")
     problem = _load_with_solver(args)
     with _Progress(_progress_on(args), "compare", len(names)) as bar:
         rows = compare(problem, names, args.delays, time_varying_omega=args.time_varying,

@@ -611,6 +611,11 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
         seen[key] = idx
         runs.append(Run(idx, record, params, key))
 
+    if ("sigma" in where or "sigma" in base) and not any(
+            r.params.get("switch") == "sat" for r in runs):
+        raise ConfigError("sigma is the boundary layer of the sat law, but every run uses "
+                          f"switch = {runs[0].params.get('switch')!r}: add switch = \"sat\" to "
+                          "[base] (or sweep switch), or drop sigma")
     return SweepPlan(name=name, path=str(path) if path is not None else None, text=text,
                      scenario_ref=sw["scenario"], scenario_name=scenario.name,
                      scenario_text=scen_text, scenario_digest=digest, seed=seed, base=base,
