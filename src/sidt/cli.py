@@ -471,7 +471,8 @@ def _cmd_check(args: argparse.Namespace) -> int:
     print(f"Assumption 3 (m): {yn(rep['assumption3'])} (min curvature = {min(rep['strong_convexity']):.4g})")
     print(f"Assumption 4 (PL): {yn(rep['assumption4'])} (min mu = {min(rep['pl_constant']):.4g})")
     print(f"Theorem 1 applies: {rep['theorem1_applies']}; Theorem 2 applies: {rep['theorem2_applies']}")
-    print(f"stationary points of Phi: {rep['stationary_points']} (all global: {rep['all_stationary_global']})")
+    print(f"stationary points of Phi: {_human(rep['stationary_points'])} "
+          f"(all global: {rep['all_stationary_global']})")
     for note in rep["notes"]:
         print(f"note: {note}")
     return 0

@@ -105,7 +105,7 @@ def _print_plan(plan, args) -> None:
     from .spec import BATCH_FIELDS
 
     print(f"scenario: {plan.scenario_name} (n = {plan.n}, m = {plan.dim}, x* = "
-          f"{[round(v, 6) for v in plan.x_star]}), sidt {plan.sidt_version}")
+          f"[{', '.join(f'{v:.4g}' for v in plan.x_star)}]), sidt {plan.sidt_version}")
     if plan.base:
         print("base: " + ", ".join(f"{k} = {_fmt(v)}" for k, v in plan.base.items()))
     print("axes:")
