@@ -610,6 +610,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             message = " ".join(str(exc).split())
             sys.stderr.write(f"sidt: error: {message}\n")
             return 2
+        except OSError as exc:
+            if exc.filename is None:   # not a file the user named: a real failure
+                raise
+            sys.stderr.write(f"sidt: error: {exc.filename}: {exc.strerror or exc}\n")
+            return 2
     _report_warnings(caught)
     return rc
 

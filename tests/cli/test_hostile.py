@@ -480,3 +480,17 @@ def test_hostile_input_in_a_real_process(argv, files, fragment, work):
     assert proc.returncode == 2, proc.stderr
     assert_one_line_error(proc.stderr, fragment)
     assert _fingerprint(work.parent) == before
+
+
+def test_a_failing_write_is_one_line(work, capsys, monkeypatch):
+    """A file system error while writing (disk full) names the file, in one line."""
+    import errno
+
+    (work / S).write_text(BASE)
+
+    def full(self, *_args, **_kw):
+        raise OSError(errno.ENOSPC, "No space left on device", str(self))
+
+    monkeypatch.setattr(Path, "write_text", full)
+    assert main(["bound", S, "--delays", "0", "--out", "o"]) == 2
+    assert_one_line_error(capsys.readouterr().err, "No space left on device")
