@@ -312,6 +312,8 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
 
 def load_toml(path: str | Path) -> Problem:
     """Read a scenario file."""
+    if not isinstance(path, (str, Path)):
+        raise ConfigError(f"a scenario file is a path, got {checks.short(path)}")
     p = Path(path)
     data = parse_toml(read_text(p, "scenario file"), p)
     data.setdefault("name", p.stem)

@@ -23,6 +23,7 @@ read); otherwise a ConfigError names the offending time.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from numbers import Real
 from typing import Any, Callable
 
 import numpy as np
@@ -56,8 +57,9 @@ class ConstantDelay(DelayModel):
     value: float
 
     def __post_init__(self) -> None:
-        if not (np.isfinite(self.value) and self.value >= 0):
-            raise ConfigError(f"delay must be a finite number >= 0, got {self.value!r}")
+        v = self.value
+        if isinstance(v, bool) or not isinstance(v, Real) or not (np.isfinite(v) and v >= 0):
+            raise ConfigError(f"delay must be a finite number >= 0, got {v!r}")
 
     @property
     def d_max(self) -> float:  # type: ignore[override]
@@ -91,8 +93,7 @@ class TimeVaryingDelay(DelayModel):
     def __post_init__(self) -> None:
         if not callable(self.fn):
             raise ConfigError("delay.fn must be callable as d(t) -> array")
-        if not (np.isfinite(self.d_max) and self.d_max > 0):
-            raise ConfigError(f"delay.d_max must be > 0, got {self.d_max!r}")
+        checks.real(self.d_max, "delay.d_max", positive=True)
 
     @classmethod
     def periodic(cls, d0: float, amplitude: float, omega: float, phase: float = 0.0) -> "TimeVaryingDelay":
