@@ -2,7 +2,12 @@
 sweep-report | list``.
 
 Exit codes: 0 success, 1 the run diverged (results still written), 2 user error (one line on
-stderr, no traceback).
+stderr, no traceback, nothing written: output folders are checked before any computation).
+
+Files are written only where ``--out`` says (``reproduce`` defaults to ``results``), one
+``wrote PATH`` line per file on stderr; figures come as PNG and SVG.  Long commands show a
+progress line on stderr when it is a terminal (``--no-progress`` turns it off).  Printed
+numbers have 4 significant digits; ``--json`` gives them all.
 """
 
 from __future__ import annotations

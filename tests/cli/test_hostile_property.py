@@ -83,3 +83,25 @@ def test_random_field_values_raise_only_sidt_errors(field, value):
     # a short run takes milliseconds; the bound leaves room for compiling a kernel loop
     # once in a fresh install (~90 s at most, README) but catches a hang
     assert time.perf_counter() - t0 < 240, "an example took over four minutes"
+
+
+SWEEP_KEYS = [("sweep", "seed"), ("sweep", "combine"), ("sweep", "trajectory_every"),
+              ("sweep", "name"), ("base", "t_end"), ("base", "delay"), ("base", "dt"),
+              ("base", "switch"), ("base", "history"), ("base", "radius"), ("axes", "delay"),
+              ("axes", "k0"), ("axes", "history"), ("axes", "radius"), ("axes", "method")]
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(field=st.sampled_from(SWEEP_KEYS), value=VALUES)
+def test_random_sweep_values_raise_only_sidt_errors(field, value):
+    from sidt.sweep import parse_sweep
+
+    data = {"sweep": {"scenario": "paper-convex"},
+            "base": {"t_end": 0.02, "final_window": 0.01}, "axes": {"theta": [0.1, 0.2]}}
+    data.setdefault(field[0], {})[field[1]] = value
+    t0 = time.perf_counter()
+    try:
+        parse_sweep(data)
+    except sidt.SidtError as exc:
+        assert str(exc)
+    assert time.perf_counter() - t0 < 60, "a sweep file took over a minute to plan"
