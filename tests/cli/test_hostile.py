@@ -275,6 +275,9 @@ CASES = [
          {"w.toml": SWEEP, S: b"name = \"\xff\"\n"}),
     Case("sweep-delay-bool", ["sweep", "w.toml", "--dry-run"], "delay",
          {"w.toml": sweep("delay", "delay = [true, false]"), S: BASE}),
+    Case("sweep-history-bools", ["sweep", "w.toml", "--dry-run"], "history",
+         {"w.toml": sweep("delay", "history = [[true, false, true], [1.0, 0.0, -1.0]]"),
+          S: BASE}),
     Case("sweep-billion-runs", ["sweep", "w.toml", "--dry-run"], "runs",
          {"w.toml": sweep("delay", "delay = {start = 0, stop = 0.1, num = 1000}\n"
                           "theta = {start = 0.1, stop = 1, num = 1000}\n"

@@ -250,14 +250,9 @@ def _ball_axis(spec: dict, where: str, default_seed: int) -> Axis:
 
 
 def _history_value(v: Any, where: str) -> list:
-    try:
-        arr = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{where} must be a number or an array of numbers (one state per "
-                          f"node), got {v!r}") from None
-    if not np.all(np.isfinite(arr)):
-        raise ConfigError(f"{where} contains non-finite values")
-    return arr.tolist()
+    from ..checks import real_array
+
+    return real_array(v, f"{where} (one state per node)", finite=True).tolist()
 
 
 def _scalar_value(name: str, v: Any, where: str) -> Any:
