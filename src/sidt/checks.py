@@ -58,7 +58,10 @@ def real(v: Any, field: str, *, finite: bool = True, minimum: float | None = Non
     """
     if not _is_number(v):
         raise ConfigError(f"{field} must be a number, got {short(v)}")
-    f = float(v)
+    try:
+        f = float(v)
+    except OverflowError:
+        raise ConfigError(f"{field} = {short(v)} is too large for a float") from None
     if finite and not math.isfinite(f):
         raise ConfigError(f"{field} must be a finite number, got {short(v)}")
     if positive and not f > 0:
