@@ -108,10 +108,10 @@ def test_memory_estimate_and_early_failure(monkeypatch):
     assert sim_mod.memory_estimate(threads=40, kernel="general", **kw)["total"] > 0.9 * all_alive
     rs = sidt.simulate_batch(batch, kernel="fast", save_every=1000)
     assert all(r.success for r in rs)
-    monkeypatch.setattr(sim_mod, "_available_memory", lambda: 10_000)
+    monkeypatch.setattr(sim_mod, "_available_memory", lambda: 2_000)
     p = sidt.scenarios.load("paper-convex", delay=0.05)
     with pytest.raises(sidt.ConfigError, match=r"needs about .*delay buffer .* x 2 for rk4.* available; use a larger dt"):
-        sidt.simulate(p)
+        sidt.simulate(p, save_every=60_000)  # (two saves: their time index fits)
 
 
 def test_large_configs_are_digested():
