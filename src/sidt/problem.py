@@ -20,6 +20,8 @@ from .errors import ConfigError
 from .history import History, as_history
 from .integrators import get_method
 from .network import Network
+from . import checks
+from .controllers.base import _ControllerMethods
 from .plants import Plant
 from ._serial import MAX_LISTED as _MAX_LISTED, compact as _compact, digest as _digest
 
@@ -64,13 +66,10 @@ class SolverOptions:
     kinks: str = "step"
 
     def __post_init__(self) -> None:
-        get_method(self.method)
-        if self.kinks not in KINK_MODES:
-            raise ConfigError(f"solver.kinks must be one of {', '.join(KINK_MODES)}; got {self.kinks!r}")
+        get_method(checks.text(self.method, "solver.method"))
+        checks.text(self.kinks, "solver.kinks", KINK_MODES)
         for key in ("dt", "save_dt", "blowup"):
-            val = getattr(self, key)
-            if not np.isfinite(val) or val <= 0:
-                raise ConfigError(f"solver.{key} must be a positive number, got {val!r}")
+            checks.real(getattr(self, key), f"solver.{key}", positive=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -132,6 +131,13 @@ class Problem:
     solver: SolverOptions = field(default_factory=SolverOptions)
 
     def __post_init__(self) -> None:
+        for key, kind, what in (("network", Network, "a sidt.Network"),
+                                ("plant", Plant, "a plant from sidt.plants"),
+                                ("costs", Costs, "costs from sidt.costs"),
+                                ("controller", _ControllerMethods, "a controller from sidt.controllers"),
+                                ("solver", SolverOptions, "a sidt.SolverOptions")):
+            if not isinstance(getattr(self, key), kind):
+                raise ConfigError(f"{key} must be {what}, got {type(getattr(self, key)).__name__}")
         n = self.network.n
         if self.plant.n != n:
             raise ConfigError(f"plant has parameters for {self.plant.n} nodes but the network has {n}")
@@ -140,12 +146,12 @@ class Problem:
         d = self.delay
         if not isinstance(d, (int, float, np.floating, np.integer)) or not np.isfinite(d) or d < 0:
             raise ConfigError(f"delay must be a finite number >= 0, got {d!r}")
-        if self.history_input not in HISTORY_INPUTS:
-            raise ConfigError(
-                f"history_input must be one of {', '.join(HISTORY_INPUTS)}; got {self.history_input!r}"
-            )
-        if not np.isfinite(self.t_end) or self.t_end <= 0:
-            raise ConfigError(f"t_end must be > 0, got {self.t_end!r}")
+        checks.text(self.history_input, "history_input", HISTORY_INPUTS)
+        object.__setattr__(self, "t_end", checks.real(self.t_end, "t_end", positive=True))
+        fw = checks.real(self.final_window, "final_window")
+        object.__setattr__(self, "final_window", fw)
+        checks.text(self.name, "name")
+        checks.text(self.description, "description")
         if not (0 < self.final_window <= self.t_end):
             raise ConfigError(
                 f"final_window must be in (0, t_end = {self.t_end:g}], got {self.final_window!r}"

@@ -430,6 +430,10 @@ API_CASES: list[tuple[str, Callable[[], object], str]] = [
     ("plot-missing-folder",
      lambda: _plots().plot_result(sidt.simulate(_tiny()), "no/such/x.png"), "folder"),
     ("with-t_end-string", lambda: _tiny().with_(t_end="abc"), "t_end"),
+    ("problem-costs-not-costs", lambda: sidt.Problem(_tiny().network, _tiny().plant, 3.0), "costs must be"),
+    ("with-controller-string", lambda: _tiny().with_(controller="sidt"), "controller must be"),
+    ("with-name-number", lambda: _tiny().with_(name=3), "name must be a string"),
+    ("solver-kinks-list", lambda: sidt.SolverOptions(kinks=["step"]), "solver.kinks"),
     ("problem-from-dict-costs-list",
      lambda: sidt.config.problem_from_dict({"network": {"laplacian": [[1, -1], [-1, 1]]},
                                              "costs": [1]}), "costs"),
@@ -437,12 +441,6 @@ API_CASES: list[tuple[str, Callable[[], object], str]] = [
 
 
 #: cases that fail in files outside this change (reported, not hidden)
-API_XFAIL = {"simulate-dt-string": "SolverOptions (problem.py) calls np.isfinite on a string: "
-                                   "a TypeError",
-             "with-t_end-string": "Problem.__post_init__ (problem.py) calls np.isfinite on a "
-                                  "string: a TypeError"}
-
-
 def _tiny():
     return sidt.config.problem_from_dict(tomllib.loads(BASE))
 
@@ -460,9 +458,7 @@ def _plots():
 
 
 @pytest.mark.parametrize("make, frag", [
-    pytest.param(make, frag, id=name, marks=[pytest.mark.xfail(strict=True, reason=API_XFAIL[name])]
-                 if name in API_XFAIL else [])
-    for name, make, frag in API_CASES])
+    pytest.param(make, frag, id=name) for name, make, frag in API_CASES])
 def test_hostile_api_input(make, frag, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     with pytest.raises(sidt.ConfigError) as info:

@@ -201,7 +201,7 @@ def test_bad_method_name(base):
 
 
 def test_bad_solver_numbers():
-    with pytest.raises(ConfigError, match="solver.dt must be a positive number"):
+    with pytest.raises(ConfigError, match="solver.dt must be > 0, got 0"):
         sidt.SolverOptions(dt=0.0)
 
 
