@@ -2,16 +2,18 @@
 
 The fused and lock-step kernels evaluate the model node by node on scalars through these
 functions (inlined); the general kernel's array hooks (:mod:`sidt._model_hooks`) call the
-same family functions for any m.  A code that no built-in family has gives NaN (a run
-then stops as diverged); :func:`sidt.engine.general.supports` refuses such a problem before any
-kernel runs.  Adding a family: one module with its functions and ``FAMILY``, a branch in
-each function here and in the hooks, and its entry in :data:`PLANTS` / :data:`COSTS`.
+same family functions for any m.  The last branch of each is the last family: every
+family code is checked before any kernel runs (:func:`sidt.engine.general.supports`
+refuses a code no family has), so the per-node dispatch spends no comparison on an
+impossible code (a fourth branch returning NaN made a CSR run with Table II costs ~5 %
+slower: 10^4-node random geometric graph, RK4, one process alternating both).  Adding a
+family: one module with its functions and ``FAMILY``, a branch in each function here and
+in the hooks, and its entry in :data:`PLANTS` / :data:`COSTS`.
 """
 
 from __future__ import annotations
 
 import numba as nb
-import numpy as np
 
 from . import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
 
@@ -42,9 +44,7 @@ def drift(pcode, c, y):  # pragma: no cover - compiled
         return paper.drift(c, y)
     elif pcode == SINGLE:
         return single_integrator.drift(c, y)
-    elif pcode == LINEAR:
-        return linear.drift(c, y)
-    return np.nan
+    return linear.drift(c, y)
 
 
 @nb.njit(**_J)
@@ -58,9 +58,7 @@ def cost_value(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
         ci = 0.0
         ci += table2.value_term(y, p1, p2)
         return ci
-    elif ccode == QUAD:
-        return quadratic.value_m1(y, p1, p2, p3)
-    return np.nan
+    return quadratic.value_m1(y, p1, p2, p3)
 
 
 @nb.njit(**_J)
@@ -70,9 +68,7 @@ def cost_grad(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
         return quadratic_scalar.grad(y, p1, p3)
     elif ccode == T2:
         return table2.grad(y, p1, p2)
-    elif ccode == QUAD:
-        return quadratic.grad_m1(y, p2, p3)
-    return np.nan
+    return quadratic.grad_m1(y, p2, p3)
 
 
 @nb.njit(**_J)
@@ -82,6 +78,4 @@ def cost_hess(ccode, y, p1, p2, p3):  # pragma: no cover - compiled
         return quadratic_scalar.hess(p1)
     elif ccode == T2:
         return table2.hess(y, p1, p2)
-    elif ccode == QUAD:
-        return quadratic.hess_m1(p3)
-    return np.nan
+    return quadratic.hess_m1(p3)
