@@ -11,6 +11,7 @@ JOBS ?= 2
 .PHONY: reproduce test bench install clean
 
 $(STAMP): pyproject.toml
+	@echo "sidt: creating $(VENV) and installing sidt and its dependencies (a minute or two, once)"
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[test]'
