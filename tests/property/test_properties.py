@@ -148,15 +148,15 @@ def test_fused_window_pass_equals_general_accumulate(case, calls):
     """sidt.engine.fused's final-window pass (one pass over the nodes, the sums in node
     order, the largest distances taken at the smallest and largest state) gives the general
     kernel's ``_accumulate`` statistics bit for bit, from running values."""
-    from sidt.engine import general as KG
+    from sidt.engine import abi, general as KG
     from sidt.engine import fused as KF
 
     x, cp, code, xstar = case
     n = x.size
-    stats0 = np.zeros(KG.N_STATS)
-    stats0[KG.S_MAX_CONS] = 1e-3 * calls  # running maxima from earlier window steps
-    stats0[KG.S_MAX_UB] = 2e-3 * calls
-    stats0[KG.S_SUM_COST] = 0.25 * calls
+    stats0 = np.zeros(abi.N_STATS)
+    stats0[abi.S_MAX_CONS] = 1e-3 * calls  # running maxima from earlier window steps
+    stats0[abi.S_MAX_UB] = 2e-3 * calls
+    stats0[abi.S_SUM_COST] = 0.25 * calls
     ref = dict(stats=stats0, wmin=np.full((n, 1), 0.5 * calls - 0.5),
                wmax=np.full((n, 1), 0.5 - 0.5 * calls), mean=np.full(1, 0.1 * calls))
     got = {k: v.copy() for k, v in ref.items()}
