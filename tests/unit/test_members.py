@@ -102,3 +102,33 @@ def test_member_loop_names():
             loop = getattr(K, K.member_loop_name(mode, kinks))
             assert loop.py_func.__globals__["_KINKS"] is kinks
             assert loop.targetoptions.get("parallel", False) is (mode == "nodes")
+
+
+def test_a_slow_compile_says_so_on_a_terminal_only(monkeypatch, capsys):
+    """A compile still running after NOTICE_AFTER seconds prints one stderr line when stderr
+    is a terminal, and nothing otherwise."""
+    import sys
+    import time as time_mod
+
+    from sidt.engine import members
+
+    class Slow:
+        """A stand-in dispatcher whose compile takes a while."""
+
+        overloads: dict = {}
+
+        def typeof_pyval(self, a):
+            return type(a)
+
+        def compile(self, sig):
+            time_mod.sleep(0.3)
+            self.overloads[sig] = True
+
+    monkeypatch.setattr(members, "NOTICE_AFTER", 0.05)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True, raising=False)
+    assert compile_for(Slow(), (1.0,)) > 0.2
+    assert capsys.readouterr().err.count("sidt: compiling the simulation kernel") == 1
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False, raising=False)
+    Slow.overloads = {}
+    compile_for(Slow(), (2.0,))
+    assert capsys.readouterr().err == ""

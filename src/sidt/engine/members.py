@@ -25,6 +25,8 @@ has its own name, hence its own entry in numba's disk cache.
 
 from __future__ import annotations
 
+import sys
+import threading
 import time
 import types
 from concurrent.futures import ThreadPoolExecutor
@@ -110,10 +112,38 @@ def compile_for(dispatcher: Any, args: Sequence[Any]) -> float:
     took = 0.0
     if sig not in dispatcher.overloads:
         t0 = time.perf_counter()
-        dispatcher.compile(sig)
+        notice = _slow_compile_notice()
+        try:
+            dispatcher.compile(sig)
+        finally:
+            if notice is not None:
+                notice.cancel()
         took = time.perf_counter() - t0
     seen.add(key)
     return took
+
+
+#: seconds a compile (or cache load) may take before a terminal user is told about it
+NOTICE_AFTER = 2.0
+
+
+def _slow_compile_notice() -> threading.Timer | None:
+    """A timer that prints one line on stderr if the compile it guards is still running
+    after :data:`NOTICE_AFTER` seconds (a cache load takes ~0.1 s; a cold compile tens of
+    seconds).  Only when stderr is a terminal: scripts and pipes keep their output."""
+    isatty = getattr(sys.stderr, "isatty", None)
+    if not (callable(isatty) and isatty()):
+        return None
+
+    def say() -> None:
+        print("sidt: compiling the simulation kernel for this kind of problem (first run "
+              "only: it is cached on disk), this takes up to a minute or two ...",
+              file=sys.stderr, flush=True)
+
+    timer = threading.Timer(NOTICE_AFTER, say)
+    timer.daemon = True
+    timer.start()
+    return timer
 
 
 def run_members(loop: Any, member_args: Callable[[int], Sequence[Any]], count: int,
