@@ -119,8 +119,8 @@ rather than share it through a flag, and ``_LOCATE`` is a build-time constant: d
 the plain path made it ~20-40 % slower. Split nodes agree with the general kernel's
 whole-network splits to truncation error.
 
-**Scope** (:func:`supports`): built-in plant and cost families, the SIDT law (controller
-code 0, gradient-consensus included), a constant delay ``d >= dt`` (``K >= 2`` for RK4), no
+**Scope** (:func:`supports`): built-in plant and cost families, the SIDT law
+(``SIDT_LAW``: sidt and gradient-consensus), a constant delay ``d >= dt`` (``K >= 2`` for RK4), no
 delay model, no per-node / per-edge delays, ``m = 1``, Euler, Heun or RK4, either kink mode.
 Anything else runs on the general kernel.
 """
