@@ -227,11 +227,10 @@ def main(argv: list[str] | None = None) -> dict:
                             "error": float(np.abs(r.states - ref.states).max()), "seconds": w})
     peers = []
     if have_peer:
-        import sys
+        import sidt.engine.select
 
-        # sidt's own reading of the available memory (sidt.simulate is the function; the
-        # module is reached through it)
-        avail = sys.modules[sidt.simulate.__module__]._available_memory() or 8 << 30
+        # sidt's own reading of the available memory
+        avail = sidt.engine.select.available_memory() or 8 << 30
         limit = int(args.peer_mem_gb * 2 ** 30) if args.peer_mem_gb else int(0.8 * avail)
         for tol in tols:
             got = peer_run(limit, n, c, x0, t_end, ts, tol)

@@ -21,9 +21,9 @@ __all__ = ["real", "integer", "text", "real_array", "short", "fits"]
 def fits(n_bytes: float, what: str, fix: str) -> None:
     """Refuse, before allocating, ``n_bytes`` for ``what`` when that exceeds half the memory
     available now (the message gives both sizes readably and says ``fix``)."""
-    from .simulate import _available_memory, _fmt_bytes
+    from .engine.select import available_memory, fmt_bytes as _fmt_bytes
 
-    avail = _available_memory()
+    avail = available_memory()
     if avail is not None and n_bytes > 0.5 * avail:
         raise ConfigError(f"{what} needs about {_fmt_bytes(n_bytes)}, more than the "
                           f"{_fmt_bytes(avail)} available; {fix}")

@@ -5,13 +5,13 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
-import os
 import time
 from typing import Any, Sequence
 
 import numpy as np
 
-from .engine import abi, general as K
+from .engine import abi, general as K, select
+from .engine.select import memory_estimate
 from .errors import ConfigError, SimulationError
 from .delays import delay_table
 from .integrators import get_method
@@ -85,11 +85,11 @@ def _save_steps(nsteps: int, dt: float, save_every: int | None, save_times: Sequ
             or int(every) != every or every < 1:
         raise ConfigError(f"save_every must be a positive integer, got {save_every!r}")
     count = nsteps // int(every) + 2
-    avail = _available_memory()
+    avail = select.available_memory()
     if avail is not None and 8 * count > 0.5 * avail:   # checked before allocating
         raise ConfigError(
             f"saving every {int(every)} of {nsteps:.3g} steps keeps {count:.3g} samples, whose "
-            f"time index alone needs about {_fmt_bytes(8 * count)} of the {_fmt_bytes(avail)} "
+            f"time index alone needs about {select.fmt_bytes(8 * count)} of the {select.fmt_bytes(avail)} "
             "available; shorten t_end or save less often (save_dt, save_every)")
     steps = np.arange(0, nsteps + 1, int(every), dtype=np.int64)
     if steps[-1] != nsteps:
@@ -329,35 +329,14 @@ def simulate_batch(
         # 2-core machine they are ~2x faster only when the cores are otherwise idle and up to
         # 10x slower when another process competes, so they are opt-in ("nodes")
         mode = "members"
-    if kernel not in ("auto", "fast", "general", "lockstep"):
-        raise ConfigError(f"kernel must be auto, fast, lockstep or general; got {kernel!r}")
-    why_general = K.supports(problems)  # (the other kernels' scope lies within its)
-    if why_general is not None:
-        raise ConfigError(f"sidt cannot run this problem: {why_general}")
-    why_not = None
-    if kernel != "general":
-        from .engine import fused as KF
-
-        why_not = KF.supports(problems, rk, splits, use_tab, hetero, ctrl_p)
-        if why_not is not None and kernel in ("fast", "lockstep"):
-            raise ConfigError(f"kernel={kernel!r} cannot run this problem: {why_not}; use "
-                              "kernel='general' (or 'auto')")
-    use_fast = kernel != "general" and why_not is None
-    use_lock = False
-    if use_fast and kernel in ("auto", "lockstep"):
-        from .engine import lockstep as KL
-
-        why_lock = KL.supports(problems, splits, ctrl_p, opts.kinks == "locate")
-        if why_lock is not None and kernel == "lockstep":
-            raise ConfigError(f"kernel='lockstep' cannot run this batch: {why_lock}; use "
-                              "kernel='auto'")
-        use_lock = why_lock is None
     import numba
 
-    _check_memory(B, n, m, kmax, rk.hermite(), H, save.size,
-                  "lockstep" if use_lock else ("fast" if use_fast else "general"),
-                  1 if mode == "serial" else numba.get_num_threads(),
-                  "nodes" if mode == "nodes" and not use_lock else "members")
+    chosen = select.choose(problems, rk, splits, use_tab, hetero, ctrl_p, kernel,
+                           opts.kinks == "locate")
+    use_lock, use_fast = chosen == "lockstep", chosen in ("fast", "lockstep")
+    select.check_memory(B, n, m, kmax, rk.hermite(), H, save.size, chosen,
+                        1 if mode == "serial" else numba.get_num_threads(),
+                        "nodes" if mode == "nodes" and not use_lock else "members")
     hist_x = np.empty((B, H, n, m))
     hist_dx = np.empty((B, H, n, m))
     dx_end = np.empty((B, n, m))
@@ -405,12 +384,16 @@ def simulate_batch(
     # return the seconds that took: wall_time is the run alone, compile_time that
     t0 = time.perf_counter()
     if use_lock:
+        from .engine import lockstep as KL
+
         with _threads(1 if mode == "serial" else None):
             compile_s = KL.run(hist_x, hist_dx, dx_end, first.network, plant_p, cost_p,
                                ctrl_p, rk, h, nsteps, splits[0][0], splits[0][1],
                                first.history_input == "zero", save, nsteps - nwin, opts.blowup,
                                xstar, out_x, last_x, win_min, win_max, win_mean, stats)
     elif use_fast:
+        from .engine import fused as KF
+
         with _threads(1 if mode == "serial" else None):
             compile_s = KF.run("nodes" if mode == "nodes" else "members", hist_x, hist_dx,
                                dx_end, first.network, plant_p, cost_p, ctrl_p,
@@ -444,118 +427,6 @@ def _controller_states(problem: Problem) -> int:
                           "built-in cost family (sidt.costs), or another controller for "
                           "user-defined costs")
     return int(ctrl.state_dim(problem.dim))
-
-
-def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
-                    n_saved: int, kernel: str = "general", threads: int = 1,
-                    mode: str = "members") -> dict[str, int]:
-    """Bytes a batched run allocates, by part.
-
-    Parameters
-    ----------
-    B, n, m : int
-        Batch members, nodes, state dimension.
-    k_delay : int
-        ``K = d / dt`` (steps of the delay, rounded up).
-    hermite : bool
-        Whether derivatives are stored too (RK4: cubic Hermite reads of the past).
-    n_hist, n_saved : int
-        History samples on the grid (1 for constant histories) and saved times.
-    kernel : {"general", "fast", "lockstep"}
-        The kernel that runs (each keeps its own work arrays).
-    threads : int
-        numba threads: members run in parallel, and each member (a chunk of
-        ``sidt.engine.lockstep.CHUNK`` members in lock step) holds its ring only while it
-        runs, so at most ``threads`` members' (chunks') rings exist at once.
-    mode : {"members", "nodes"}
-        ``"nodes"``: one member at a time (its node loops on the threads).
-
-    Returns
-    -------
-    dict
-        ``delay_buffer``: the rings of past states alive at once, (K + 3) x members x n x m
-        floats, doubled for Hermite interpolation (the fused kernel's RK4 ring keeps up to
-        ``sidt.engine.fused.TILE_STEPS - 1`` more slots for its step tiles:
-        :func:`sidt.engine.fused.ring_slots`); ``history``: the initial history on the
-        grid (values and derivatives, every member); ``saved``: the decimated trajectory;
-        ``work``: the kernel's stage and scratch arrays plus the per-member result arrays;
-        ``total``.
-    """
-    f = 8
-    alive = _members_alive(B, kernel, threads, mode)
-    slots = _ring_slots(k_delay, hermite, kernel)
-    ring = slots * alive * n * m * f * (2 if hermite else 1)
-    hist = 2 * n_hist * B * n * m * f + B * n * m * f
-    saved = n_saved * B * n * m * f
-    # arrays of n x m per running member (lock step: per lane; its chunk's three cost
-    # copies, the carried feedback, the history's end derivative and the one at t = d, the
-    # law's values at three points, a point's delayed states, gradient terms and their
-    # magnitudes, the final window's extremes)
-    per_member = {"general": 16, "fast": 3, "lockstep": 14}[kernel]
-    work = alive * n * m * f * per_member + 3 * B * n * m * f  # + last state, window min/max
-    return {"delay_buffer": ring, "history": hist, "saved": saved, "work": work,
-            "total": ring + hist + saved + work}
-
-
-def _members_alive(B: int, kernel: str, threads: int, mode: str) -> int:
-    """Members whose rings exist at once (see :func:`memory_estimate`)."""
-    if mode == "nodes":
-        return 1
-    if kernel == "lockstep":
-        from .engine.lockstep import CHUNK
-
-        return min(B, CHUNK * max(1, threads))
-    return min(B, max(1, threads))
-
-
-def _available_memory() -> int | None:
-    try:
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
-def _ring_slots(k_delay: int, hermite: bool, kernel: str) -> int:
-    """Slots of one member's ring in ``kernel``."""
-    if kernel != "fast":
-        return k_delay + 3
-    from .engine.fused import ring_slots
-
-    return ring_slots(k_delay, hermite)
-
-
-def _check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: int,
-                  n_saved: int, kernel: str, threads: int, mode: str) -> None:
-    est = memory_estimate(B, n, m, k_delay, hermite, n_hist, n_saved, kernel, threads, mode)
-    alive = _members_alive(B, kernel, threads, mode)
-    avail = _available_memory()
-    if avail is not None and est["total"] > 0.9 * avail:
-        raise ConfigError(
-            f"this run needs about {_fmt_bytes(est['total'])} (delay buffer "
-            f"{_fmt_bytes(est['delay_buffer'])} = (d/dt + {_ring_slots(k_delay, hermite, kernel) - k_delay}) x "
-            f"{alive} x {n} x {m} x 8 B"
-            f"{' x 2 for rk4' if hermite else ''}; saved trajectory {_fmt_bytes(est['saved'])}) but "
-            f"only {_fmt_bytes(avail)} are available; use a larger dt, fewer batch members, "
-            "euler/heun (no stored derivatives), or save less (save_every)"
-        )
-
-
-def _fmt_bytes(b: float) -> str:
-    """A byte count for people: ``512 B``, ``3.20 MiB``, ``7.3e9 GiB`` (never 800 digits)."""
-    if b >= 2.0 ** 40:
-        mant, _, exp = f"{b / 2.0 ** 30:.2g}".partition("e")
-        return f"{mant}e{int(exp)} GiB" if exp else f"{mant} GiB"
-    for unit, size in (("GiB", 2.0 ** 30), ("MiB", 2.0 ** 20), ("KiB", 2.0 ** 10)):
-        if b >= size:
-            return f"{b / size:.2f} {unit}"
-    return f"{b:.0f} B"
 
 
 @contextlib.contextmanager

@@ -77,6 +77,7 @@ def test_memory_estimate_and_early_failure(monkeypatch):
     import importlib
 
     sim_mod = importlib.import_module("sidt.simulate")
+    select_mod = importlib.import_module("sidt.engine.select")
 
     est = sim_mod.memory_estimate(B=2, n=1000, m=1, k_delay=50, hermite=True, n_hist=1, n_saved=11,
                                   threads=2)
@@ -104,11 +105,11 @@ def test_memory_estimate_and_early_failure(monkeypatch):
     batch = [base.with_(history=np.linspace(-4, 4, 5) + 0.01 * b) for b in range(40)]
     kw = dict(B=40, n=5, m=1, k_delay=50, hermite=True, n_hist=1, n_saved=2)
     all_alive = sim_mod.memory_estimate(threads=40, kernel="fast", **kw)["total"]
-    monkeypatch.setattr(sim_mod, "_available_memory", lambda: all_alive)
+    monkeypatch.setattr(select_mod, "available_memory", lambda: all_alive)
     assert sim_mod.memory_estimate(threads=40, kernel="general", **kw)["total"] > 0.9 * all_alive
     rs = sidt.simulate_batch(batch, kernel="fast", save_every=1000)
     assert all(r.success for r in rs)
-    monkeypatch.setattr(sim_mod, "_available_memory", lambda: 2_000)
+    monkeypatch.setattr(select_mod, "available_memory", lambda: 2_000)
     p = sidt.scenarios.load("paper-convex", delay=0.05)
     with pytest.raises(sidt.ConfigError, match=r"needs about .*delay buffer .* x 2 for rk4.* available; use a larger dt"):
         sidt.simulate(p, save_every=60_000)  # (two saves: their time index fits)

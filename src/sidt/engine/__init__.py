@@ -11,6 +11,9 @@
 * :mod:`sidt.engine.fused`: the fused one-pass-per-step kernel (CSR blocks, stencil
   copies, located corners, the member loop).
 * :mod:`~sidt.engine.lockstep`: batches of small networks, the member axis innermost.
+* :mod:`~sidt.engine.select`: which kernel runs a batch (each kernel's ``supports``), and
+  the memory it needs, checked before allocating; :func:`sidt.simulate_batch` is the front
+  end that calls it.
 
 The model's formulas come from :mod:`sidt.families` and :mod:`sidt.controllers`.
 """

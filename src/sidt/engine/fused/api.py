@@ -20,7 +20,7 @@ def ring_slots(K: int, hermite: bool, tile: int | None = None) -> int:
     """Slots of the fused kernel's ring for a delay of ``K`` steps: K + 3, and for RK4
     (``hermite``) the ``min(tile, K - 1) - 1`` more that its step tiles may need ("Step
     tiles"; ``tile`` defaults to :data:`TILE_STEPS`).  For RK4 an upper bound, which
-    :func:`sidt.simulate.memory_estimate` uses: the ring has these slots where the RK4
+    :func:`sidt.engine.select.memory_estimate` uses: the ring has these slots where the RK4
     stencil copy may run in tiles (stencil runs, the paper's plant with quadratic costs of
     uniform coefficients, the classic tableau, the delay on the grid, no located kinks),
     else K + 3."""
