@@ -14,7 +14,10 @@ are visible (the P-L property says every stationary point of Phi is a global min
 
 from __future__ import annotations
 
+import functools
+import warnings
 from dataclasses import dataclass, field
+from typing import Any, Callable
 
 import numpy as np
 from scipy import optimize
@@ -97,6 +100,21 @@ def _dedupe(points: list[np.ndarray], tol: float) -> list[np.ndarray]:
     return out
 
 
+def _quiet(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Run ``fn`` without scipy's and numpy's floating-point warnings: the search probes
+    costs far from their minima, where an unbounded cost overflows on purpose, and reports
+    what it found (or a one-line error) itself."""
+
+    @functools.wraps(fn)
+    def quiet(*args: Any, **kwargs: Any) -> Any:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return fn(*args, **kwargs)
+
+    return quiet
+
+
+@_quiet
 def find_optimum(costs: Costs, *, n_starts: int = 64, seed: int = 0, margin: float = 10.0,
                  grid: int = 20001) -> Optimum:
     """Compute the consensus optimum of ``sum_i phi_i`` (see module docstring).
