@@ -1,6 +1,6 @@
 """Large ring against a general-purpose Python DDE solver (solve-dde), at matched accuracy.
 
-Workload (issue 4's scale case, sat variant so that solutions converge pointwise): a ring of
+Workload (the scale case, sat variant so that solutions converge pointwise): a ring of
 ``--n`` nodes (default 10^4; i linked to i +- 1), plant x' = x^2 + u(t - d), costs
 x^2 + c_i x with c_i ~ U[1, 5] (seed 0), the SIDT law with the paper's gains and the
 boundary layer sigma = 0.05, d = 0.05, constant history repeating [-5, -2.5, 0, 2.5, 5],
@@ -24,14 +24,13 @@ t in [0, ``--t-end``] (default 20).
 * **Repeats**, the same rule for both solvers: a run is timed ``--repeats`` times (default
   3) and the best taken when its first call took less than ``REPEAT_BELOW_S`` = 20 s,
   else once (solve-dde at tol 1e-5 and 1e-6, ~40 and ~100 s, and the slowest located sidt
-  row).  Until session 16 sidt took the best of 2 and solve-dde one run, which favoured
-  sidt on this shared, noisy machine.
+  row): both solvers get the same rule on this shared, noisy machine.
 * **Memory**: each solve-dde run is spawned in its own process with its address space
   capped (``--peer-mem-gb``, default 80% of the available memory); a run that needs more
   is reported as not finished (it keeps every step's dense output: at n = 10^4 and
   tol 1e-7 it was OOM-killed at 23 GB on this 24 GB machine).
 * **Matching**: each solve-dde run is matched with the fastest sidt run whose error is equal
-  or smaller; the target (issue 4) is >= 10x at every matched tolerance.
+  or smaller; the target is >= 10x at every matched tolerance.
 * **Plateau** (reported, never matched): plain Heun and RK4 at dt = d / K for K near 20,
   and plain RK4 at K = 30, 36, 42, 48 (one call each).  Their errors (0.58-0.77 near
   K = 20 at n = 10^4; 0.27-0.71 for RK4 at K = 25 ... 50) are the chattering's phase, not
@@ -46,9 +45,8 @@ t in [0, ``--t-end``] (default 20).
 * **Second core**: the located rows run on both threads and on one; their time ratio is
   printed (and written as ``located_two_thread_scaling``).  Far below 2 it means another
   process held a core during the run, so the two-thread rows (and the matches they decide)
-  were slowed: in session 17 one run scaled 1.02-1.97x and matched 8.3x at tol 1e-3, two
-  later ones 1.87-2.17x (11.1x) and 1.70-1.89x (9.0x), the same code.  The verdict is kept
-  as measured.
+  were slowed (one run of the same code scaled 1.02-1.97x and matched 8.3x at tol 1e-3,
+  two others 1.87-2.17x (11.1x) and 1.70-1.89x (9.0x)).  The verdict is kept as measured.
 
 ``--quick``: n = 1000 and two tolerances.
 """

@@ -42,7 +42,7 @@ def load(name_or_path: str | Path, **overrides: Any) -> Problem:
     Read back, a result's scenario runs the same bits.
     """
     s = str(name_or_path)
-    base, _, index = s.partition("#") if s.rsplit("#", 1)[0].endswith(".json") else (s, "", "")
+    base, _, index = s.rpartition("#") if s.rpartition("#")[0].endswith(".json") else (s, "", "")
     if base.endswith((".json", ".nc")):
         problem = _from_result(Path(base), index)
     else:

@@ -21,10 +21,10 @@ ONE_BLOCK_MAX = 4096
 BLOCK = 1024
 
 #: nodes per block in networks of at least :data:`BIG_BLOCK_MIN` nodes.  A block cost
-#: ~1 us besides its nodes (its scratch rows' allocation, since session 13 once per call;
+#: ~1 us besides its nodes (its scratch rows' allocation, now once per call;
 #: the set-up and remainder of its vector loops): benchmarks/bench_scale.py at 10^6 nodes
 #: measured 1.7 -> 1.1 ns per node-step for Euler and 3.8 -> 3.3 for RK4 (two threads)
-#: going from 1024- to 8192-node blocks (benchmarks/README.md, session 9); such networks
+#: going from 1024- to 8192-node blocks (benchmarks/README.md); such networks
 #: still have at least 16 blocks for the threads (tuned on 2 cores: with many threads a
 #: network just above the threshold balances less well)
 BIG_BLOCK = 8192

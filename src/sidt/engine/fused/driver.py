@@ -84,7 +84,7 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
         for i in nb.prange(n):
             cb[i] = cp[i, 3]
     # the ring's RK4 copy reads theta a_{i, i+1} (the weight of CSR slot 1) from a compact
-    # copy too: the strided reads were ~7 % of the copy (session 19); the same products
+    # copy too: the strided reads were ~7 % of the copy; the same products
     ring_rk4 = st_on and st_off.shape[0] == 2 and not _rk4_runs_csr(st_off) and rk4_classic
     tw = np.zeros(n if ring_rk4 else 1)
     if ring_rk4:

@@ -269,8 +269,7 @@ def _block_hg_st_fma(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
     pair rounds once instead of twice, so the states differ from :func:`_block_hg_st`'s in
     the last bits.  Networks of several blocks only (see "Fused multiply-adds" in the
     module docstring): 1.10-1.15x on the 10^4 ring (RK4, both switches, one and two
-    threads; session 18), the reassociation 1.13-1.20x more with the exact changes
-    (session 19); through :func:`_block_hg_st_pc`, as :func:`_block_hg_st`."""
+    threads), the reassociation 1.13-1.20x more with the exact changes; through :func:`_block_hg_st_pc`, as :func:`_block_hg_st`."""
     return _block_hg_st_pc(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
                            bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
                            offs, scr, True)
@@ -319,7 +318,7 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
     the law per node in CSR order: in a pass of their own (:func:`_hg_scratch`, as
     :func:`_block_hg_st4` still has) these were ~15 % of an RK4 run on a 10^4 ring, and
     evaluated twice here they fill the time of the edge terms' divisions; the edge terms
-    in scratch rows, read by a separate law pass, cost 3-6 % more (session 17).  The
+    in scratch rows, read by a separate law pass, cost 3-6 % more.  The
     stages and the combination follow in a second node loop (see "Stencil runs" in the
     module docstring for the measurements).  The combination is :func:`_rk_combine`'s for
     the classic RK4 tableau with its zeros and stage points written out (the member loop
@@ -371,7 +370,7 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
         n2 = _edge_term(abs(ua), ga, gb, ub, ta, eps, sigma, use_sat)
         if reassoc:
             # (the edge terms' sum in another order, equal to rounding and for a zero's
-            # sign: ~4 % of the block, session 19)
+            # sign: ~4 % of the block)
             o1 = (va + n1) - t1
             o2 = (ua + n2) - t2
         else:

@@ -26,7 +26,7 @@ def _window_pass(x, cp, ccode, xstar, win_min, win_max, win_mean_sum,
     the step's blow-up check stops before this pass, are skipped as there).  The general
     kernel's pass computed both distances, with two square roots, at every node: on a
     10^4 ring 117 -> 22 us a window step on two threads and 141 -> 15 us serial (see
-    benchmarks/README.md, session 11)."""
+    benchmarks/README.md)."""
     n = x.shape[0]
     s = 0.0
     cost = 0.0
