@@ -37,6 +37,9 @@ def delay_steps(delay: float, dt: float) -> tuple[int, float]:
             f"dt = {dt:g} is larger than the delay {delay:g}; choose dt <= delay "
             f"(e.g. dt = {delay / 10:g}) or delay = 0"
         )
+    if not math.isfinite(r) or r > _MAX_STEPS:
+        raise ConfigError(f"the delay {delay:g} is {r:.2g} steps of dt = {dt:g}, more than the "
+                          f"{_MAX_STEPS:.0e} a run can take; choose a smaller delay")
     k = int(math.floor(r + _TOL))
     frac = r - k
     if frac < _TOL:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 import tomllib
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 import sidt
@@ -93,6 +93,7 @@ SWEEP_KEYS = [("sweep", "seed"), ("sweep", "combine"), ("sweep", "trajectory_eve
 
 @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(field=st.sampled_from(SWEEP_KEYS), value=VALUES)
+@example(field=("base", "delay"), value=1.797693134862316e+305)  # (found: delay_steps' int())
 def test_random_sweep_values_raise_only_sidt_errors(field, value):
     from sidt.sweep import parse_sweep
 
