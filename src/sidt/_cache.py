@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import sys
 from pathlib import Path
 
 __all__ = ["configure_numba_cache"]
@@ -33,11 +34,13 @@ def _digest(package_dir: Path) -> str:
 
 
 def configure_numba_cache() -> str | None:
-    """Point numba's cache at a directory keyed on sidt's source digest; return it."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return None
-    import numba
+    """Point numba's cache at a directory keyed on sidt's source digest; return it.
 
+    Without importing numba: when it is not imported yet, the directory goes to numba
+    through ``NUMBA_CACHE_DIR`` (which numba reads when it is imported, and processes that
+    sidt starts inherit); when it is, through ``numba.config``."""
+    if os.environ.get("NUMBA_CACHE_DIR") and "_SIDT_CACHE_SET" not in os.environ:
+        return None
     base = Path(os.environ.get("SIDT_CACHE_DIR") or Path.home() / ".cache" / "sidt")
     target = base / f"numba-{_digest(Path(__file__).resolve().parent)}"
     try:
@@ -49,5 +52,9 @@ def configure_numba_cache() -> str | None:
         os.utime(target)
     except OSError:
         return None  # read-only home: numba's default (next to the sources)
-    numba.config.CACHE_DIR = str(target)
+    os.environ["NUMBA_CACHE_DIR"] = str(target)
+    os.environ["_SIDT_CACHE_SET"] = "1"  # (ours, not the user's: a child recomputes it)
+    numba = sys.modules.get("numba")
+    if numba is not None:
+        numba.config.CACHE_DIR = str(target)
     return str(target)

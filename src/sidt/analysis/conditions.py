@@ -26,8 +26,6 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy import optimize
-from scipy.stats import qmc
 
 from .. import checks
 from ..problem import Problem
@@ -93,6 +91,9 @@ def check_conditions(problem: Problem, radius: float | None = None, *, n_samples
     margin : float
         Extra width added to the region.
     """
+    from scipy import optimize
+    from scipy.stats import qmc
+
     if radius is not None:
         radius = checks.real(radius, "radius", positive=True)
     n_samples = checks.integer(n_samples, "n_samples", minimum=1)

@@ -20,8 +20,6 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
-from scipy import optimize
-from scipy.stats import qmc
 
 from ..costs import Costs
 from ..errors import ConfigError
@@ -58,6 +56,8 @@ class Optimum:
 
 
 def _local_minimisers(costs: Costs) -> np.ndarray:
+    from scipy import optimize
+
     if costs.builtin:
         closed = _closed_form_minimisers(costs)
         if closed is not None:
@@ -132,6 +132,8 @@ def find_optimum(costs: Costs, *, n_starts: int = 64, seed: int = 0, margin: flo
     grid : int
         Scan resolution for m = 1.
     """
+    from scipy import optimize
+
     m = costs.dim
     fun = costs.total
     jac = costs.total_gradient
@@ -165,6 +167,8 @@ def find_optimum(costs: Costs, *, n_starts: int = 64, seed: int = 0, margin: flo
             stationary.append(np.array([r.x]))
         method = f"grid scan ({grid} points on [{lo[0]:g}, {hi[0]:g}]) + Brent/Newton refinement"
     else:
+        from scipy.stats import qmc  # (scipy.stats takes ~1 s to import: only here)
+
         sampler = qmc.Sobol(d=m, seed=seed)
         starts = qmc.scale(sampler.random(n_starts), lo, hi)
         starts = np.vstack([starts, local.mean(axis=0)[None, :]])

@@ -9,14 +9,32 @@ Quick use::
     df = sweep.read_runs("delays.sqlite")            # pandas DataFrame, one row per run
 
 Command line: ``sidt sweep FILE --store PATH`` and ``sidt sweep-report PATH`` (see
-``docs/sweeps.md``).  Importing this package does not import Dask or pandas.
+``docs/sweeps.md``).  Importing this package imports none of its modules; each loads
+when one of its names is first used.
 """
 
-from .report import load_report
-from .runner import SweepStats, make_chunks, run_sweep
-from .spec import Axis, Run, SweepPlan, load_sweep, parse_sweep, run_key
-from .store import iter_trajectories, read_meta, read_runs
+from __future__ import annotations
 
-__all__ = ["Axis", "Run", "SweepPlan", "SweepStats", "iter_trajectories", "load_report",
-           "load_sweep", "make_chunks", "parse_sweep", "read_meta", "read_runs", "run_key",
-           "run_sweep"]
+import importlib
+from typing import Any
+
+#: public name -> its module (imported when the name is first used)
+_WHERE = {"load_report": "report", "SweepStats": "runner", "make_chunks": "runner",
+          "run_sweep": "runner", "Axis": "spec", "Run": "spec", "SweepPlan": "spec",
+          "load_sweep": "spec", "parse_sweep": "spec", "run_key": "spec",
+          "iter_trajectories": "store", "read_meta": "store", "read_runs": "store"}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module 'sidt.sweep' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{where}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
