@@ -54,3 +54,21 @@ def adjacency_from_laplacian(L: np.ndarray) -> np.ndarray:
     A = -np.asarray(L, float).copy()
     np.fill_diagonal(A, 0.0)
     return A
+
+
+def sweep_over_controller(tmp_path, scenario: str, controller: str, base: str,
+                          axes: str):
+    """A parsed sweep (:func:`sidt.sweep.parse_sweep`) over built-in ``scenario`` with its
+    ``[controller]`` table replaced by ``controller`` (TOML lines), ``base`` and ``axes``
+    the sweep's ``[base]`` and ``[axes]`` lines."""
+    import tomllib
+
+    import sidt
+    from sidt.sweep import parse_sweep
+
+    scen = tmp_path / f"{scenario}-controller.toml"
+    text = sidt.scenarios.path_of(scenario).read_text()
+    table = text[text.index("[controller]"):text.index("[delay]")]
+    scen.write_text(text.replace(table, "[controller]\n" + controller.strip() + "\n\n"))
+    sweep = f'[sweep]\nscenario = "{scen}"\n[base]\n{base.strip()}\n[axes]\n{axes.strip()}\n'
+    return parse_sweep(tomllib.loads(sweep), text=sweep)

@@ -12,8 +12,9 @@ import sidt
 from sidt import ConfigError
 from sidt.controllers import CONTROLLERS, declared_gains, gain_names, make
 from sidt.controllers.base import Declaration, Gain, Law, controller
-from sidt.sweep import parse_sweep
 from sidt.sweep.tasks import build_problem
+
+from ..helpers import sweep_over_controller
 
 ALL = sorted(CONTROLLERS)
 
@@ -75,23 +76,9 @@ def test_problem_with_reads_the_declared_gains():
 
 
 def test_pi_consensus_gains_are_sweep_axes(tmp_path):
-    scen = tmp_path / "pi.toml"
-    text = sidt.scenarios.path_of("paper-convex").read_text()
-    ctrl = text[text.index("[controller]"):text.index("[delay]")]
-    scen.write_text(text.replace(ctrl, '[controller]\nkind = "pi-consensus"\nalpha = 1.0\n\n'))
-    sweep = f"""
-[sweep]
-scenario = "{scen}"
-[base]
-t_end = 1.0
-final_window = 0.5
-[axes]
-alpha = [0.5, 2.0]
-beta = [1.0, 3.0]
-"""
-    import tomllib
-
-    plan = parse_sweep(tomllib.loads(sweep), text=sweep)
+    plan = sweep_over_controller(tmp_path, "paper-convex", 'kind = "pi-consensus"\nalpha = 1.0',
+                                 "t_end = 1.0\nfinal_window = 0.5",
+                                 "alpha = [0.5, 2.0]\nbeta = [1.0, 3.0]")
     assert plan.axis_names == ["alpha", "beta"] and len(plan.runs) == 4
     got = set()
     for r in plan.runs:

@@ -45,20 +45,40 @@ import numpy as np
 from ..controllers import declared_gains, gain_names
 from ..errors import ConfigError
 
-__all__ = ["Axis", "Run", "SweepPlan", "load_sweep", "parse_sweep", "run_key", "OVERRIDES",
-           "FLOAT_FIELDS", "CHOICE_FIELDS", "BATCH_FIELDS"]
+__all__ = ["Axis", "Run", "SweepPlan", "load_sweep", "parse_sweep", "run_key", "overrides",
+           "float_fields", "choice_fields", "axis_names", "gain_fields", "BATCH_FIELDS"]
 
-#: controller gains: every registered controller's declared gains (a run resolves those
-#: its scenario's controller has)
-GAIN_FIELDS = gain_names()
-FLOAT_FIELDS = ("delay", "t_end", "final_window",
-                *(k for k, g in declared_gains().items() if g.numeric), "dt", "save_dt", "blowup")
-CHOICE_FIELDS = {"history_input": ("feedback", "zero"),
-                 **{k: g.choices for k, g in declared_gains().items() if not g.numeric},
-                 "method": ("euler", "heun", "rk4")}
-#: every field a sweep may fix in [base] or sweep as an axis (plus ``radius``)
-OVERRIDES = (*FLOAT_FIELDS, *CHOICE_FIELDS, "history")
-AXIS_NAMES = (*OVERRIDES, "radius")
+# The fields are read from the controller registry when a sweep is parsed, so that a
+# controller registered at run time has its gains as fields and axes at once.
+def gain_fields() -> tuple[str, ...]:
+    """Controller gains: every registered controller's declared gains (a run resolves those
+    its scenario's controller has)."""
+    return tuple(gain_names())
+
+
+def float_fields() -> tuple[str, ...]:
+    """The numeric fields a sweep may fix or sweep."""
+    return ("delay", "t_end", "final_window",
+            *(k for k, g in declared_gains().items() if g.numeric), "dt", "save_dt", "blowup")
+
+
+def choice_fields() -> dict[str, tuple[str, ...]]:
+    """The choice fields and their choices."""
+    return {"history_input": ("feedback", "zero"),
+            **{k: g.choices for k, g in declared_gains().items() if not g.numeric},
+            "method": ("euler", "heun", "rk4")}
+
+
+def overrides() -> tuple[str, ...]:
+    """Every field a sweep may fix in [base] or sweep as an axis (plus ``radius``)."""
+    return (*float_fields(), *choice_fields(), "history")
+
+
+def axis_names() -> tuple[str, ...]:
+    """Every name an axis may have."""
+    return (*overrides(), "radius")
+
+
 #: runs in one batched call must agree on these (simulate_batch shares them)
 BATCH_FIELDS = ("t_end", "final_window", "history_input", "method", "dt", "blowup")
 
@@ -256,9 +276,10 @@ def _history_value(v: Any, where: str) -> list:
 
 
 def _scalar_value(name: str, v: Any, where: str) -> Any:
-    if name in CHOICE_FIELDS:
-        if v not in CHOICE_FIELDS[name]:
-            raise ConfigError(f"{where} must be one of {', '.join(CHOICE_FIELDS[name])}, got {v!r}")
+    choices = choice_fields()
+    if name in choices:
+        if v not in choices[name]:
+            raise ConfigError(f"{where} must be one of {', '.join(choices[name])}, got {v!r}")
         return v
     if name == "history":
         return _history_value(v, where)
@@ -266,9 +287,10 @@ def _scalar_value(name: str, v: Any, where: str) -> Any:
 
 
 def _axis(name: str, spec: Any, where: str, default_seed: int) -> Axis:
-    if name not in AXIS_NAMES:
+    names = axis_names()
+    if name not in names:
         raise ConfigError(f"unknown axis '{name}' in {where.rsplit('.', 1)[0]}; valid axes: "
-                          f"{_valid(AXIS_NAMES)}")
+                          f"{_valid(names)}")
     if isinstance(spec, list):
         if not spec:
             raise ConfigError(f"axis '{name}' is empty ({where} = []); give at least one value")
@@ -280,9 +302,9 @@ def _axis(name: str, spec: Any, where: str, default_seed: int) -> Axis:
                 raise ConfigError(f"{where}: the history axis is a list of histories or a ball "
                                   "ensemble {count = N, seed = S} (with a radius)")
             return _ball_axis(spec, where, default_seed)
-        if name in CHOICE_FIELDS:
+        if name in choice_fields():
             raise ConfigError(f"{where} must be a list of values from "
-                              f"{', '.join(CHOICE_FIELDS[name])}")
+                              f"{', '.join(choice_fields()[name])}")
         if "random" in spec:
             axis = Axis(name, tuple(_random_values(name, spec, where, default_seed)), "random")
         elif "start" in spec or "stop" in spec:
@@ -390,7 +412,7 @@ def _resolved_base(problem) -> dict:
         "method": s.method, "dt": float(s.dt), "save_dt": float(s.save_dt),
         "blowup": float(s.blowup),
     }
-    for k in GAIN_FIELDS:
+    for k in gain_fields():
         if hasattr(c, k):
             v = getattr(c, k)
             out[k] = v if isinstance(v, str) else float(v)
@@ -470,7 +492,7 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
 
     # ---- [base]
     base_raw = data.get("base", {})
-    _check_keys(base_raw, (*OVERRIDES, "radius"), "[base]")
+    _check_keys(base_raw, axis_names(), "[base]")
     base: dict[str, Any] = {}
     for k, v in base_raw.items():
         if k == "history" and isinstance(v, dict):
@@ -480,7 +502,7 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
 
     # ---- axes and zip groups
     axes_raw = data.get("axes", {})
-    _check_keys(axes_raw, AXIS_NAMES, "[axes]")
+    _check_keys(axes_raw, axis_names(), "[axes]")
     axes = [_axis(k, v, f"[axes] {k}", seed) for k, v in axes_raw.items()]
     zips_raw = data.get("zip", [])
     if isinstance(zips_raw, dict):
@@ -489,7 +511,7 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
         raise ConfigError("zip groups are written [[zip]] (an array of tables)")
     groups = []
     for g, table in enumerate(zips_raw, start=1):
-        _check_keys(table, AXIS_NAMES, f"[[zip]] #{g}")
+        _check_keys(table, axis_names(), f"[[zip]] #{g}")
         if not table:
             raise ConfigError(f"[[zip]] #{g} is empty; give two or more axes of equal length")
         grp = [_axis(k, v, f"[[zip]] #{g} {k}", seed) for k, v in table.items()]
