@@ -86,6 +86,9 @@ def with_user_params(obj: Any, params: Any, n: int | None, field: str, **changes
     if obj.builtin:
         raise ConfigError(f"{field}: with_params is for user-callable (custom) {field.split('.')[0]}; "
                           f"build the built-in {obj.name!r} family again instead")
+    if getattr(obj, "family", None) is not None:  # a scalar family: named or ordered values
+        return replace(obj, params=obj.family.rows(obj.n if n is None else n, params, field),
+                       **changes)
     rows = as_param_matrix(params, obj.n if n is None else n, field)
     if rows.shape[1] != obj.params.shape[1]:
         raise ConfigError(f"{field} must have {obj.params.shape[1]} column(s) per node, as the "

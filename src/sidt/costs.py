@@ -61,6 +61,8 @@ class Costs:
         Serialisable description.
     builtin : bool
         True for built-in families (cached kernel), False for user callables.
+    family : sidt.families.scalar.ScalarFamily or None
+        A family of your own given by scalar formulas (every kernel is composed with it).
     """
 
     name: str
@@ -71,6 +73,7 @@ class Costs:
     convex: bool | None = None
     spec: dict = field(default_factory=dict)
     builtin: bool = True
+    family: Any = None
 
     @property
     def n(self) -> int:

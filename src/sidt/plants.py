@@ -62,6 +62,8 @@ class Plant:
     builtin : bool
         True for the built-in families (parameter rows start with the family code and the
         cached kernel runs them); False for user callables (a kernel copy is compiled).
+    family : sidt.families.scalar.ScalarFamily or None
+        A family of your own given by scalar formulas (every kernel is composed with it).
     """
 
     name: str
@@ -71,6 +73,7 @@ class Plant:
     g_min: float = 1e-10
     spec: dict = field(default_factory=dict)
     builtin: bool = True
+    family: Any = None
 
     @property
     def n(self) -> int:

@@ -382,7 +382,8 @@ def simulate_batch(
 
     if not use_fast:
         loop = K.kernel_for(first.plant, first.costs, K.member_loop_name(
-            "nodes" if mode == "nodes" else "members", opts.kinks == "locate"))
+            "nodes" if mode == "nodes" else "members", opts.kinks == "locate"),
+            law=first.controller.law)
     # the kernels compile (or load from numba's cache) their loop before the members run and
     # return the seconds that took: wall_time is the run alone, compile_time that
     t0 = time.perf_counter()
@@ -393,7 +394,8 @@ def simulate_batch(
             compile_s = KL.run(hist_x, hist_dx, dx_end, first.network, plant_p, cost_p,
                                ctrl_p, rk, h, nsteps, splits[0][0], splits[0][1],
                                first.history_input == "zero", save, nsteps - nwin, opts.blowup,
-                               xstar, out_x, last_x, win_min, win_max, win_mean, stats)
+                               xstar, out_x, last_x, win_min, win_max, win_mean, stats,
+                               models=(first.plant, first.costs, first.controller.law))
     elif use_fast:
         from .engine import fused as KF
 
@@ -404,7 +406,8 @@ def simulate_batch(
                                np.array([k for k, _ in splits], np.int64),
                                np.array([f for _, f in splits]), first.history_input == "zero",
                                save, nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min,
-                               win_max, win_mean, stats, locate=opts.kinks == "locate")
+                               win_max, win_mean, stats, locate=opts.kinks == "locate",
+                               models=(first.plant, first.costs, first.controller.law))
     else:
         with _threads(1 if mode == "serial" else None):
             # a node-parallel loop takes the members one at a time; user callables have
@@ -425,10 +428,12 @@ def simulate_batch(
 def _controller_states(problem: Problem) -> int:
     """Controller states per node of ``problem``'s law; rejects laws the costs cannot serve."""
     ctrl = problem.controller
-    if "hess" in ctrl.declaration.needs and not problem.costs.builtin:
+    fam = problem.costs.family
+    if "hess" in ctrl.declaration.needs and not (
+            problem.costs.builtin or (fam is not None and "hess" in fam.formulas)):
         raise ConfigError(f"controller {ctrl.name!r} needs the Hessians of the costs: use a "
-                          "built-in cost family (sidt.costs), or another controller for "
-                          "user-defined costs")
+                          "built-in cost family (sidt.costs), a cost family with a 'hess' "
+                          "formula, or another controller for user-defined costs")
     return int(ctrl.state_dim(problem.dim))
 
 
@@ -527,7 +532,7 @@ def control_input(problem: Problem, y: np.ndarray) -> np.ndarray:
         raise ConfigError(f"y must have shape ({problem.n}, {problem.dim}), got {y.shape}")
     out = np.empty_like(y)
     z = np.zeros((problem.n, _controller_states(problem)))
-    fn = K.kernel_for(problem.plant, problem.costs, "eval_feedback")
+    fn = K.kernel_for(problem.plant, problem.costs, "eval_feedback", law=problem.controller.law)
     bad = fn(y, z, problem.network.indptr, problem.network.indices, problem.network.weights,
              problem.plant.params, problem.costs.params, problem.controller.params(),
              float(problem.plant.g_min), out)

@@ -177,13 +177,15 @@ def test_fused_window_pass_equals_general_accumulate(case, calls):
 @example([0.0, -0.0, 2.0, -2.0, 0.25], 1.0, 4.0, 0.3, False)
 def test_an_edge_term_and_its_mirror_are_the_law_at_both_ends(vals, ta, eps, sigma, use_sat):
     """The consensus terms are antisymmetric to the last bit: the term of the edge's lower
-    end (``_edge_term``) added to that end's sum, and its mirror (``_mirror_term``) added
-    to the other end's, equal the law's per-slot update there (the CSR blocks' operations,
+    end (``edge_share``) added to that end's sum, and its mirror (``_mirror_term``) added
+    to the other end's, equal the law's per-slot update there (the SIDT law's operations,
     written out below in Python floats), as the ring's RK4 stencil copy uses them; only a
-    zero's sign may differ, where the sum itself is zero."""
+    zero's sign may differ, where the sum itself is zero.  ``law_edge``, which every other
+    loop calls, is that update to the last bit, a zero's sign included."""
+    from sidt.controllers.sidt import edge_share, law_edge
     from sidt.engine import fused as KF
 
-    def slot(out, ni, yi, yj, vj):  # kernel_fast._block's edge-slot update, as written there
+    def slot(out, ni, yi, yj, vj):  # the edge-slot update, written out
         wp = eps * (ni + abs(vj))
         dk = yj - yi
         if use_sat:
@@ -195,9 +197,10 @@ def test_an_edge_term_and_its_mirror_are_the_law_at_both_ends(vals, ta, eps, sig
 
     yi, yj, vi, vj, out = vals
     ni, nj = abs(vi), abs(vj)
-    g = KF._edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat)
+    g = edge_share(ni, yi, yj, vj, ta, eps, sigma, use_sat)
     lower = slot(out, ni, yi, yj, vj)
-    assert KF._law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat) == lower
+    got = law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat)
+    assert np.float64(got).view(np.int64) == np.float64(lower).view(np.int64)
     assert out + g == lower  # (equal floats have equal bits, but for a zero's sign)
     upper = slot(out, nj, yj, yi, vi)
     mirrored = out + KF._mirror_term(g, use_sat)

@@ -42,9 +42,15 @@ def test_plant_scalar_dispatch_is_the_array_hook(y, c, b):
         assert rows[0, 0] == fam.code
         out = np.empty_like(x)
         hooks.plant_f(x, rows, out)
-        coef = rows[:, 1] if rows.shape[1] > 1 else np.zeros(3)
-        scalar = np.array([D.drift(fam.code, coef[i], x[i, 0]) for i in range(3)])
+        q = np.zeros((3, 4))
+        q[:, :rows.shape[1]] = rows  # (the scalar kernels read 0.0 past a row's end)
+        scalar = np.array([D.drift(fam.code, q[i, 1], q[i, 2], q[i, 3], x[i, 0])
+                           for i in range(3)])
         assert np.array_equal(out[:, 0], scalar), name
+        gains = np.empty(3)
+        hooks.plant_g(x, rows, gains)
+        assert np.array_equal(gains, [D.gain(fam.code, q[i, 1], q[i, 2], q[i, 3])
+                                      for i in range(3)]), name
 
 
 @settings(max_examples=60, deadline=None)

@@ -327,14 +327,20 @@ def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat, pc):
     pp[:, 1] = pc
     theta, eps, k0, sigma = 0.1, 11.0, 0.1, 0.05
     out = {}
-    for name in ("csr", "exact", "fma", "reordered"):
+    for name in ("csr", "csr-points", "exact", "fma", "reordered"):
         ring_x, ring_dx, carry = (a.copy() for a in start)
         dx_spec = np.zeros(1)
-        if name == "csr":
+        if name.startswith("csr"):
+            # "csr-points": every node's delayed states and gradient terms computed first
+            # (_hg_points), which the edge slots then read: the same bits
+            pre = name == "csr-points"
+            yv = np.empty((n, 4)) if pre else ring_x[:0]
+            if pre:
+                KF._hg_points(0, n, ring_x, ring_dx, 2, 3, w, 4, cp, 0.0, k0, (0,), 0.0, yv)
             _, e1, e2, nbad = KF._block_hg(
                 lo, hi, ring_x, ring_dx, carry, dx_spec, 0, 1, 2, 3, w, 4, stage_pt, 4, A, bw,
                 (1e-3, 1e6, False), net.indptr, net.indices, net.weights, pp, 0.0, cp, 0.0,
-                (theta, eps, k0, sigma, use_sat), (0,), (0.0, 0.0, 0.0))
+                (theta, eps, k0, sigma, use_sat), (0,), (0.0, 0.0, 0.0), yv, pre)
         else:
             block = {"exact": KF._block_hg_st, "fma": KF._block_hg_st_fma,
                      "reordered": _reordered_uncontracted()}[name]
@@ -346,8 +352,9 @@ def test_ring_rk4_copy_is_the_csr_block_contracted_or_not(use_sat, pc):
                 scr)
         assert nbad == 0.0
         out[name] = (ring_x[1], ring_dx[0], carry, np.array([e1, e2]))
-    for a, b in zip(out["csr"], out["exact"]):
-        np.testing.assert_array_equal(a, b)
+    for name in ("csr-points", "exact"):
+        for a, b in zip(out["csr"], out[name]):
+            np.testing.assert_array_equal(a, b, err_msg=name)
     for name in ("fma", "reordered"):
         differs = False
         for a, b in zip(out["csr"], out[name]):

@@ -33,17 +33,54 @@ from ..errors import ConfigError
 __all__ = ["Gain", "Law", "Declaration", "controller"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Law:
     """The identity of a compiled control law.
 
     The kernels know a law by this object (``law is SIDT_LAW``), never by comparing
     numbers; ``code`` is only the first entry of the parameter vector the compiled code
     dispatches on (the kernels' ABI).
+
+    A law can also be another law with some of its terms replaced (:meth:`variant`): it
+    then has that law's ``code`` and structure, ``base`` is that law, and every kernel that
+    runs the base law runs it, with the loops composed with the new terms
+    (:mod:`sidt.engine.compose`).
     """
 
     name: str
     code: float
+    base: "Law | None" = None
+    terms: tuple = ()
+    tag: str = ""
+
+    def variant(self, name: str, terms: dict) -> "Law":
+        """This law with the compiled term functions ``terms`` (keys: the functions of
+        this law's module that the loops call, for example
+        :func:`sidt.controllers.sidt.switch_share`) replaced by others of the same
+        signature (numba-compiled).
+
+        Returns
+        -------
+        Law
+            The variant: its identity for the kernels' ``supports``; the cache tag of its
+            composed loops digests the new terms' source.
+        """
+        from ..engine.compose import code_tag
+
+        root = self.base or self
+        merged = dict(self.terms)
+        for old, new in terms.items():
+            if not (hasattr(old, "py_func") and hasattr(new, "py_func")):
+                raise ConfigError(f"law {name!r}: terms map compiled functions of law "
+                                  f"{root.name!r} to compiled functions (numba.njit)")
+            merged[old] = new
+        pairs = tuple(merged.items())
+        return Law(name, root.code, root, pairs, code_tag(*(new for _, new in pairs)))
+
+    @property
+    def root(self) -> "Law":
+        """The law whose compiled loops this one runs (itself, or the base of a variant)."""
+        return self.base or self
 
 
 @dataclass(frozen=True)

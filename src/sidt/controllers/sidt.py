@@ -22,7 +22,8 @@ import numpy as np
 from .._model_hooks import cost_grad, plant_f, plant_g
 from .base import Declaration, Gain, Law, controller
 
-__all__ = ["SIDT", "SWITCHES", "SIDT_LAW", "SIDT_GAINS"]
+__all__ = ["SIDT", "SWITCHES", "SIDT_LAW", "SIDT_GAINS", "gradient_term", "sat_scale",
+           "switch_share", "edge_share", "law_edge", "law_input", "edge_term", "sidt_feedback"]
 
 SWITCHES = ("sign", "sat")
 #: the compiled law :func:`sidt_feedback` (also runs gradient-consensus: eps = 0)
@@ -59,16 +60,82 @@ class SIDT:
     """
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+_J = dict(cache=True, inline="always", error_model="numpy")
+
+
+# The law's terms, written once.  Every kernel composes its loops from these scalar
+# functions (the general kernel's array law below, the fused kernel's CSR, stencil and
+# kink-locating node loops, the lock-step kernel's lanes); they are inlined, so a loop
+# that calls them compiles to the same code as the terms written out in it.
+
+@nb.njit(**_J)
+def gradient_term(k0, grad):  # pragma: no cover - compiled
+    """``ueta_i = -k0 grad phi_i`` (one state component)."""
+    return -k0 * grad
+
+
+@nb.njit(**_J)
+def sat_scale(wp, nrm, sigma):  # pragma: no cover - compiled
+    """``wp / max(sigma, ||s||)``: the factor of ``s`` in ``wp sat_sigma(s)``."""
+    return wp / (sigma if nrm < sigma else nrm)
+
+
+@nb.njit(**_J)
+def switch_share(dk, ta, wp, c, use_sat):  # pragma: no cover - compiled
+    """One state component's share of an edge slot, for ``dk = y_j - y_i``: ``ta dk + c dk``
+    with sat (``c`` from :func:`sat_scale`), ``ta dk + wp sign(dk)`` with sign.  Where the
+    sign switch has ``dk == 0`` (or NaN) the share is -0.0, which leaves every sum it is
+    added to as it is (``x + -0.0 == x`` for every x, -0.0 included): the sign is computed
+    as two sums and two selects, with no branch (it flips at random while the law chatters,
+    and branches mispredict)."""
+    if use_sat:
+        return ta * dk + c * dk
+    t = ta * dk
+    tp = t + wp
+    tm = t - wp
+    r = tm if dk < 0.0 else -0.0
+    return tp if dk > 0.0 else r
+
+
+@nb.njit(**_J)
+def edge_share(ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - compiled
+    """The term node i's law adds for its edge slot to j (m = 1): ``yi, yj`` the delayed
+    states, ``vj`` the neighbour's gradient term, ``ta = theta a_ij``, ``ni = |ueta_i|``."""
+    wp = eps * (ni + abs(vj))
+    dk = yj - yi
+    c = sat_scale(wp, abs(dk), sigma) if use_sat else 0.0
+    return switch_share(dk, ta, wp, c, use_sat)
+
+
+@nb.njit(**_J)
+def law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - compiled
+    """The law's sum ``out`` after node i's edge slot to j (m = 1): ``out +``
+    :func:`edge_share`."""
+    return out + edge_share(ni, yi, yj, vj, ta, eps, sigma, use_sat)
+
+
+@nb.njit(**_J)
+def law_input(out, fy, gi):  # pragma: no cover - compiled
+    """``u_i = g_i^-1 (ubar_i - f_i)`` from the sum ``out = ubar_i`` and ``fy = f_i(y_i)``
+    (no division where ``g_i == 1``: ``x / 1.0 == x``, so skipping it changes no bit)."""
+    v = out - fy
+    if gi != 1.0:
+        v = v / gi
+    return v
+
+
+@nb.njit(**_J)
 def edge_term(out, i, ya, ia, yb, ib, ta, wp, sigma, use_sat):  # pragma: no cover - compiled
-    """Add one edge's share of the SIDT law to ``out[i]``, with ``s = yb[ib] - ya[ia]``:
-    ``ta s + wp S(s)``, ``S`` = componentwise sign or ``sat_sigma(s) = s / max(sigma, ||s||)``.
-    Shared by the uniform-delay law and the heterogeneous-delay law (:mod:`sidt.engine.hetero`)."""
+    """Add one edge's share of the SIDT law to ``out[i]``, with ``s = yb[ib] - ya[ia]``
+    (any m): ``ta s + wp S(s)``, ``S`` = componentwise sign or ``sat_sigma(s) = s /
+    max(sigma, ||s||)``.  Shared by the uniform-delay law and the heterogeneous-delay law
+    (:mod:`sidt.engine.hetero`)."""
     m = out.shape[1]
+    c = 0.0
     if use_sat:
         if m == 1:
             # ||s|| = |s|: the same bits as sqrt(s^2) wherever s^2 neither overflows nor
-            # underflows (and an underflow gives sigma either way); the fused kernels use
+            # underflows (and an underflow gives sigma either way); the scalar loops use
             # the same |s|, which keeps a square root off each edge's dependency chain
             nrm = abs(yb[ib, 0] - ya[ia, 0])
         else:
@@ -77,17 +144,9 @@ def edge_term(out, i, ya, ia, yb, ib, ta, wp, sigma, use_sat):  # pragma: no cov
                 dk = yb[ib, k] - ya[ia, k]
                 nrm += dk * dk
             nrm = np.sqrt(nrm)
-        c = wp / (sigma if nrm < sigma else nrm)
-        for k in range(m):
-            dk = yb[ib, k] - ya[ia, k]
-            out[i, k] += ta * dk + c * dk
-    else:
-        for k in range(m):
-            dk = yb[ib, k] - ya[ia, k]
-            if dk > 0.0:
-                out[i, k] += ta * dk + wp
-            elif dk < 0.0:
-                out[i, k] += ta * dk - wp
+        c = sat_scale(wp, nrm, sigma)
+    for k in range(m):
+        out[i, k] += switch_share(yb[ib, k] - ya[ia, k], ta, wp, c, use_sat)
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -108,14 +167,14 @@ def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
             return i
     if m == 1:  # ||v|| = |v| (sqrt(fl(v^2)) == |v| exactly, so this changes no bit)
         for i in nb.prange(n):
-            v = -k0 * work_nm[i, 0]
+            v = gradient_term(k0, work_nm[i, 0])
             work_nm[i, 0] = v
             work_n[i] = abs(v)
     else:
         for i in nb.prange(n):
             s = 0.0
             for k in range(m):
-                v = -k0 * work_nm[i, k]
+                v = gradient_term(k0, work_nm[i, k])
                 work_nm[i, k] = v
                 s += v * v
             work_n[i] = np.sqrt(s)
@@ -128,5 +187,5 @@ def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
             edge_term(out, i, y, i, y, j, theta * weights[e], eps * (work_n[i] + work_n[j]),
                       sigma, use_sat)
         for k in range(m):
-            out[i, k] = (out[i, k] - work_nm2[i, k]) / gi
+            out[i, k] = law_input(out[i, k], work_nm2[i, k], gi)
     return -1

@@ -35,6 +35,8 @@ from .._model_hooks import cost_values, plant_f, plant_g
 from ..controllers._dispatch import controller_state_rhs, feedback
 from ..controllers.sidt import SIDT_LAW
 from ..controllers.sidt_predictor import PREDICTOR_LAW, predict_state
+from ..errors import ConfigError
+from .compose import for_models
 from .members import compiled_variant, run_members
 from .ring import _slot, hermite_weights, split_time
 from .hetero import hetero_feedback
@@ -531,10 +533,12 @@ def supports(problems) -> str | None:
     from ..controllers._dispatch import LAWS
 
     for b, p in enumerate(problems):
-        if p.controller.law not in LAWS:
+        if p.controller.law.root not in LAWS:
             return (f"problems[{b}]: the general kernel has no compiled law for controller "
                     f"{p.controller.name!r} (law {p.controller.law.name!r})")
         for what, model, codes in (("plant", p.plant, PLANT_CODES), ("costs", p.costs, COST_CODES)):
+            if model.family is not None:
+                continue  # (composed with the family's formulas: sidt.engine.compose)
             if model.builtin and (model.name not in codes or np.any(
                     model.params[:, 0] != codes[model.name])):
                 return (f"problems[{b}]: the {what} family {model.name!r} is not one the "
@@ -548,13 +552,27 @@ _KERNEL_FUNCTIONS = ("_accumulate", "_kink_fn", "_find_kinks", "eval_feedback",
                        for kinks in (False, True)))
 
 
-def kernel_for(plant, costs, entry="_run_member_plain"):
+def kernel_for(plant, costs, entry="_run_member_plain", law=None):
     """The compiled ``entry`` (a member loop, :func:`member_loop_name`, or
-    ``"eval_feedback"``) for ``plant`` and ``costs``: the cached built-in one, or a copy
-    whose hooks are the user's compiled callables (compiled once per process; member
-    loops of the ``members`` mode only)."""
+    ``"eval_feedback"``) for ``plant``, ``costs`` and ``law``: the cached built-in one; a
+    copy composed with the formulas of families of your own and the terms of a law variant
+    (:func:`sidt.engine.compose.for_models`, cached); or a copy whose hooks are the user's
+    compiled callables (compiled once per process; member loops of the ``members`` mode
+    only)."""
+    variant = law is not None and law.base is not None
     if plant.builtin and costs.builtin:
-        return globals()[entry]
+        return for_models(globals()[entry], plant, costs, law) if variant else globals()[entry]
+    if plant.family is not None or costs.family is not None:  # families of scalar formulas
+        for what, model in (("plant", plant), ("costs", costs)):
+            if not model.builtin and model.family is None:
+                raise ConfigError(f"the {what} are Python callables and the other model a "
+                                  "family of scalar formulas: give both in one of the two "
+                                  "forms")
+        return for_models(globals()[entry], plant, costs, law)
+    if variant:
+        raise ConfigError(f"the law {law.name!r} (a variant of {law.root.name!r}) runs with "
+                          "built-in families or families of scalar formulas, not with Python "
+                          "callables")
     if entry.startswith("_run_member_nodes"):  # user callables: the members loops only
         entry = member_loop_name("members", entry.endswith("_kinks"))
     from .specialize import specialize

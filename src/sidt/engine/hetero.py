@@ -35,7 +35,7 @@ import numba as nb
 import numpy as np
 
 from .._model_hooks import cost_grad, cost_hess_row, plant_f, plant_g
-from ..controllers.sidt import edge_term
+from ..controllers.sidt import edge_term, gradient_term, law_input
 from .ring import value_at
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -134,7 +134,7 @@ def hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h,
             cost_grad(yi, ci, gi_)
             ni = 0.0
             for k in range(m):
-                gi_[0, k] = -k0 * gi_[0, k]
+                gi_[0, k] = gradient_term(k0, gi_[0, k])
                 ni += gi_[0, k] * gi_[0, k]
             ni = np.sqrt(ni)
             for k in range(m):
@@ -147,7 +147,7 @@ def hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h,
                 cost_grad(yj, cost_p[j:j + 1], gj_)
                 nj = 0.0
                 for k in range(m):
-                    v = -k0 * gj_[0, k]
+                    v = gradient_term(k0, gj_[0, k])
                     nj += v * v
                 edge_term(out, i, yi, 0, yj, 0, theta * weights[e], eps * (ni + np.sqrt(nj)),
                           sigma, use_sat)
@@ -156,5 +156,5 @@ def hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, kspec, dx_spec, h,
             return i
         plant_f(yi, pi_, fi)
         for k in range(m):
-            out[i, k] = (out[i, k] - fi[0, k]) / gv[0]
+            out[i, k] = law_input(out[i, k], fi[0, k], gv[0])
     return -1

@@ -39,6 +39,8 @@ from typing import Any, Sequence
 import numba as nb
 import numpy as np
 
+from ..controllers.sidt import gradient_term, law_edge, law_input
+from .compose import for_models
 from .members import run_members
 from .ring import _slot, hermite_weights
 from .abi import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
@@ -46,9 +48,10 @@ from .abi import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S
 from ..families import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
 from ..families.dispatch import LINEAR as _LINEAR, PAPER as _PAPER, QS as _QS, QUAD as _QUAD
 from ..families.dispatch import SINGLE as _SINGLE, T2 as _T2
-from ..families.dispatch import cost_value as _cost_val, drift as _f_val
+from ..families.dispatch import cost_grad as _grad_val, cost_value as _cost_val, drift as _f_val
+from ..families.dispatch import gain as _g_val
 from .fused import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO,
-                          _fam_codes, _rk_combine, _stage_coeffs, classic_rk4,
+                          _fam_codes, _rk4_classic, _rk_combine, _stage_coeffs, classic_rk4,
                           method_points, point_kind)
 
 __all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
@@ -59,7 +62,6 @@ CHUNK = 64
 MIN_BATCH = 8
 
 _J = dict(cache=True, error_model="numpy")
-_GAIN = linear.GAIN_COLUMN
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
@@ -82,7 +84,7 @@ def _read_lanes(kd, ring_x, ring_dx, dxs, sa, sb, i, tau, w0, w1, w2, w3, W,
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _grad_lanes(ccode, y, p1, p2, p3, W, out):  # pragma: no cover - compiled
     """``grad phi_i`` for every lane (the family's formula, the branch on the family
-    hoisted out of the lane loop; NaN for a code no family has)."""
+    hoisted out of the lane loop)."""
     if ccode == _QS:
         for w in range(W):
             out[w] = quadratic_scalar.grad(y[w], p1[w], p3[w])
@@ -92,13 +94,13 @@ def _grad_lanes(ccode, y, p1, p2, p3, W, out):  # pragma: no cover - compiled
     elif ccode == _QUAD:
         for w in range(W):
             out[w] = quadratic.grad_m1(y[w], p2[w], p3[w])
-    else:
+    else:  # a family of your own (sidt.families.scalar), through the composed dispatch
         for w in range(W):
-            out[w] = np.nan
+            out[w] = _grad_val(ccode, y[w], p1[w], p2[w], p3[w])
 
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
-def _fval_lanes(pcode, c, y, W, out):  # pragma: no cover - compiled
+def _fval_lanes(pcode, c, c2, c3, y, W, out):  # pragma: no cover - compiled
     """The plant drift for every lane (the family's formula, the branch hoisted)."""
     if pcode == _PAPER:
         for w in range(W):
@@ -109,9 +111,9 @@ def _fval_lanes(pcode, c, y, W, out):  # pragma: no cover - compiled
     elif pcode == _LINEAR:
         for w in range(W):
             out[w] = linear.drift(c, y[w])
-    else:
+    else:  # a family of your own (sidt.families.scalar), through the composed dispatch
         for w in range(W):
-            out[w] = np.nan
+            out[w] = _f_val(pcode, c, c2, c3, y[w])
 
 
 @nb.njit(**_J)
@@ -183,7 +185,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
     ccode = cost_p[0, 0, 0]
     pcode, ccode = _fam_codes(fam, pcode, ccode)
     use_sat = ctrl_p[b0, 5] > 0.5
-    plin = pcode == _LINEAR
+    pcols = pp.shape[1]
     # per-member parameters, member axis innermost
     theta = np.empty(W)
     eps = np.empty(W)
@@ -336,74 +338,50 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
                                 yv[i])
                     _grad_lanes(ccode, yv[i], cp1[i], cp2[i], cp3[i], W, gv)
                     for w in range(W):
-                        vi = -k0[w] * gv[w]
+                        vi = gradient_term(k0[w], gv[w])
                         vv[i, w] = vi
                         nv[i, w] = abs(vi)
                 for i in range(n):
-                    gi = pp[i, 2] if plin else 1.0
-                    fi = pp[i, 1] if pcode != _SINGLE else 0.0
+                    fi = pp[i, 1] if pcols > 1 else 0.0
+                    c2 = pp[i, 2] if pcols > 2 else 0.0
+                    c3 = pp[i, 3] if pcols > 3 else 0.0
+                    gi = _g_val(pcode, fi, c2, c3)
                     for w in range(W):
                         out[w] = vv[i, w]
                     for e in range(indptr[i], indptr[i + 1]):
                         j = indices[e]
                         we = weights[e]
+                        # (the switch as a literal in each lane loop: no test per lane)
                         if use_sat:
                             for w in range(W):
-                                ta = theta[w] * we
-                                wp = eps[w] * (nv[i, w] + nv[j, w])
-                                dk = yv[j, w] - yv[i, w]
-                                nrm = abs(dk)
-                                sg = sigma[w]
-                                cc = wp / (sg if nrm < sg else nrm)
-                                out[w] += ta * dk + cc * dk
+                                out[w] = law_edge(out[w], nv[i, w], yv[i, w], yv[j, w],
+                                                  vv[j, w], theta[w] * we, eps[w], sigma[w],
+                                                  True)
                         else:
                             for w in range(W):
-                                ta = theta[w] * we
-                                wp = eps[w] * (nv[i, w] + nv[j, w])
-                                dk = yv[j, w] - yv[i, w]
-                                o = out[w]
-                                t = ta * dk
-                                vp = o + (t + wp)
-                                vm = o + (t - wp)
-                                out[w] = vp if dk > 0.0 else (vm if dk < 0.0 else o)
-                    _fval_lanes(pcode, fi, yv[i], W, gv)
+                                out[w] = law_edge(out[w], nv[i, w], yv[i, w], yv[j, w],
+                                                  vv[j, w], theta[w] * we, eps[w], sigma[w],
+                                                  False)
+                    _fval_lanes(pcode, fi, c2, c3, yv[i], W, gv)
                     for w in range(W):
-                        v = out[w] - gv[w]
-                        if gi != 1.0:
-                            v = v / gi
-                        xi[p, i, w] = v
+                        xi[p, i, w] = law_input(out[w], gv[w], gi)
             # control effort per point, over the nodes in order (as the fused kernel adds it)
             for i in range(n):
                 for w in range(W):
                     eff[p, w] += xi[p, i, w] * xi[p, i, w]
         # stages and combination (sidt.engine.fused._block's operations, per lane); the
-        # classic RK4 tableau written out (its zeros skipped, as _rk_combine skips them),
-        # so that the lane loop has no branch on the tableau and is vectorised
+        # classic RK4 tableau by its own combination (its zeros skipped, as _rk_combine
+        # skips them), so that the lane loop has no branch on the tableau and is vectorised
         for i in range(n):
-            gi = pp[i, 2] if plin else 1.0
-            fi = pp[i, 1] if pcode != _SINGLE else 0.0
+            fi = pp[i, 1] if pcols > 1 else 0.0
+            c2 = pp[i, 2] if pcols > 2 else 0.0
+            c3 = pp[i, 3] if pcols > 3 else 0.0
+            gi = _g_val(pcode, fi, c2, c3)
             if rk4c:
                 for w in range(W):
-                    x = ring_x[s0, i, w]
-                    k_0 = _f_val(pcode, fi, x)
-                    k_0 += gi * xi[0, i, w]
-                    acc = x
-                    acc += hb0 * k_0
-                    ys = x
-                    ys += h * a10 * k_0
-                    k_1 = _f_val(pcode, fi, ys)
-                    k_1 += gi * xi[1, i, w]
-                    acc += hb1 * k_1
-                    ys = x
-                    ys += h * a21 * k_1
-                    k_2 = _f_val(pcode, fi, ys)
-                    k_2 += gi * xi[1, i, w]
-                    acc += hb2 * k_2
-                    ys = x
-                    ys += h * a32 * k_2
-                    k_3 = _f_val(pcode, fi, ys)
-                    k_3 += gi * xi[2, i, w]
-                    acc += hb3 * k_3
+                    acc, k_0 = _rk4_classic(ring_x[s0, i, w], xi[0, i, w], xi[1, i, w],
+                                            xi[2, i, w], pcode, fi, c2, c3, gi, h, a10, a21, a32, hb0,
+                                            hb1, hb2, hb3)
                     ring_dx[s0, i, w] = k_0
                     ring_x[s1, i, w] = acc
                     nbad[w] += 0.0 if abs(acc) <= blowup else 1.0
@@ -412,12 +390,12 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
                         carry[i, w] = xi[carry_pt, i, w]
                 if spec_now:
                     for w in range(W):
-                        dx_spec[i, w] = _f_val(pcode, fi, ring_x[s1, i, w])
+                        dx_spec[i, w] = _f_val(pcode, fi, c2, c3, ring_x[s1, i, w])
                 continue
             for w in range(W):
                 x = ring_x[s0, i, w]
-                acc, k_0 = _rk_combine(x, xi[0, i, w], xi[1, i, w], xi[2, i, w], pcode, fi, gi,
-                                       h, ns, a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3,
+                acc, k_0 = _rk_combine(x, xi[0, i, w], xi[1, i, w], xi[2, i, w], pcode, fi, c2,
+                                       c3, gi, h, ns, a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3,
                                        sp0, sp1, sp2, sp3)
                 if hermite:
                     ring_dx[s0, i, w] = k_0
@@ -427,7 +405,7 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
                 if carry_pt >= 0:
                     carry[i, w] = xi[carry_pt, i, w]
                 if spec_now:
-                    dx_spec[i, w] = _f_val(pcode, fi, acc)
+                    dx_spec[i, w] = _f_val(pcode, fi, c2, c3, acc)
         # per member: control effort (stage by stage, as the fused kernel adds it), blow-up
         for w in range(W):
             if not alive[w]:
@@ -489,12 +467,14 @@ def _chunk(b0, W, hist_x, hist_dx, dx_end_all, indptr, indices, weights, pp, cos
 def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, ctrl_p, A, bw,
                  cs, pt_c, pt_first, stage_pt, carry_stage, hermite, h, nsteps, K, frac,
                  zero_hist, save_steps, win_start, blowup, xstar, out_x, last_x, win_min,
-                 win_max, win_mean_sum, stats, chunk, threads) -> float:
+                 win_max, win_mean_sum, stats, chunk, threads, loop=None) -> float:
     """All members, ``chunk`` at a time in lock step, the chunks on up to ``threads``
     threads (:func:`sidt.engine.members.run_members`; arrays shaped as for
     :func:`sidt.engine.fused.run_batch_fast`, ``K, frac`` shared scalars).
     Each chunk writes only its members' slices: results do not depend on the threads.
-    Returns the seconds spent compiling (or loading) the chunk loop before the run."""
+    Returns the seconds spent compiling (or loading) the chunk loop before the run.
+    ``loop``: the chunk loop (default :func:`_chunk`; a composed copy of it for families of
+    your own)."""
     B = hist_x.shape[0]
     nch = (B + chunk - 1) // chunk
     # the paper's plant with quadratic costs: the chunk loop compiled for those families
@@ -507,7 +487,7 @@ def run_lockstep(hist_x, hist_dx, dx_end, indptr, indices, weights, pp, cost_p, 
                 nsteps, K, frac, zero_hist, save_steps, win_start, blowup, xstar, out_x,
                 last_x, win_min, win_max, win_mean_sum, stats, fam)
 
-    return run_members(_chunk, one, nch, threads)
+    return run_members(_chunk if loop is None else loop, one, nch, threads)
 
 
 # ------------------------------------------------------------- Python side
@@ -528,8 +508,7 @@ def supports(problems: Sequence[Any], splits: Sequence[tuple[int, float]], ctrl_
     if len({float(p.costs.params[0, 0]) for p in problems}) != 1:
         return "the members' cost families differ (a chunk runs one family)"
     first = problems[0]
-    g = (first.plant.params[:, _GAIN] if float(first.plant.params[0, 0]) == _LINEAR
-         else np.ones(1))
+    g = first.plant.gain(np.zeros((first.n, 1)))  # (gains that do not depend on the state)
     if np.any(~(np.abs(g) > first.plant.g_min)):
         return "an input gain is singular (the fused kernel reports it)"
     return None
@@ -540,10 +519,11 @@ def run(hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray, network: An
         nsteps: int, K: int, frac: float, zero_hist: bool, save_steps: np.ndarray,
         win_start: int, blowup: float, xstar: np.ndarray, out_x: np.ndarray,
         last_x: np.ndarray, win_min: np.ndarray, win_max: np.ndarray, win_mean_sum: np.ndarray,
-        stats: np.ndarray, chunk: int = CHUNK) -> float:
+        stats: np.ndarray, chunk: int = CHUNK, models: tuple = (None, None, None)) -> float:
     """Run the lock-step kernel on arrays shaped as :func:`sidt.simulate.simulate_batch`
     builds them (``m = 1``); outputs are written in place.  Returns the seconds spent
-    compiling (or loading) the chunk loop before the run."""
+    compiling (or loading) the chunk loop before the run.  ``models``: the batch's plant,
+    costs and law (:func:`sidt.engine.compose.for_models`)."""
     pt_c, pt_first, stage_pt, carry_stage = method_points(method)
     return run_lockstep(hist_x[..., 0], hist_dx[..., 0], dx_end[..., 0], network.indptr,
                         network.indices, network.weights, plant_p, cost_p, ctrl_p,
@@ -552,4 +532,4 @@ def run(hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray, network: An
                         bool(method.hermite()), float(h), int(nsteps), int(K), float(frac),
                         bool(zero_hist), save_steps, int(win_start), float(blowup), xstar,
                         out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum, stats,
-                        int(chunk), nb.get_num_threads())
+                        int(chunk), nb.get_num_threads(), for_models(_chunk, *models))

@@ -96,7 +96,9 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
     # copies, the carried feedback, the history's end derivative and the one at t = d, the
     # law's values at three points, a point's delayed states, gradient terms and their
     # magnitudes, the final window's extremes)
-    per_member = {"general": 16, "fast": 3, "lockstep": 14}[kernel]
+    # (fast: the carried feedback, the history's end and switch derivatives; with RK4 the
+    # four numbers per node of the points 1 and 2 that the CSR blocks read)
+    per_member = {"general": 16, "fast": 7 if hermite else 3, "lockstep": 14}[kernel]
     work = alive * n * m * f * per_member + 3 * B * n * m * f  # + last state, window min/max
     return {"delay_buffer": ring, "history": hist, "saved": saved, "work": work,
             "total": ring + hist + saved + work}

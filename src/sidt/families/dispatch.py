@@ -17,7 +17,7 @@ import numba as nb
 
 from . import linear, paper, quadratic, quadratic_scalar, single_integrator, table2
 
-__all__ = ["PLANTS", "COSTS", "drift", "cost_value", "cost_grad", "cost_hess", "PAPER", "SINGLE",
+__all__ = ["PLANTS", "COSTS", "drift", "gain", "cost_value", "cost_grad", "cost_hess", "PAPER", "SINGLE",
            "LINEAR", "QS", "T2", "QUAD"]
 
 #: the built-in plant and cost families by name
@@ -37,14 +37,21 @@ _J = dict(cache=True, error_model="numpy", inline="always")
 
 
 @nb.njit(**_J)
-def drift(pcode, c, y):  # pragma: no cover - compiled
-    """The plant drift of state ``y`` with the row's coefficient ``c`` (``p[i, 1]``; 0.0
-    for the single integrator, whose row has none)."""
+def drift(pcode, c1, c2, c3, y):  # pragma: no cover - compiled
+    """The plant drift of state ``y`` with the row's parameters ``c1, c2, c3`` (``p[i, 1:4]``,
+    0.0 past the row's end)."""
     if pcode == PAPER:
-        return paper.drift(c, y)
+        return paper.drift(c1, y)
     elif pcode == SINGLE:
-        return single_integrator.drift(c, y)
-    return linear.drift(c, y)
+        return single_integrator.drift(c1, y)
+    return linear.drift(c1, y)
+
+
+@nb.njit(**_J)
+def gain(pcode, c1, c2, c3):  # pragma: no cover - compiled
+    """The plant's input gain from the row's parameters (the scalar kernels run gains that
+    do not depend on the state): ``linear``'s gain column, else 1."""
+    return c2 if pcode == LINEAR else 1.0
 
 
 @nb.njit(**_J)

@@ -132,10 +132,10 @@ from .common import (ONE_BLOCK_MAX, BLOCK, BIG_BLOCK, BIG_BLOCK_MIN, TILE_STEPS,
                      _PLANT_CODES, _COST_CODES, _ZERO, _CARRY, _GRID, _LIN, _HRING, _HEND, _HSPEC,
                      _J, block_size, _fam_codes, classic_rk4, _stage_coeffs, _rk_combine,
                      _rk4_classic, point_kind, _interp_val)  # noqa: F401
-from .csr import (_block, _block_grid, _block_hg)  # noqa: F401
+from .csr import (_block, _block_grid, _block_hg, _hg_point, _hg_points)  # noqa: F401
 from .stencil import (STENCIL_DEGREES, STENCIL_MIN_RUN, _ST_PW, _ST_CW, _SR_YV, _SR_VG, _SR_EV,
                       _SR_UV, ST_ROWS, EFFORT_LANES, _lane_sum, _sum_efforts, _block_grid_st,
-                      _edge_term, _law_edge, _mirror_term, _block_hg_st, _block_hg_st_fma,
+                      _mirror_term, _block_hg_st, _block_hg_st_fma,
                       _block_hg_st_pc, _block_hg_st_ops, _block_hg_st4, _hg_scratch)  # noqa: F401
 from .stencil_runs import (_grid_runs, _rk4_runs_csr, _carry_effort, _hg_runs,
                            stencil_runs)  # noqa: F401

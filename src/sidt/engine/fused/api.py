@@ -8,7 +8,9 @@ import numba as nb
 import numpy as np
 
 from ...controllers.sidt import SIDT_LAW
+from ...families.scalar import USER_CODE
 from ..abi import N_STATS
+from ..compose import for_models, scalar_models_reason
 from .common import FAST_METHODS, TILE_STEPS, _COST_CODES, _PLANT_CODES, block_size
 from .driver import MEMBER_LOOPS, run_batch_fast
 from .stencil_runs import stencil_runs
@@ -49,21 +51,24 @@ def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, f
     str or None
     """
     first = problems[0]
-    if not (first.plant.builtin and first.costs.builtin):
-        return "the plant or the costs are user callables (the fused step has built-in families only)"
+    why = scalar_models_reason(first.plant, first.costs)
+    if why is not None:
+        return why
     if first.dim != 1:
         return f"the state dimension is m = {first.dim} (the fused step has m = 1 only)"
     if method.name not in FAST_METHODS:
         return f"method {method.name!r} is not one of {', '.join(FAST_METHODS)}"
     pcode = float(first.plant.params[0, 0])
-    if pcode not in _PLANT_CODES or np.any(first.plant.params[:, 0] != pcode):
+    codes = (USER_CODE,) if first.plant.family is not None else _PLANT_CODES
+    if pcode not in codes or np.any(first.plant.params[:, 0] != pcode):
         return f"plant family code {pcode:g} is not implemented by the fused step"
+    codes = (USER_CODE,) if first.costs.family is not None else _COST_CODES
     for p in problems:
         cc = p.costs.params[:, 0]
-        if float(cc[0]) not in _COST_CODES or np.any(cc != cc[0]):
+        if float(cc[0]) not in codes or np.any(cc != cc[0]):
             return f"cost family code {float(cc[0]):g} is not implemented by the fused step"
     for p in problems:
-        if p.controller.law is not SIDT_LAW:
+        if p.controller.law.root is not SIDT_LAW:
             return (f"the controller {p.controller.name!r} does not run the SIDT law (the fused "
                     "step implements sidt and gradient-consensus)")
     if np.any(use_tab):
@@ -102,13 +107,17 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
         h: float, nsteps: int, K: np.ndarray, frac: np.ndarray, zero_hist: bool,
         save_steps: np.ndarray, win_start: int, blowup: float, xstar: np.ndarray,
         out_x: np.ndarray, last_x: np.ndarray, win_min: np.ndarray, win_max: np.ndarray,
-        win_mean_sum: np.ndarray, stats: np.ndarray, locate: bool = False) -> float:
+        win_mean_sum: np.ndarray, stats: np.ndarray, locate: bool = False,
+        models: tuple = (None, None, None)) -> float:
     """Run the fused kernel on arrays shaped as :func:`sidt.simulate.simulate_batch` builds
     them for the general kernel (with ``m = 1``); outputs are written in place.  Returns the
     seconds spent compiling (or loading) the member loop before the run.
 
     ``entry`` is ``"members"`` (members in parallel) or ``"nodes"`` (node blocks in parallel).
     ``locate``: split each node's step at the corners of its input (``kinks="locate"``).
+    ``models``: the batch's plant, costs and law (the loop is composed with their formulas
+    where they are families of your own or a law variant,
+    :func:`sidt.engine.compose.for_models`).
     """
     pt_c, pt_first, stage_pt, carry_stage = method_points(method)
     pdet = -1
@@ -126,7 +135,8 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
         pdet = int(np.flatnonzero(pt_c == 1.0)[0])
     if len(pt_c) > 3 or np.asarray(method.c).size > 4:
         raise ValueError("the fused step has at most 4 stages and 3 distinct delayed times")
-    loop = MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate), method.name]
+    loop = for_models(MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate),
+                                   method.name], *models)
     # members on threads, or one member at a time with its node blocks on numba's threads
     threads, nthr = (1, nb.get_num_threads()) if entry == "nodes" else (nb.get_num_threads(), 1)
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,

@@ -120,7 +120,7 @@ def _stage_coeffs(A, bw, stage_pt, ns, h):  # pragma: no cover - compiled
 
 
 @nb.njit(**_J)
-def _rk_combine(x, u0, u1, u2, pcode, ci, gi, h, ns, a10, a20, a21, a30, a31, a32, hb0, hb1,
+def _rk_combine(x, u0, u1, u2, pcode, ci, c2, c3, gi, h, ns, a10, a20, a21, a30, a31, a32, hb0, hb1,
                 hb2, hb3, sp0, sp1, sp2, sp3):  # pragma: no cover - compiled
     """One node's RK step from ``x`` with the inputs ``u0, u1, u2`` at the step's points
     (stage j reads point ``sp_j``): ``(x(t + h), k_0)``.  The stage derivatives
@@ -128,7 +128,7 @@ def _rk_combine(x, u0, u1, u2, pcode, ci, gi, h, ns, a10, a20, a21, a30, a31, a3
     ``ys_j = x + sum_l (h a_jl) k_l`` over the nonzero ``a_jl`` (the general kernel's
     operations, in its order).  Scalars only (inlined into the node loops)."""
     xv = u0 if sp0 == 0 else (u1 if sp0 == 1 else u2)
-    k_0 = _f_val(pcode, ci, x)
+    k_0 = _f_val(pcode, ci, c2, c3, x)
     k_0 += gi * xv
     acc = x
     acc += hb0 * k_0
@@ -137,7 +137,7 @@ def _rk_combine(x, u0, u1, u2, pcode, ci, gi, h, ns, a10, a20, a21, a30, a31, a3
         if a10 != 0.0:
             ys += h * a10 * k_0
         xv = u0 if sp1 == 0 else (u1 if sp1 == 1 else u2)
-        k_1 = _f_val(pcode, ci, ys)
+        k_1 = _f_val(pcode, ci, c2, c3, ys)
         k_1 += gi * xv
         acc += hb1 * k_1
         if ns > 2:
@@ -147,7 +147,7 @@ def _rk_combine(x, u0, u1, u2, pcode, ci, gi, h, ns, a10, a20, a21, a30, a31, a3
             if a21 != 0.0:
                 ys += h * a21 * k_1
             xv = u0 if sp2 == 0 else (u1 if sp2 == 1 else u2)
-            k_2 = _f_val(pcode, ci, ys)
+            k_2 = _f_val(pcode, ci, c2, c3, ys)
             k_2 += gi * xv
             acc += hb2 * k_2
             if ns > 3:
@@ -159,34 +159,34 @@ def _rk_combine(x, u0, u1, u2, pcode, ci, gi, h, ns, a10, a20, a21, a30, a31, a3
                 if a32 != 0.0:
                     ys += h * a32 * k_2
                 xv = u0 if sp3 == 0 else (u1 if sp3 == 1 else u2)
-                k_3 = _f_val(pcode, ci, ys)
+                k_3 = _f_val(pcode, ci, c2, c3, ys)
                 k_3 += gi * xv
                 acc += hb3 * k_3
     return acc, k_0
 
 @nb.njit(**_J)
-def _rk4_classic(x, u0, u1, u2, pcode, ci, gi, h, a10, a21, a32, hb0, hb1, hb2,
+def _rk4_classic(x, u0, u1, u2, pcode, ci, c2, c3, gi, h, a10, a21, a32, hb0, hb1, hb2,
                  hb3):  # pragma: no cover - compiled
     """:func:`_rk_combine` for the classic RK4 tableau, its zeros and stage points (0, 1, 1,
     2) written out: ``(x(t + h), k_0)`` with the same operations in the same order, and no
     selects on the tableau left in a vectorised node loop (the RK4 stencil copies)."""
-    k_0 = _f_val(pcode, ci, x)
+    k_0 = _f_val(pcode, ci, c2, c3, x)
     k_0 += gi * u0
     acc = x
     acc += hb0 * k_0
     ys = x
     ys += h * a10 * k_0
-    k_1 = _f_val(pcode, ci, ys)
+    k_1 = _f_val(pcode, ci, c2, c3, ys)
     k_1 += gi * u1
     acc += hb1 * k_1
     ys = x
     ys += h * a21 * k_1
-    k_2 = _f_val(pcode, ci, ys)
+    k_2 = _f_val(pcode, ci, c2, c3, ys)
     k_2 += gi * u1
     acc += hb2 * k_2
     ys = x
     ys += h * a32 * k_2
-    k_3 = _f_val(pcode, ci, ys)
+    k_3 = _f_val(pcode, ci, c2, c3, ys)
     k_3 += gi * u2
     acc += hb3 * k_3
     return acc, k_0

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numba as nb
 
-from ...families.dispatch import (LINEAR as _LINEAR, SINGLE as _SINGLE, cost_grad as _grad_val,
-                                  drift as _f_val)
+from ...controllers.sidt import gradient_term, law_edge, law_input
+from ...families.dispatch import cost_grad as _grad_val, drift as _f_val, gain as _g_val
 from .common import (_CARRY, _GRID, _HEND, _HRING, _HSPEC, _ZERO, _fam_codes, _interp_val,
                      _rk_combine, _stage_coeffs)
 
@@ -30,14 +30,16 @@ def _block(geo, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, 
     hi = min(n, lo + bsz)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    plin = pcode == _LINEAR
+    pcols = pp.shape[1]
     e0 = 0.0
     e1 = 0.0
     e2 = 0.0
     nbad = 0.0
     for i in range(lo, hi):
-        gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != _SINGLE else 0.0
+        ci = pp[i, 1] if pcols > 1 else 0.0
+        c2 = pp[i, 2] if pcols > 2 else 0.0
+        c3 = pp[i, 3] if pcols > 3 else 0.0
+        gi = _g_val(pcode, ci, c2, c3)
         xi0 = 0.0
         xi1 = 0.0
         xi2 = 0.0
@@ -69,7 +71,7 @@ def _block(geo, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, 
                 else:
                     dxb = 0.0
                 yi = _interp_val(kd, xa, dxa, xb, dxb, tau, w0, w1, w2, w3)
-                vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+                vi = gradient_term(k0, _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3]))
                 ni = abs(vi)
                 out = vi
                 for e in range(indptr[i], indptr[i + 1]):
@@ -86,23 +88,9 @@ def _block(geo, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, 
                     else:
                         dxb = 0.0
                     yj = _interp_val(kd, xa, dxa, xb, dxb, tau, w0, w1, w2, w3)
-                    nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
-                    ta = theta * weights[e]
-                    wp = eps * (ni + nj)
-                    dk = yj - yi
-                    if use_sat:
-                        nrm = abs(dk)
-                        c = wp / (sigma if nrm < sigma else nrm)
-                        out += ta * dk + c * dk
-                    else:  # sign: the general kernel's branches, as selects (the sign of
-                        # dk flips at random while the law chatters: branches mispredict)
-                        t = ta * dk
-                        vp = out + (t + wp)
-                        vm = out + (t - wp)
-                        out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-                v = out - _f_val(pcode, ci, yi)
-                if gi != 1.0:  # x / 1.0 == x exactly: skipping the division changes no bit
-                    v = v / gi
+                    vj = gradient_term(k0, _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+                    out = law_edge(out, ni, yi, yj, vj, theta * weights[e], eps, sigma, use_sat)
+                v = law_input(out, _f_val(pcode, ci, c2, c3, yi), gi)
             if p == 0:
                 xi0 = v
                 e0 += v * v
@@ -113,7 +101,7 @@ def _block(geo, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, 
                 xi2 = v
                 e2 += v * v
         x = ring_x[s0, i]
-        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, c2, c3, gi, h, ns, a10, a20, a21, a30,
                                  a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
         if hermite:
             ring_dx[s0, i] = k_0
@@ -123,7 +111,7 @@ def _block(geo, ring_x, ring_dx, carry, dx_spec, dx_end, s0, s1, hermite, npts, 
         if carry_pt >= 0:
             carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
         if spec_now:
-            dx_spec[i] = _f_val(pcode, ci, acc)
+            dx_spec[i] = _f_val(pcode, ci, c2, c3, acc)
     return e0, e1, e2, nbad
 
 
@@ -151,35 +139,24 @@ def _block_grid(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
     kind0 = pkind[0]  # (the kinds of the other points: carried or zero)
     kind1 = pkind[1] if npts > 1 else _ZERO
     kind2 = pkind[2] if npts > 2 else _ZERO
-    plin = pcode == _LINEAR
+    pcols = pp.shape[1]
     nbad = 0.0
     for ii in range(lo, hi):
         i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
-        gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != _SINGLE else 0.0
+        ci = pp[i, 1] if pcols > 1 else 0.0
+        c2 = pp[i, 2] if pcols > 2 else 0.0
+        c3 = pp[i, 3] if pcols > 3 else 0.0
+        gi = _g_val(pcode, ci, c2, c3)
         yi = ring_x[sa, i]
-        vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+        vi = gradient_term(k0, _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3]))
         ni = abs(vi)
         out = vi
         for e in range(indptr[ii], indptr[ii + 1]):
             j = nb.uint64(indices[e])
             yj = ring_x[sa, j]
-            nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
-            ta = theta * weights[e]
-            wp = eps * (ni + nj)
-            dk = yj - yi
-            if use_sat:
-                nrm = abs(dk)
-                c = wp / (sigma if nrm < sigma else nrm)
-                out += ta * dk + c * dk
-            else:
-                t = ta * dk
-                vp = out + (t + wp)
-                vm = out + (t - wp)
-                out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-        v = out - _f_val(pcode, ci, yi)
-        if gi != 1.0:
-            v = v / gi
+            vj = gradient_term(k0, _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+            out = law_edge(out, ni, yi, yj, vj, theta * weights[e], eps, sigma, use_sat)
+        v = law_input(out, _f_val(pcode, ci, c2, c3, yi), gi)
         cv = carry[i] if carry_pt >= 0 else 0.0
         xi0 = v if pg == 0 else (cv if kind0 == _CARRY else 0.0)
         e0 += xi0 * xi0
@@ -192,7 +169,7 @@ def _block_grid(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
             xi2 = v if pg == 2 else (cv if kind2 == _CARRY else 0.0)
             e2 += xi2 * xi2
         x = ring_x[s0, i]
-        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, c2, c3, gi, h, ns, a10, a20, a21, a30,
                                  a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
         if hermite:
             ring_dx[s0, i] = k_0
@@ -202,14 +179,14 @@ def _block_grid(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npts, 
         if carry_pt >= 0:
             carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
         if spec_now:
-            dx_spec[i] = _f_val(pcode, ci, acc)
+            dx_spec[i] = _f_val(pcode, ci, c2, c3, acc)
     return e0, e1, e2, nbad
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, hw, sg, stage_pt, ns, A,
-              bw, stp, indptr, indices, weights, pp, pcode, cp, ccode, law, fam,
-              es):  # pragma: no cover - compiled
+              bw, stp, indptr, indices, weights, pp, pcode, cp, ccode, law, fam, es, yv,
+              pre):  # pragma: no cover - compiled
     """:func:`_block` for RK4's usual step with the delay on the grid: point 0 (c = 0)
     carried, point 1 (c = 1/2) by cubic Hermite from the ring (slots ``ha``, ``hb``, weights
     ``w0..w3``), point 2 (c = 1) at a grid time (slot ``sg``), whose value is the next
@@ -218,6 +195,12 @@ def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, hw, sg, s
     :func:`_block_grid`.  At 10^6 nodes on one thread 38-42 ns per node-step against
     58-62 ns through :func:`_block` (interleaved runs).  Nodes ``lo .. hi - 1``, the sums
     continued from ``es = (e0, e1, e2)`` (as in :func:`_block_grid`).
+
+    ``pre``: every node's delayed states and gradient terms at points 1 and 2 are in
+    ``yv`` (n, 4) (:func:`_hg_points`, the same operations: the same bits), so that an edge
+    slot reads its neighbour's two numbers instead of interpolating its state and
+    evaluating its gradient again; else they are computed where they are read (the stencil
+    runs' pieces, whose neighbours are few, take this).
 
     Scalars come in tuples (see "Calls of at most 30 arguments"): ``hw = (w0, w1, w2,
     w3)``, ``stp = (h, blowup, spec_now)``, ``law = (theta, eps, k0, sigma, use_sat)``."""
@@ -228,49 +211,47 @@ def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, hw, sg, s
     pcode, ccode = _fam_codes(fam, pcode, ccode)
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    plin = pcode == _LINEAR
+    pcols = pp.shape[1]
     nbad = 0.0
     for ii in range(lo, hi):
         i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
-        gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != _SINGLE else 0.0
+        ci = pp[i, 1] if pcols > 1 else 0.0
+        c2 = pp[i, 2] if pcols > 2 else 0.0
+        c3 = pp[i, 3] if pcols > 3 else 0.0
+        gi = _g_val(pcode, ci, c2, c3)
         xi0 = carry[i]
         e0 += xi0 * xi0
         xi1 = 0.0
         xi2 = 0.0
         for q in range(2):
             # q = 0: point 1, the past by cubic Hermite; q = 1: point 2, at a grid time
-            if q == 0:
-                yi = (w0 * ring_x[ha, i] + w1 * ring_dx[ha, i] + w2 * ring_x[hb, i]
-                      + w3 * ring_dx[hb, i])
-            else:
-                yi = ring_x[sg, i]
-            vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+            if pre:
+                yi = yv[i, 2 * q]
+                vi = yv[i, 2 * q + 1]
+            else:  # (written out: an inlined helper with array arguments costs reference
+                # counting per call, see "Calls of at most 30 arguments")
+                if q == 0:
+                    yi = (w0 * ring_x[ha, i] + w1 * ring_dx[ha, i] + w2 * ring_x[hb, i]
+                          + w3 * ring_dx[hb, i])
+                else:
+                    yi = ring_x[sg, i]
+                vi = gradient_term(k0, _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3]))
             ni = abs(vi)
             out = vi
             for e in range(indptr[ii], indptr[ii + 1]):
                 j = nb.uint64(indices[e])
-                if q == 0:
-                    yj = (w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j]
-                          + w3 * ring_dx[hb, j])
+                if pre:
+                    yj = yv[j, 2 * q]
+                    vj = yv[j, 2 * q + 1]
                 else:
-                    yj = ring_x[sg, j]
-                nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
-                ta = theta * weights[e]
-                wp = eps * (ni + nj)
-                dk = yj - yi
-                if use_sat:
-                    nrm = abs(dk)
-                    c = wp / (sigma if nrm < sigma else nrm)
-                    out += ta * dk + c * dk
-                else:
-                    t = ta * dk
-                    vp = out + (t + wp)
-                    vm = out + (t - wp)
-                    out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-            v = out - _f_val(pcode, ci, yi)
-            if gi != 1.0:
-                v = v / gi
+                    if q == 0:
+                        yj = (w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j]
+                              + w3 * ring_dx[hb, j])
+                    else:
+                        yj = ring_x[sg, j]
+                    vj = gradient_term(k0, _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+                out = law_edge(out, ni, yi, yj, vj, theta * weights[e], eps, sigma, use_sat)
+            v = law_input(out, _f_val(pcode, ci, c2, c3, yi), gi)
             if q == 0:
                 xi1 = v
                 e1 += v * v
@@ -278,7 +259,7 @@ def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, hw, sg, s
                 xi2 = v
                 e2 += v * v
         x = ring_x[s0, i]
-        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, c2, c3, gi, h, ns, a10, a20, a21, a30,
                                  a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
         ring_dx[s0, i] = k_0
         ring_x[s1, i] = acc
@@ -286,6 +267,35 @@ def _block_hg(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb, hw, sg, s
             nbad += 1.0
         carry[i] = xi2
         if spec_now:
-            dx_spec[i] = _f_val(pcode, ci, acc)
+            dx_spec[i] = _f_val(pcode, ci, c2, c3, acc)
     return e0, e1, e2, nbad
 
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _hg_point(q, j, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, cp, ccode,
+              k0):  # pragma: no cover - compiled
+    """Node j's delayed state and gradient term at point 1 (``q = 0``: cubic Hermite from
+    ring slots ``ha, hb``) or point 2 (``q = 1``: grid slot ``sg``) of :func:`_block_hg`
+    (the operations :func:`_block_hg` writes out)."""
+    if q == 0:
+        y = w0 * ring_x[ha, j] + w1 * ring_dx[ha, j] + w2 * ring_x[hb, j] + w3 * ring_dx[hb, j]
+    else:
+        y = ring_x[sg, j]
+    return y, gradient_term(k0, _grad_val(ccode, y, cp[j, 1], cp[j, 2], cp[j, 3]))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _hg_points(lo, hi, ring_x, ring_dx, ha, hb, hw, sg, cp, ccode, k0, fam, pcode,
+               yv):  # pragma: no cover - compiled
+    """Nodes ``lo .. hi - 1``'s delayed states and gradient terms at points 1 and 2 of
+    :func:`_block_hg` into the rows of ``yv`` (n, 4): ``(y1, v1, y2, v2)``, a node's four
+    numbers in one cache line for the edge slots that read them."""
+    w0, w1, w2, w3 = hw
+    pcode, ccode = _fam_codes(fam, pcode, ccode)
+    for ii in range(lo, hi):
+        i = nb.uint64(ii)
+        for q in range(2):
+            y, v = _hg_point(q, i, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, cp, ccode, k0)
+            yv[i, 2 * q] = y
+            yv[i, 2 * q + 1] = v

@@ -8,14 +8,14 @@ from typing import Any
 import numba as nb
 import numpy as np
 
-from ...families.dispatch import LINEAR as _LINEAR, PAPER as _PAPER, QS as _QS
+from ...families.dispatch import PAPER as _PAPER, QS as _QS, gain as _g_val
 from ..abi import (STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, S_EFFORT, S_FAIL_NODE,
                    S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS)
 from ..members import compiled_variant, run_members
 from ..ring import _slot, hermite_weights
 from .common import (FAST_METHODS, _CARRY, _GRID, _HEND, _HRING, _HSPEC, _LIN, _ZERO, block_size,
                      classic_rk4)
-from .csr import _block, _block_grid, _block_hg
+from .csr import _block, _block_grid, _block_hg, _hg_points
 from .locate import SCRATCH, _init_codes
 from .locate_blocks import _block_locate, _block_locate_hg
 from .stencil import ST_ROWS, _ST_CW, _ST_PW
@@ -128,6 +128,9 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
         for s_ in range(st_off.shape[0]):
             st_w += abs(st_off[s_])
     st_scr = np.empty((nthr if st_on else 1, ST_ROWS, st_w))
+    # RK4 on CSR rows: every node's delayed states and gradient terms at the step's points
+    # 1 and 2, computed once per step for the edge slots that read them (_hg_points)
+    hg_pts = np.empty((n if hermite else 0, 4))
     # kinks = "locate" (not for eps = 0: the law is smooth): kink-function signs at the
     # start of the delayed interval, per edge slot and per node, and per-block scratch
     # _LOCATE is a build-time constant (MEMBER_LOOPS): numba prunes the branches on it
@@ -154,11 +157,13 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
     ptau = np.zeros(npts)
     pw = np.zeros((npts, 4))
     carry_pt = stage_pt[carry_stage] if carry_stage >= 0 else -1
-    # Assumption 1: the built-in gains do not depend on x, so the first node with
+    # Assumption 1: the gains the fused step runs do not depend on x, so the first node with
     # |g_i| <= g_min fails at the first evaluation of the law, as in the general kernel
     bad = -1
+    pcols = pp.shape[1]
     for i in range(n):
-        gi = pp[i, 2] if pcode == _LINEAR else 1.0
+        gi = _g_val(pcode, pp[i, 1] if pcols > 1 else 0.0, pp[i, 2] if pcols > 2 else 0.0,
+                    pp[i, 3] if pcols > 3 else 0.0)
         if not (abs(gi) > g_min):
             bad = i
             break
@@ -282,6 +287,16 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
         if ntile > 1 and st_shape == 4:
             nt = _tile_slots(step, min(ntile, nsteps - step), K, frac, zero_hist, hermite, kspec,
                              pt_c, ptau[1], R, tsl)
+        hg_pre = _HG_BLOCKS and hg and not loc_now and st_shape != 4
+        if hg_pre:  # (all nodes' before any block's edge slots read them)
+            for tid in nb.prange(nthr):
+                for blk in range(tid * nblk // nthr, (tid + 1) * nblk // nthr):
+                    if fam00:
+                        _hg_points(blk * bsz, min(n, blk * bsz + bsz), ring_x, ring_dx, psa[1],
+                                   psb[1], hw1, psa[2], cp, ccode, k0, fam1, pcode, hg_pts)
+                    else:
+                        _hg_points(blk * bsz, min(n, blk * bsz + bsz), ring_x, ring_dx, psa[1],
+                                   psb[1], hw1, psa[2], cp, ccode, k0, (), pcode, hg_pts)
         for tid in nb.prange(nthr):
             # thread tid's blocks, each in its own scratch; the results are stored in the
             # loop body itself: numba's parfor analysis then sees the writes to ``part``
@@ -382,17 +397,17 @@ def _member_fast(hist_x, hist_dx, dx_end, indptr, indices, weights, st_off, st_p
                                               indices, weights, pp, pcode, cp, ccode, theta, eps,
                                               k0, sigma, False, fam1, st_scr[tid], e2p, tw)
                     r4 = 0.0
-                elif _HG_BLOCKS and hg and not loc_now and fam00:
+                elif hg_pre and fam00:
                     r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                                psa[1], psb[1], hw1, psa[2], stage_pt, ns, A, bw,
                                                stp, indptr, indices, weights, pp, pcode, cp,
-                                               ccode, law, fam1, (0.0, 0.0, 0.0))
+                                               ccode, law, fam1, (0.0, 0.0, 0.0), hg_pts, True)
                     r4 = 0.0
-                elif _HG_BLOCKS and hg and not loc_now:
+                elif hg_pre:
                     r0, r1, r2, r3 = _block_hg(blo, bhi, ring_x, ring_dx, carry, dx_spec, s0, s1,
                                                psa[1], psb[1], hw1, psa[2], stage_pt, ns, A, bw,
                                                stp, indptr, indices, weights, pp, pcode, cp,
-                                               ccode, law, (), (0.0, 0.0, 0.0))
+                                               ccode, law, (), (0.0, 0.0, 0.0), hg_pts, True)
                     r4 = 0.0
                 elif _LOCATE and _HG_BLOCKS and hg_loc and fam00:
                     r0, r1, r2, r3, r4 = _block_locate_hg(

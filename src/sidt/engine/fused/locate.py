@@ -7,8 +7,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ...families.dispatch import (LINEAR as _LINEAR, SINGLE as _SINGLE, cost_grad as _grad_val,
-                                  cost_hess as _hess_val, drift as _f_val)
+from ...controllers.sidt import gradient_term, law_edge, law_input
+from ...families.dispatch import (cost_grad as _grad_val, cost_hess as _hess_val, drift as _f_val,
+                                  gain as _g_val)
 from ..ring import _slot, hermite_weights, split_time
 
 # ------------------------------------------------------------- located corners, per node
@@ -69,6 +70,15 @@ def _dweights(sv, h, hermite):  # pragma: no cover - compiled
     return -1.0, 0.0, 1.0, 0.0
 
 
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _edge_code(dk, gj, sigma, use_sat):  # pragma: no cover - compiled
+    """Edge slot i -> j's kink-function signs for ``dk = x_j - x_i`` and ``gj = grad
+    phi_j(x_j)``: bit 0 = the pair function is negative (sat: ``|dk| < sigma``; sign:
+    ``dk < 0``), bit 1 = ``gj < 0``."""
+    f = abs(dk) - sigma if use_sat else dk
+    return (1 if f < 0.0 else 0) | (2 if gj < 0.0 else 0)
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _init_codes(s0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indptr, indices, cp,
                 ccode, sigma, use_sat, ecode, ocode):  # pragma: no cover - compiled
@@ -97,9 +107,7 @@ def _init_codes(s0, ring_x, ring_dx, R, hermite, dx_end, kspec, dx_spec, h, indp
             if e < indptr[i]:
                 ocode[i] = code
             else:
-                dk = yv[0] - yv[1]
-                f = abs(dk) - sigma if use_sat else dk
-                ecode[e] = code | (1 if f < 0.0 else 0)
+                ecode[e] = _edge_code(yv[0] - yv[1], g, sigma, use_sat)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -303,8 +311,11 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
     th[_TH + kept + 1] = 1.0
     nsub = kept + 1
     # 3. the substeps
-    gi = pp[i, 2] if pcode == _LINEAR else 1.0
-    ci = pp[i, 1] if pcode != _SINGLE else 0.0
+    pcols = pp.shape[1]
+    ci = pp[i, 1] if pcols > 1 else 0.0
+    c2 = pp[i, 2] if pcols > 2 else 0.0
+    c3 = pp[i, 3] if pcols > 3 else 0.0
+    gi = _g_val(pcode, ci, c2, c3)
     ns = cs.shape[0]
     xs = x
     ua = u0
@@ -347,7 +358,7 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
                         yi = w0 * xa + w1 * ring_dx[sa, i] + w2 * ring_x[sb, i] + w3 * dxb
                     else:
                         yi = w0 * xa + w2 * ring_x[sb, i]
-                    vi = -k0 * _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
+                    vi = gradient_term(k0, _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3]))
                     ni = abs(vi)
                     out = vi
                     for e in range(lo, hi):
@@ -360,20 +371,10 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
                             yj = w0 * xa + w1 * ring_dx[sa, j] + w2 * ring_x[sb, j] + w3 * dxb
                         else:
                             yj = w0 * xa + w2 * ring_x[sb, j]
-                        nj = abs(-k0 * _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
-                        ta = theta * weights[e]
-                        wp = eps * (ni + nj)
-                        dk = yj - yi
-                        if use_sat:
-                            nrm = abs(dk)
-                            cc = wp / (sigma if nrm < sigma else nrm)
-                            out += ta * dk + cc * dk
-                        else:
-                            t = ta * dk
-                            out = out + (t + wp) if dk > 0.0 else (out + (t - wp) if dk < 0.0 else out)
-                    uj = out - _f_val(pcode, ci, yi)
-                    if gi != 1.0:
-                        uj = uj / gi
+                        vj = gradient_term(k0, _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3]))
+                        out = law_edge(out, ni, yi, yj, vj, theta * weights[e], eps, sigma,
+                                       use_sat)
+                    uj = law_input(out, _f_val(pcode, ci, c2, c3, yi), gi)
             if c == 1.0:
                 ub = uj
             if jst == ns:
@@ -384,7 +385,7 @@ def _split_node(i, s0, x, u0, u1, th, npend, ring_x, ring_dx, R, hermite, dx_end
                 al = A[jst, l]
                 if al != 0.0:
                     ys += hq * al * th[_KS + l]
-            kj = _f_val(pcode, ci, ys)
+            kj = _f_val(pcode, ci, c2, c3, ys)
             kj += gi * uj
             th[_KS + jst] = kj
             if sub == 0 and jst == 0:

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numba as nb
 
-from ...families.dispatch import (LINEAR as _LINEAR, SINGLE as _SINGLE, cost_grad as _grad_val,
-                                  drift as _f_val)
+from ...controllers.sidt import gradient_term, law_edge, law_input
+from ...families.dispatch import cost_grad as _grad_val, drift as _f_val, gain as _g_val
 from .common import (_CARRY, _GRID, _HEND, _HRING, _HSPEC, _ZERO, _fam_codes, _interp_val,
                      _rk_combine, _stage_coeffs)
-from .locate import MAX_NODE_KINKS, _PEND, _detect, _split_node
+from .locate import MAX_NODE_KINKS, _PEND, _detect, _edge_code, _split_node
 
 @nb.njit(cache=True, error_model="numpy")
 def _block_locate(geo, ring_x, ring_dx, carry, dx_spec, dx_end, pts, pkind, psa, psb, ptau, pw,
@@ -38,15 +38,17 @@ def _block_locate(geo, ring_x, ring_dx, carry, dx_spec, dx_end, pts, pkind, psa,
     th = scratch[blk]
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    plin = pcode == _LINEAR
+    pcols = pp.shape[1]
     e0 = 0.0
     e1 = 0.0
     e2 = 0.0
     ext = 0.0
     nbad = 0.0
     for i in range(lo, hi):
-        gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != _SINGLE else 0.0
+        ci = pp[i, 1] if pcols > 1 else 0.0
+        c2 = pp[i, 2] if pcols > 2 else 0.0
+        c3 = pp[i, 3] if pcols > 3 else 0.0
+        gi = _g_val(pcode, ci, c2, c3)
         xi0 = 0.0
         xi1 = 0.0
         xi2 = 0.0
@@ -87,7 +89,7 @@ def _block_locate(geo, ring_x, ring_dx, carry, dx_spec, dx_end, pts, pkind, psa,
                     dxb = 0.0
                 yi = _interp_val(kd, xa, dxa, xb, dxb, tau, w0, w1, w2, w3)
                 gv = _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
-                vi = -k0 * gv
+                vi = gradient_term(k0, gv)
                 if mid or det:
                     # own gradient: bit 1 its sign at the start, bit 2 "pending since the
                     # midpoint" (a change there, even one undone by the end, is a root)
@@ -118,30 +120,13 @@ def _block_locate(geo, ring_x, ring_dx, carry, dx_spec, dx_end, pts, pkind, psa,
                         dxb = 0.0
                     yj = _interp_val(kd, xa, dxa, xb, dxb, tau, w0, w1, w2, w3)
                     gj = _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3])
-                    nj = abs(-k0 * gj)
-                    ta = theta * weights[e]
-                    wp = eps * (ni + nj)
-                    dk = yj - yi
-                    if use_sat:
-                        nrm = abs(dk)
-                        c = wp / (sigma if nrm < sigma else nrm)
-                        out += ta * dk + c * dk
-                        if mid or det:
-                            code = (1 if nrm < sigma else 0) | (2 if gj < 0.0 else 0)
-                            if ecode[e] != code:  # (the helper only on a change)
-                                npend = _detect(ecode, e, code, det, th, npend, j, phase)
-                    else:
-                        t = ta * dk
-                        vp = out + (t + wp)
-                        vm = out + (t - wp)
-                        out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-                        if mid or det:
-                            code = (1 if dk < 0.0 else 0) | (2 if gj < 0.0 else 0)
-                            if ecode[e] != code:  # (the helper only on a change)
-                                npend = _detect(ecode, e, code, det, th, npend, j, phase)
-                v = out - _f_val(pcode, ci, yi)
-                if gi != 1.0:
-                    v = v / gi
+                    out = law_edge(out, ni, yi, yj, gradient_term(k0, gj), theta * weights[e],
+                                   eps, sigma, use_sat)
+                    if mid or det:
+                        code = _edge_code(yj - yi, gj, sigma, use_sat)
+                        if ecode[e] != code:  # (the helper only on a change)
+                            npend = _detect(ecode, e, code, det, th, npend, j, phase)
+                v = law_input(out, _f_val(pcode, ci, c2, c3, yi), gi)
             if p == 0:
                 xi0 = v
             elif p == 1:
@@ -167,7 +152,7 @@ def _block_locate(geo, ring_x, ring_dx, carry, dx_spec, dx_end, pts, pkind, psa,
                 e1 += xi1 * xi1
             if npts > 2:
                 e2 += xi2 * xi2
-            acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+            acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, c2, c3, gi, h, ns, a10, a20, a21, a30,
                                      a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
             if hermite:
                 ring_dx[s0, i] = k_0
@@ -177,7 +162,7 @@ def _block_locate(geo, ring_x, ring_dx, carry, dx_spec, dx_end, pts, pkind, psa,
         if carry_pt >= 0:
             carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
         if spec_now:
-            dx_spec[i] = _f_val(pcode, ci, acc)
+            dx_spec[i] = _f_val(pcode, ci, c2, c3, acc)
     return e0, e1, e2, nbad, ext
 
 @nb.njit(cache=True, error_model="numpy")
@@ -206,7 +191,7 @@ def _block_locate_hg(geo, ring_x, ring_dx, carry, dx_spec, dx_end, ha, hb, hw, s
     th = scratch[blk]
     a10, a20, a21, a30, a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3 = _stage_coeffs(
         A, bw, stage_pt, ns, h)
-    plin = pcode == _LINEAR
+    pcols = pp.shape[1]
     e0 = 0.0
     e1 = 0.0
     e2 = 0.0
@@ -214,8 +199,10 @@ def _block_locate_hg(geo, ring_x, ring_dx, carry, dx_spec, dx_end, ha, hb, hw, s
     nbad = 0.0
     for ii in range(lo, hi):
         i = nb.uint64(ii)  # unsigned indices: no negative-index fix per read
-        gi = pp[i, 2] if plin else 1.0
-        ci = pp[i, 1] if pcode != _SINGLE else 0.0
+        ci = pp[i, 1] if pcols > 1 else 0.0
+        c2 = pp[i, 2] if pcols > 2 else 0.0
+        c3 = pp[i, 3] if pcols > 3 else 0.0
+        gi = _g_val(pcode, ci, c2, c3)
         xi0 = carry[i]
         xi1 = 0.0
         xi2 = 0.0
@@ -230,7 +217,7 @@ def _block_locate_hg(geo, ring_x, ring_dx, carry, dx_spec, dx_end, ha, hb, hw, s
             else:
                 yi = ring_x[sg, i]
             gv = _grad_val(ccode, yi, cp[i, 1], cp[i, 2], cp[i, 3])
-            vi = -k0 * gv
+            vi = gradient_term(k0, gv)
             code = 2 if gv < 0.0 else 0
             old = ocode[i]
             if (old & 2) != code and not (old & 4) and npend < MAX_NODE_KINKS:
@@ -251,26 +238,12 @@ def _block_locate_hg(geo, ring_x, ring_dx, carry, dx_spec, dx_end, ha, hb, hw, s
                 else:
                     yj = ring_x[sg, j]
                 gj = _grad_val(ccode, yj, cp[j, 1], cp[j, 2], cp[j, 3])
-                nj = abs(-k0 * gj)
-                ta = theta * weights[e]
-                wp = eps * (ni + nj)
-                dk = yj - yi
-                if use_sat:
-                    nrm = abs(dk)
-                    c = wp / (sigma if nrm < sigma else nrm)
-                    out += ta * dk + c * dk
-                    code = (1 if nrm < sigma else 0) | (2 if gj < 0.0 else 0)
-                else:
-                    t = ta * dk
-                    vp = out + (t + wp)
-                    vm = out + (t - wp)
-                    out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-                    code = (1 if dk < 0.0 else 0) | (2 if gj < 0.0 else 0)
+                out = law_edge(out, ni, yi, yj, gradient_term(k0, gj), theta * weights[e], eps,
+                               sigma, use_sat)
+                code = _edge_code(yj - yi, gj, sigma, use_sat)
                 if ecode[e] != code:  # (the helper only on a change)
                     npend = _detect(ecode, e, code, det, th, npend, indices[e], phase)
-            v = out - _f_val(pcode, ci, yi)
-            if gi != 1.0:
-                v = v / gi
+            v = law_input(out, _f_val(pcode, ci, c2, c3, yi), gi)
             if q == 0:
                 xi1 = v
             else:
@@ -293,7 +266,7 @@ def _block_locate_hg(geo, ring_x, ring_dx, carry, dx_spec, dx_end, ha, hb, hw, s
             e0 += xi0 * xi0
             e1 += xi1 * xi1
             e2 += xi2 * xi2
-            acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+            acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, c2, c3, gi, h, ns, a10, a20, a21, a30,
                                      a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
             ring_dx[s0, i] = k_0
         ring_x[s1, i] = acc
@@ -301,6 +274,6 @@ def _block_locate_hg(geo, ring_x, ring_dx, carry, dx_spec, dx_end, ha, hb, hw, s
             nbad += 1.0
         carry[i] = xi2
         if spec_now:
-            dx_spec[i] = _f_val(pcode, ci, acc)
+            dx_spec[i] = _f_val(pcode, ci, c2, c3, acc)
     return e0, e1, e2, nbad, ext
 

@@ -7,6 +7,7 @@ import numba as nb
 
 from ...families.dispatch import (PAPER as _PAPER, QS as _QS, cost_grad as _grad_val,
                                   drift as _f_val)
+from ...controllers.sidt import edge_share, gradient_term, law_edge
 from ..vector_sum import lane_sums16
 from .common import _CARRY, _J, _ZERO, _rk4_classic, _rk_combine, _stage_coeffs
 
@@ -151,27 +152,17 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
         yi = ring_x[sa, i]
         # the gradient terms -k0 grad phi_k(y_k) recomputed where they are read (the
         # same operations: bitwise the values a scratch row would hold, one pass fewer)
-        vi = -k0 * _grad_val(ccode, yi, ca, 0.0, cb[i])
+        vi = gradient_term(k0, _grad_val(ccode, yi, ca, 0.0, cb[i]))
         ni = abs(vi)
         out = vi
         e = eb + D * (ii - lo)
         for s in range(D):
             j = nb.uint64(ii + offs[s])
             yj = ring_x[sa, j]
-            nj = abs(-k0 * _grad_val(ccode, yj, ca, 0.0, cb[j]))
-            ta = theta * weights[nb.uint64(e + s)]
-            wp = eps * (ni + nj)
-            dk = yj - yi
-            if use_sat:
-                nrm = abs(dk)
-                c = wp / (sigma if nrm < sigma else nrm)
-                out += ta * dk + c * dk
-            else:
-                t = ta * dk
-                vp = out + (t + wp)
-                vm = out + (t - wp)
-                out = vp if dk > 0.0 else (vm if dk < 0.0 else out)
-        uv[nb.uint64(ii - lo)] = out - _f_val(pcode, ci, yi)  # (g = 1: no division)
+            vj = gradient_term(k0, _grad_val(ccode, yj, ca, 0.0, cb[j]))
+            out = law_edge(out, ni, yi, yj, vj, theta * weights[nb.uint64(e + s)], eps, sigma,
+                           use_sat)
+        uv[nb.uint64(ii - lo)] = out - _f_val(pcode, ci, 0.0, 0.0, yi)  # (g = 1: no division)
     nbad = 0
     for ii in range(lo, hi):
         i = nb.uint64(ii)
@@ -191,7 +182,7 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
             xi2 = v if pg == 2 else (cv if kind2 == _CARRY else 0.0)
             ev[2, q0] = xi2 * xi2
         x = ring_x[s0, i]
-        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, gi, h, ns, a10, a20, a21, a30,
+        acc, k_0 = _rk_combine(x, xi0, xi1, xi2, pcode, ci, 0.0, 0.0, gi, h, ns, a10, a20, a21, a30,
                                a31, a32, hb0, hb1, hb2, hb3, sp0, sp1, sp2, sp3)
         if hermite:
             ring_dx[s0, i] = k_0
@@ -200,43 +191,15 @@ def _block_grid_st(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, hermite, npt
         if carry_pt >= 0:
             carry[i] = xi0 if carry_pt == 0 else (xi1 if carry_pt == 1 else xi2)
         if spec_now:
-            dx_spec[i] = _f_val(pcode, ci, acc)
+            dx_spec[i] = _f_val(pcode, ci, 0.0, 0.0, acc)
     e0, e1, e2 = _sum_efforts(ev, m, npts, lanes, e0, e1, e2)
     return e0, e1, e2, float(nbad)
 
 
 @nb.njit(**_J)
-def _edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - compiled
-    """The term node i's law adds for its edge slot to j (gradient term ``vj``, weight term
-    ``ta`` = theta a_ij, ``ni`` = |v_i|): the CSR blocks' operations in their order (sign
-    switch: -0.0 where ``yj == yi``, which leaves every sum as it is)."""
-    nj = abs(vj)
-    wp = eps * (ni + nj)
-    dk = yj - yi
-    if use_sat:
-        nrm = abs(dk)
-        c = wp / (sigma if nrm < sigma else nrm)
-        return ta * dk + c * dk
-    t = ta * dk
-    # both sums, then the selects: written as nested conditional sums, the ring copy's
-    # node loop (which carries this term to the next node) was not vectorised (2x slower)
-    tp = t + wp
-    tm = t - wp
-    r = tm if dk < 0.0 else -0.0
-    return tp if dk > 0.0 else r
-
-
-@nb.njit(**_J)
-def _law_edge(out, ni, yi, yj, vj, ta, eps, sigma, use_sat):  # pragma: no cover - compiled
-    """The law's sum ``out`` after node i's edge slot to j: ``out +`` :func:`_edge_term`,
-    the CSR blocks' value bit for bit (their sign switch leaves ``out`` as it is where
-    ``yj == yi``; adding -0.0 does the same to every ``out``)."""
-    return out + _edge_term(ni, yi, yj, vj, ta, eps, sigma, use_sat)
-
-
-@nb.njit(**_J)
 def _mirror_term(g, use_sat):  # pragma: no cover - compiled
-    """The term of the edge's other end from :func:`_edge_term`'s ``g`` of one end (the
+    """The term of the edge's other end from the ``g`` of one end
+    (:func:`sidt.controllers.sidt.edge_share`; the
     consensus terms are antisymmetric: a_ij = a_ji, y_i - y_j = -(y_j - y_i) and |v_i| +
     |v_j| = |v_j| + |v_i| exactly, so the other end's term is exactly ``-g``).  Only a zero's
     sign needs care: sat: ``0.0 - g`` (the other end's ``ta * dk + c * dk`` at ``dk = 0`` is
@@ -346,10 +309,12 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
     ga = ring_x[sg, j]
     gb = ring_x[sg, k]
     ta = theta * weights[nb.uint64(eb)]
-    t1 = _edge_term(abs(-k0 * _grad_val(ccode, ya, ca, 0.0, cb[j])), ya, yb,
-                    -k0 * _grad_val(ccode, yb, ca, 0.0, cb[k]), ta, eps, sigma, use_sat)
-    t2 = _edge_term(abs(-k0 * _grad_val(ccode, ga, ca, 0.0, cb[j])), ga, gb,
-                    -k0 * _grad_val(ccode, gb, ca, 0.0, cb[k]), ta, eps, sigma, use_sat)
+    t1 = edge_share(abs(gradient_term(k0, _grad_val(ccode, ya, ca, 0.0, cb[j]))), ya, yb,
+                    gradient_term(k0, _grad_val(ccode, yb, ca, 0.0, cb[k])), ta, eps, sigma,
+                    use_sat)
+    t2 = edge_share(abs(gradient_term(k0, _grad_val(ccode, ga, ca, 0.0, cb[j]))), ga, gb,
+                    gradient_term(k0, _grad_val(ccode, gb, ca, 0.0, cb[k])), ta, eps, sigma,
+                    use_sat)
     # the law at both points into ``uv`` (point 1: the past by cubic Hermite; point 2: at
     # a grid time, the ring), node by node: node i's edge to i + 1 is computed here, and
     # its edge to i - 1 is the previous node's (``t1``, ``t2``, mirrored); both ends'
@@ -361,13 +326,13 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
         yb = w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k] + w3 * ring_dx[hb, k]
         ga = ring_x[sg, i]
         gb = ring_x[sg, k]
-        va = -k0 * _grad_val(ccode, ya, ca, 0.0, cb[i])
-        vb = -k0 * _grad_val(ccode, yb, ca, 0.0, cb[k])
-        ua = -k0 * _grad_val(ccode, ga, ca, 0.0, cb[i])
-        ub = -k0 * _grad_val(ccode, gb, ca, 0.0, cb[k])
+        va = gradient_term(k0, _grad_val(ccode, ya, ca, 0.0, cb[i]))
+        vb = gradient_term(k0, _grad_val(ccode, yb, ca, 0.0, cb[k]))
+        ua = gradient_term(k0, _grad_val(ccode, ga, ca, 0.0, cb[i]))
+        ub = gradient_term(k0, _grad_val(ccode, gb, ca, 0.0, cb[k]))
         ta = tw[i]  # (theta a_{i, i+1}: weights[eb + 2 (ii - lo) + 1] times theta)
-        n1 = _edge_term(abs(va), ya, yb, vb, ta, eps, sigma, use_sat)
-        n2 = _edge_term(abs(ua), ga, gb, ub, ta, eps, sigma, use_sat)
+        n1 = edge_share(abs(va), ya, yb, vb, ta, eps, sigma, use_sat)
+        n2 = edge_share(abs(ua), ga, gb, ub, ta, eps, sigma, use_sat)
         if reassoc:
             # (the edge terms' sum in another order, equal to rounding and for a zero's
             # sign: ~4 % of the block)
@@ -381,8 +346,8 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
             o1 += n1
             o2 += n2
         r = nb.uint64(ii - lo)
-        uv[0, r] = o1 - _f_val(pcode, pc, ya)  # (g = 1: no division)
-        uv[1, r] = o2 - _f_val(pcode, pc, ga)
+        uv[0, r] = o1 - _f_val(pcode, pc, 0.0, 0.0, ya)  # (g = 1: no division)
+        uv[1, r] = o2 - _f_val(pcode, pc, 0.0, 0.0, ga)
         t1 = n1
         t2 = n2
     nbad = 0
@@ -396,14 +361,14 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
         xi2 = uv[1, q0]
         ev[0, q0] = xi1 * xi1
         ev[1, q0] = xi2 * xi2
-        acc, k_0 = _rk4_classic(ring_x[s0, i], xi0, xi1, xi2, pcode, ci, gi, h, a10, a21, a32,
+        acc, k_0 = _rk4_classic(ring_x[s0, i], xi0, xi1, xi2, pcode, ci, 0.0, 0.0, gi, h, a10, a21, a32,
                                 hb0, hb1, hb2, hb3)
         ring_dx[s0, i] = k_0
         ring_x[s1, i] = acc
         nbad += 0 if abs(acc) <= blowup else 1
         carry[i] = xi2
         if spec_now:
-            dx_spec[i] = _f_val(pcode, ci, acc)
+            dx_spec[i] = _f_val(pcode, ci, 0.0, 0.0, acc)
     e1, e2, _ = _sum_efforts(ev, m, 2, lanes, e1, e2, 0.0)
     return e0, e1, e2, float(nbad)
 
@@ -456,11 +421,11 @@ def _block_hg_st4(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt,
         for s in range(D):
             ta = theta * weights[nb.uint64(e + s)]
             k = nb.uint64(r + offs[s])
-            o1 = _law_edge(o1, n1, y1, yv[k], vg[0, k], ta, eps, sigma, use_sat)
-            o2 = _law_edge(o2, n2, y2, ring_x[sg, nb.uint64(ii + offs[s])], vg[1, k], ta, eps,
+            o1 = law_edge(o1, n1, y1, yv[k], vg[0, k], ta, eps, sigma, use_sat)
+            o2 = law_edge(o2, n2, y2, ring_x[sg, nb.uint64(ii + offs[s])], vg[1, k], ta, eps,
                            sigma, use_sat)
-        uv[0, q0] = o1 - _f_val(pcode, pc, y1)  # (g = 1: no division)
-        uv[1, q0] = o2 - _f_val(pcode, pc, y2)
+        uv[0, q0] = o1 - _f_val(pcode, pc, 0.0, 0.0, y1)  # (g = 1: no division)
+        uv[1, q0] = o2 - _f_val(pcode, pc, 0.0, 0.0, y2)
     nbad = 0
     for ii in range(lo, hi):
         i = nb.uint64(ii)
@@ -472,14 +437,14 @@ def _block_hg_st4(lo, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, sg, stage_pt,
         xi2 = uv[1, q0]
         ev[0, q0] = xi1 * xi1
         ev[1, q0] = xi2 * xi2
-        acc, k_0 = _rk4_classic(ring_x[s0, i], xi0, xi1, xi2, pcode, ci, gi, h, a10, a21, a32,
+        acc, k_0 = _rk4_classic(ring_x[s0, i], xi0, xi1, xi2, pcode, ci, 0.0, 0.0, gi, h, a10, a21, a32,
                                 hb0, hb1, hb2, hb3)
         ring_dx[s0, i] = k_0
         ring_x[s1, i] = acc
         nbad += 0 if abs(acc) <= blowup else 1
         carry[i] = xi2
         if spec_now:
-            dx_spec[i] = _f_val(pcode, ci, acc)
+            dx_spec[i] = _f_val(pcode, ci, 0.0, 0.0, acc)
     e1, e2, _ = _sum_efforts(ev, m, 2, lanes, e1, e2, 0.0)
     return e0, e1, e2, float(nbad)
 
@@ -498,7 +463,7 @@ def _hg_scratch(base, nv, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, ca, cb, k
         y = (w0 * ring_x[ha, k] + w1 * ring_dx[ha, k] + w2 * ring_x[hb, k]
              + w3 * ring_dx[hb, k])
         yv[nb.uint64(kk)] = y
-        vg[0, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
+        vg[0, nb.uint64(kk)] = gradient_term(k0, _grad_val(ccode, y, ca, 0.0, cb[k]))
         y = ring_x[sg, k]
-        vg[1, nb.uint64(kk)] = -k0 * _grad_val(ccode, y, ca, 0.0, cb[k])
+        vg[1, nb.uint64(kk)] = gradient_term(k0, _grad_val(ccode, y, ca, 0.0, cb[k]))
 

@@ -161,7 +161,7 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
                                        (w0, w1, w2, w3), sg, stage_pt, ns, A, bw,
                                        (h, blowup, spec_now), indptr, indices, weights, pp,
                                        pcode, cp, ccode, (theta, eps, k0, sigma, use_sat), fam,
-                                       (0.0, e1, e2))
+                                       (0.0, e1, e2), ring_x[:0], False)
             nbad += nb_
         if D == 2 and lanes:  # several blocks: the contracted copy (see "Fused multiply-adds")
             _, e1, e2, nb_ = _block_hg_st_fma(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
@@ -188,7 +188,8 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
         _, e1, e2, nb_ = _block_hg(a, hi, ring_x, ring_dx, carry, dx_spec, s0, s1, ha, hb,
                                    (w0, w1, w2, w3), sg, stage_pt, ns, A, bw,
                                    (h, blowup, spec_now), indptr, indices, weights, pp, pcode, cp,
-                                   ccode, (theta, eps, k0, sigma, use_sat), fam, (0.0, e1, e2))
+                                   ccode, (theta, eps, k0, sigma, use_sat), fam, (0.0, e1, e2),
+                                   ring_x[:0], False)
         nbad += nb_
     return e0, e1, e2, nbad
 

@@ -1,0 +1,165 @@
+"""Kernel loops composed with other model or law functions, at build time.
+
+Every loop reaches the model (a plant's drift, a cost's gradient, ...) and the law's terms
+through compiled functions it names as module-level globals, for example
+:func:`sidt.families.dispatch.cost_grad` or :func:`sidt.controllers.sidt.switch_share`.
+:func:`compose` builds a copy of a loop in which some of those functions are others: it
+copies the loop and every compiled function it calls (directly or through others) that
+reaches a replaced function, gives each copy globals in which the replaced functions are
+the new ones and the copied callees are the copies, and compiles them.  Functions the
+replacement does not reach are shared, not copied.
+
+The functions are matched by identity, not by name: a loop that imports ``cost_grad as
+_grad_val`` is composed as one that calls it ``cost_grad``.  numba inlines small functions
+(``inline="always"``), so a composed loop compiles to the code the loop would have with
+the new formulas written into it.
+
+Each copy is named ``<name>__<tag>`` and cached on disk by numba like the built-in loops
+(:mod:`sidt._cache`).  numba checks only the loop's own source file for staleness, so
+``tag`` must change whenever a replacement's code changes: :func:`code_tag` digests the
+replacements' Python source, which the families and laws use.  Copies are memoised per
+process on ``(loop, tag)``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import types
+from typing import Any, Mapping
+
+import numba as nb
+from numba.core.registry import CPUDispatcher
+
+__all__ = ["compose", "code_tag", "reaches", "for_models", "scalar_models_reason"]
+
+_MEMO: dict[tuple[int, str], Any] = {}
+
+
+def _code_names(code: types.CodeType) -> set[str]:
+    """The global names a code object and the code objects nested in it read."""
+    names = set(code.co_names)
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            names |= _code_names(const)
+    return names
+
+
+def _callees(disp: Any) -> dict[str, Any]:
+    """The compiled functions ``disp``'s Python function names as globals, by name."""
+    py = disp.py_func
+    glb = py.__globals__
+    return {name: glb[name] for name in _code_names(py.__code__)
+            if isinstance(glb.get(name), CPUDispatcher)}
+
+
+def reaches(disp: Any, targets: Mapping[int, Any], _memo: dict[int, bool] | None = None) -> bool:
+    """Whether compiled function ``disp`` calls one of ``targets`` (by ``id``), directly or
+    through other compiled functions."""
+    memo = {} if _memo is None else _memo
+    key = id(disp)
+    if key in targets:
+        return True
+    if key not in memo:
+        memo[key] = False  # (a cycle reaches nothing new)
+        memo[key] = any(reaches(c, targets, memo) for c in _callees(disp).values())
+    return memo[key]
+
+
+def code_tag(*functions: Any) -> str:
+    """A short digest of the Python source of ``functions`` (numba dispatchers or plain
+    functions) and of the names they read: the tag of a composition with them."""
+    h = hashlib.sha256()
+    for fn in functions:
+        py = getattr(fn, "py_func", fn)
+        try:
+            src = inspect.getsource(py)
+        except (OSError, TypeError):
+            src = py.__code__.co_code.hex() + repr(py.__code__.co_consts)
+        h.update(py.__qualname__.encode())
+        h.update(src.encode())
+        for name, callee in sorted(_callees(fn).items()) if hasattr(fn, "py_func") else ():
+            h.update(name.encode())
+            h.update(code_tag(callee).encode())
+    return h.hexdigest()[:12]
+
+
+def compose(loop: Any, replace: Mapping[Any, Any], tag: str) -> Any:
+    """A copy of compiled function ``loop`` in which the compiled functions ``replace``
+    names are their values, at every depth of its calls.
+
+    Parameters
+    ----------
+    loop : numba dispatcher
+        The loop (or any compiled function) to compose.
+    replace : mapping
+        Compiled function (the object a loop names) -> the compiled function to call
+        instead, with the same arguments.
+    tag : str
+        A name for this replacement, part of every copy's name and numba cache entry:
+        it must identify the replacements' code (:func:`code_tag`).
+
+    Returns
+    -------
+    numba dispatcher
+        ``loop`` itself when it reaches none of the replaced functions.
+    """
+    targets = {id(k): v for k, v in replace.items()}
+    reach: dict[int, bool] = {}
+
+    def copy(disp: Any) -> Any:
+        if id(disp) in targets:
+            return targets[id(disp)]
+        if not reaches(disp, targets, reach):
+            return disp
+        key = (id(disp), tag)
+        if key not in _MEMO:
+            py = disp.py_func
+            glb = dict(py.__globals__)
+            for name, callee in _callees(disp).items():
+                glb[name] = copy(callee)
+            name = f"{py.__name__}__{tag}"
+            fn = types.FunctionType(py.__code__.replace(co_name=name, co_qualname=name), glb,
+                                    name, py.__defaults__, py.__closure__)
+            fn.__qualname__ = name
+            fn.__module__ = py.__module__
+            opts = {k: v for k, v in disp.targetoptions.items()
+                    if k not in ("nopython", "cache")}
+            # (the originals stay alive with the copy: the key holds their ids)
+            _MEMO[key] = (nb.njit(fn, cache=True, **opts), disp)
+        return _MEMO[key][0]
+
+    return copy(loop)
+
+
+def for_models(loop: Any, plant: Any, costs: Any, law: Any = None) -> Any:
+    """``loop`` composed with the formulas of ``plant``'s and ``costs``' own families
+    (:class:`sidt.families.scalar.ScalarFamily`) and with the terms of a law variant
+    (:meth:`sidt.controllers.base.Law.variant`); ``loop`` itself for built-in families and
+    laws."""
+    pf = getattr(plant, "family", None)
+    cf = getattr(costs, "family", None)
+    terms = dict(law.terms) if law is not None and law.base is not None else {}
+    if pf is None and cf is None and not terms:
+        return loop
+    from ..families.scalar import composition_tag, replacements
+
+    parts = [composition_tag(pf, cf)] if (pf is not None or cf is not None) else []
+    if terms:
+        parts.append(f"l{law.tag}")
+    return compose(loop, {**replacements(pf, cf), **terms}, "_".join(parts))
+
+
+def scalar_models_reason(plant: Any, costs: Any) -> str | None:
+    """Why the scalar kernels (fused, lock-step) cannot run ``plant`` and ``costs``, or None:
+    they run the built-in families and families of your own whose input gain does not
+    depend on the state."""
+    for what, model in (("plant", plant), ("costs", costs)):
+        fam = getattr(model, "family", None)
+        if not model.builtin and fam is None:
+            return (f"the {what} are user callables (the scalar kernels take built-in "
+                    "families and families of scalar formulas, sidt.families.scalar)")
+        if what == "plant" and fam is not None and fam.state_gain:
+            return ("the plant's input gain depends on the state (the scalar kernels take "
+                    "gains that do not)")
+    return None
