@@ -15,7 +15,9 @@ Built-in families (all vectorised over the state dimension ``m``):
 * :func:`table2` — the paper's Table II, ``||x - c_i||^2 + a_i sum_k sin^2(x_k - c_ik)``
   (curvature in ``[2 - 2a, 2 + 2a]`` per component: nonconvex for ``a > 1``, but P-L);
 * :func:`quadratic` — ``1/2 x^T Q_i x + b_i . x + c_i`` with a symmetric matrix ``Q_i``;
-* :func:`custom` — your own ``value(x, p)`` and ``grad(x, p) -> array``, compiled with numba.
+* :func:`custom` — your own ``value(x, p)`` and ``grad(x, p) -> array``, compiled with numba;
+* :func:`expression` — ``phi`` as an expression string with named parameters; its gradient
+  and Hessian are derived symbolically (:mod:`sidt.expressions`).
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from . import checks
 from ._serial import MAX_LISTED, digest
 from .errors import ConfigError
 
-__all__ = ["Costs", "quadratic_scalar", "table2", "quadratic", "custom"]
+__all__ = ["Costs", "quadratic_scalar", "table2", "quadratic", "custom", "expression"]
 
 
 # Built-in parameter rows start with the family code; see sidt._model_hooks.
@@ -61,6 +63,10 @@ class Costs:
         Serialisable description.
     builtin : bool
         True for built-in families (cached kernel), False for user callables.
+    expression : sidt.expressions.Expression or None
+        For :func:`expression` costs: the generated module (with the Hessian hook
+        ``cost_hess_row``), its hash, the parameter names in column order and the sympy
+        expressions of ``phi``, its gradient and Hessian.
     """
 
     name: str
@@ -71,6 +77,7 @@ class Costs:
     convex: bool | None = None
     spec: dict = field(default_factory=dict)
     builtin: bool = True
+    expression: Any = None
 
     @property
     def n(self) -> int:
@@ -79,9 +86,31 @@ class Costs:
 
     def with_params(self, params: Any, n: int | None = None) -> "Costs":
         """These custom costs' compiled ``value`` and ``grad`` with other parameter rows,
-        shape (n, P) (or (P,), shared) with the current ``P``; ``n`` defaults to the
-        current node count.  No recompilation (:func:`sidt._compile.with_user_params`)."""
+        shape (n, P) (or (P,), shared) with the current ``P``, or for :func:`expression`
+        costs ``{name: value}`` for some parameters; ``n`` defaults to the current node
+        count.  No recompilation (:func:`sidt._compile.with_user_params`)."""
+        if self.expression is not None:
+            from .expressions.models import with_values
+            from .plants import _as_named
+
+            return with_values(self, _as_named(self, params, n, "costs.params"), "costs.params", n)
         return with_user_params(self, params, n, "costs.params")
+
+    def node_hessian(self, i: int, z: np.ndarray) -> np.ndarray:
+        """The Hessian of ``phi_i`` at ``z`` (m, m), for built-in and expression costs
+        (user callables have none: ConfigError)."""
+        z = np.asarray(z, float).reshape(1, -1)
+        out = np.empty((self.dim, self.dim))
+        if self.expression is not None:
+            self.expression.module.cost_hess_row(z, 0, self.params[i:i + 1], out)
+        elif self.builtin:
+            from ._model_hooks import cost_hess_row
+
+            cost_hess_row(z, 0, np.ascontiguousarray(self.params[i:i + 1]), out)
+        else:
+            raise ConfigError("user-callable costs have no Hessian; use sidt.costs.expression "
+                              "or a built-in family")
+        return out
 
     def values(self, x: np.ndarray) -> np.ndarray:
         """``phi_i(x_i)`` for all nodes; ``x`` has shape (n, m)."""
@@ -284,3 +313,38 @@ def custom(
     if gv.shape != (dim,):
         raise ConfigError(f"costs.grad must return an array of shape ({dim},), got {gv.shape}")
     return Costs("custom", scalars_to_hook(vj), rows_to_hook(gj), p, dim, convex, {"kind": "custom"}, builtin=False)
+
+
+def expression(n: int, phi: Any, dim: int = 1, params: Any = None, grad: Any = None,
+               convex: bool | None = None) -> Costs:
+    """Costs written as an expression of the state and named parameters.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    phi : str
+        The local cost: in ``x`` for m = 1, in ``x[0]`` ... ``x[m-1]`` for m > 1.
+    dim : int
+        The state dimension m.
+    params : dict, optional
+        ``{name: value}``: a number shared by all nodes or one number per node.
+    grad : str or list of str, optional
+        The gradient (m expressions) instead of the derived one; the Hessian is derived
+        from it.
+    convex : bool, optional
+        Whether every ``phi_i`` is known to be strongly convex.
+
+    The gradient and Hessian are derived with sympy from the checked expression (see
+    :func:`sidt.plants.expression` for what an expression may contain); the generated code
+    is compiled once and cached on disk.
+
+    Examples
+    --------
+    >>> c = expression(2, "(x - c)**2 + 2*sin(x - c)**2", params={"c": [1, 2]})
+    >>> c.gradients(np.array([[1.0], [2.0]])).ravel().tolist()
+    [0.0, 0.0]
+    """
+    from .expressions.models import costs as _costs
+
+    return _costs(n, phi, dim, params, grad, convex)

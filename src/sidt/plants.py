@@ -13,7 +13,9 @@ for the state array ``x`` (n, m) and parameter matrix ``p = params`` (see
 * :func:`paper` — the paper's examples, ``f(x) = x**2`` componentwise, ``g = 1``;
 * :func:`single_integrator` — ``f = 0``, ``g = 1``;
 * :func:`linear` — ``f(x) = a_i x``, ``g = b_i`` (constant);
-* :func:`custom` — your own ``f(x, p) -> array`` and ``g(x, p) -> float``, compiled with numba.
+* :func:`custom` — your own ``f(x, p) -> array`` and ``g(x, p) -> float``, compiled with numba;
+* :func:`expression` — ``f`` and ``g`` as expression strings with named parameters (checked
+  against a whitelist, compiled once and cached on disk; :mod:`sidt.expressions`).
 
 Assumption 1 of the paper requires ``|g_i|`` bounded away from zero; the simulator stops with
 a :class:`sidt.SimulationError` when ``|g_i(x)| <= g_min`` at a state where the controller
@@ -22,7 +24,7 @@ needs ``1/g_i``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable
 
 import numba as nb
@@ -34,7 +36,7 @@ from ._model_hooks import PLANT_CODES, plant_f, plant_g
 from . import checks
 from .errors import ConfigError
 
-__all__ = ["Plant", "paper", "single_integrator", "linear", "custom"]
+__all__ = ["Plant", "paper", "single_integrator", "linear", "custom", "expression"]
 
 
 # Built-in parameter rows start with the plant code; see sidt._model_hooks.
@@ -62,6 +64,9 @@ class Plant:
     builtin : bool
         True for the built-in families (parameter rows start with the family code and the
         cached kernel runs them); False for user callables (a kernel copy is compiled).
+    expression : sidt.expressions.Expression or None
+        For :func:`expression` plants: the generated module, its hash, the parameter names
+        in column order and the sympy expressions.
     """
 
     name: str
@@ -71,6 +76,7 @@ class Plant:
     g_min: float = 1e-10
     spec: dict = field(default_factory=dict)
     builtin: bool = True
+    expression: Any = None
 
     @property
     def n(self) -> int:
@@ -80,13 +86,19 @@ class Plant:
     def with_params(self, params: Any, n: int | None = None, g_min: float | None = None) -> "Plant":
         """This custom plant's compiled ``f`` and ``g`` with other parameter rows.
 
-        ``params`` has shape (n, P) (or (P,), shared) with the current ``P``; ``n``
-        defaults to the current node count and ``g_min`` to the current threshold.  The
-        copy runs on the kernel already compiled for these functions (see
-        :func:`sidt._compile.with_user_params`).
+        ``params`` has shape (n, P) (or (P,), shared) with the current ``P``; for an
+        :func:`expression` plant it may also be ``{name: value}`` (a number, or one per
+        node) for some of its parameters.  ``n`` defaults to the current node count and
+        ``g_min`` to the current threshold.  The copy runs on the kernel already compiled
+        for these functions (see :func:`sidt._compile.with_user_params`).
         """
-        return with_user_params(self, params, n, "plant.params",
-                                g_min=self.g_min if g_min is None else float(g_min))
+        g_min = self.g_min if g_min is None else checks.real(g_min, "plant.g_min", minimum=0.0)
+        if self.expression is not None:
+            from .expressions.models import with_values
+
+            return with_values(replace(self, g_min=g_min), _as_named(self, params, n, "plant.params"),
+                               "plant.params", n)
+        return with_user_params(self, params, n, "plant.params", g_min=g_min)
 
     def drift(self, x: np.ndarray) -> np.ndarray:
         """Evaluate ``f_i(x_i)`` for all nodes; ``x`` has shape (n, m)."""
@@ -102,6 +114,21 @@ class Plant:
         out = np.empty(x.shape[0])
         self.g(x, self.params, out)
         return out
+
+
+def _as_named(model: Any, params: Any, n: int | None, where: str) -> Any:
+    """Expression-model parameters as ``{name: values}``: a mapping as given, a matrix
+    (n, P) or row (P,) split into its columns by the model's parameter names."""
+    from collections.abc import Mapping
+
+    if isinstance(params, Mapping):
+        return params
+    names = model.expression.param_names
+    rows = as_param_matrix(params, model.n if n is None else n, where)
+    if rows.shape[1] != model.params.shape[1]:
+        raise ConfigError(f"{where} must have {model.params.shape[1]} column(s) per node "
+                          f"({', '.join(names) or 'no parameters'}), got {rows.shape[1]}")
+    return {name: rows[:, j] for j, name in enumerate(names)}
 
 
 def paper(n: int, coefficient: float = 1.0) -> Plant:
@@ -175,3 +202,41 @@ def custom(
     if np.ndim(gv) != 0:
         raise ConfigError(f"plant.g must return a scalar (g is scalar in the paper), got shape {np.shape(gv)}")
     return Plant("custom", rows_to_hook(fj), scalars_to_hook(gj), p, g_min=g_min, spec={"kind": "custom"}, builtin=False)
+
+
+def expression(n: int, f: Any, g: Any = "1", params: Any = None, dim: int | None = None,
+               g_min: float = 1e-10) -> Plant:
+    """A plant written as expressions of the state and named parameters.
+
+    Parameters
+    ----------
+    n : int
+        Number of nodes.
+    f : str or list of str
+        The drift: for a scalar state (m = 1) one expression in ``x``; for m > 1 a list of
+        m expressions in ``x[0]`` ... ``x[m-1]``.
+    g : str
+        The scalar input gain (default ``"1"``); it must stay away from zero.
+    params : dict, optional
+        ``{name: value}``: a number shared by all nodes or one number per node.  Only these
+        names (and ``pi``, ``e``) may appear in the expressions.
+    dim : int, optional
+        The state dimension m, if you want the length of ``f`` checked against it.
+    g_min : float
+        Threshold under which ``|g|`` counts as zero (Assumption 1).
+
+    An expression may use number literals, the state, the parameters, ``+ - * / **``,
+    parentheses and ``sin cos tan exp log sqrt abs tanh sinh cosh arctan arcsin arccos
+    arcsinh`` (:mod:`sidt.expressions.safe`); anything else is refused with a one-line
+    :class:`ConfigError`.  The code is generated once, compiled by numba and cached under
+    sidt's cache directory, so a later process loads it without compiling.
+
+    Examples
+    --------
+    >>> p = expression(3, f="a*x**2 - sin(x)", g="1 + 0.5*cos(x)", params={"a": [1, 2, 1]})
+    >>> p.drift(np.zeros((3, 1))).ravel().tolist()
+    [0.0, 0.0, 0.0]
+    """
+    from .expressions.models import plant as _plant
+
+    return _plant(n, f, g, params, dim, g_min)

@@ -143,6 +143,11 @@ class Problem:
             raise ConfigError(f"plant has parameters for {self.plant.n} nodes but the network has {n}")
         if self.costs.n != n:
             raise ConfigError(f"costs are given for {self.costs.n} nodes but the network has {n}")
+        plant_dim = getattr(self.plant.expression, "dim", None)
+        if plant_dim is not None and plant_dim != self.costs.dim:
+            raise ConfigError(f"plant.f has {plant_dim} component(s) but the state has m = "
+                              f"{self.costs.dim} (costs.dim); give one drift expression per "
+                              "component")
         d = self.delay
         if not isinstance(d, (int, float, np.floating, np.integer)) or not np.isfinite(d) or d < 0:
             raise ConfigError(f"delay must be a finite number >= 0, got {d!r}")

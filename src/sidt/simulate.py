@@ -425,10 +425,11 @@ def simulate_batch(
 def _controller_states(problem: Problem) -> int:
     """Controller states per node of ``problem``'s law; rejects laws the costs cannot serve."""
     ctrl = problem.controller
-    if "hess" in ctrl.declaration.needs and not problem.costs.builtin:
+    if "hess" in ctrl.declaration.needs and not problem.costs.builtin \
+            and problem.costs.expression is None:
         raise ConfigError(f"controller {ctrl.name!r} needs the Hessians of the costs: use a "
-                          "built-in cost family (sidt.costs), or another controller for "
-                          "user-defined costs")
+                          "built-in cost family or sidt.costs.expression (its Hessian is "
+                          "derived), or another controller for user-callable costs")
     return int(ctrl.state_dim(problem.dim))
 
 

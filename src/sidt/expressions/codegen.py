@@ -1,0 +1,185 @@
+"""Python source for an expression model, written once to sidt's cache and imported from there.
+
+A model's module defines, with ``numba.njit(cache=True, error_model="numpy")``:
+
+* one scalar function per formula, ``_f0(s0, .., q0, ..)`` (states ``s``, parameters ``q``);
+* row functions of one node, ``x`` (m,) and ``p`` (P,): ``f_row, g_row`` (plants) or
+  ``phi_row, grad_row, hess_row`` (costs);
+* the array hooks the kernels call (:mod:`sidt._model_hooks`): ``plant_f, plant_g`` or
+  ``cost_values, cost_grad, cost_hess_row``;
+* for m = 1 and at most 3 parameters, scalar functions ``(y, q0, q1, q2) -> float``
+  (``inline="always"``; unused parameters ignored): ``drift_s, gain_s`` or
+  ``value_s, grad_s, hess_s``.
+
+The file is named by a hash of its source and sidt's version and lives in
+``$SIDT_CACHE_DIR/expressions`` (default ``~/.cache/sidt``; a temporary directory when that
+cannot be written).  numba caches the compiled functions next to sidt's other kernels, so a
+second process imports the module and loads the machine code without compiling.  The only
+state kept is a per-process memo of the modules imported.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys
+import tempfile
+from pathlib import Path
+from types import ModuleType
+from typing import Sequence
+
+import sympy as sp
+
+from .symbolic import param_symbols, state_symbols, to_code
+
+__all__ = ["plant_source", "cost_source", "load_module", "cache_directory"]
+
+_MODULES: dict[str, ModuleType] = {}
+_JIT = '@nb.njit(cache=True, error_model="numpy")'
+_INLINE = '@nb.njit(cache=True, error_model="numpy", inline="always")'
+
+
+def cache_directory() -> Path:
+    """Where generated model modules live: ``$SIDT_CACHE_DIR/expressions`` (default
+    ``~/.cache/sidt/expressions``, as :mod:`sidt._cache`), created if needed; a directory
+    under the system's temporary directory when that one cannot be written."""
+    base = Path(os.environ.get("SIDT_CACHE_DIR") or Path.home() / ".cache" / "sidt")
+    target = base / "expressions"
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        if os.access(target, os.W_OK):
+            return target
+    except OSError:
+        pass
+    fallback = Path(tempfile.gettempdir()) / f"sidt-expressions-{os.getuid()}"
+    fallback.mkdir(parents=True, exist_ok=True)
+    return fallback
+
+
+def _names(dim: int, params: Sequence[str]) -> dict[sp.Symbol, str]:
+    xs, ps = state_symbols(dim), param_symbols(params)
+    return {**{x: f"s{k}" for k, x in enumerate(xs)}, **{q: f"q{j}" for j, q in enumerate(ps)}}
+
+
+def _scalar(name: str, expr: sp.Expr, dim: int, params: Sequence[str]) -> list[str]:
+    args = ", ".join([f"s{k}" for k in range(dim)] + [f"q{j}" for j in range(len(params))])
+    return [_JIT, f"def {name}({args}):", f"    return {to_code(expr, _names(dim, params))}", ""]
+
+
+def _call(name: str, dim: int, nparams: int, state: str, param: str) -> str:
+    """``name(state(0), .., param(0), ..)`` for templates ``state``/``param`` (``{}`` = index)."""
+    args = [state.format(k) for k in range(dim)] + [param.format(j) for j in range(nparams)]
+    return f"{name}({', '.join(args)})"
+
+
+def _short_form(name: str, target: str, nparams: int) -> list[str]:
+    """``name(y, q0, q1, q2)`` calling ``target`` with the parameters it has."""
+    args = ", ".join(["y"] + [f"q{j}" for j in range(nparams)])
+    return [_INLINE, f"def {name}(y, q0, q1, q2):", f"    return {target}({args})", ""]
+
+
+def _header(kind: str, texts: dict[str, object], dim: int, params: Sequence[str]) -> list[str]:
+    from .. import __version__
+
+    lines = [f'"""sidt {__version__} expression {kind} (generated; do not edit).', ""]
+    for k, v in texts.items():
+        lines.append(f"{k}: {v!r}")
+    lines += [f"dim: {dim}", f"params (columns): {list(params)!r}", '"""', "",
+              "import math", "", "import numba as nb", "import numpy as np", "",
+              f"DIM = {dim}", f"NPARAMS = {len(params)}", ""]
+    return lines
+
+
+def plant_source(f: Sequence[sp.Expr], g: sp.Expr, dim: int, params: Sequence[str],
+                 texts: dict[str, object]) -> str:
+    """The module source of a plant with drift components ``f`` and gain ``g``."""
+    P = len(params)
+    lines = _header("plant", texts, dim, params)
+    for k, fk in enumerate(f):
+        lines += _scalar(f"_f{k}", fk, dim, params)
+    lines += _scalar("_g", g, dim, params)
+    row_s, row_p = "x[{}]", "p[{}]"
+    lines += [_JIT, "def f_row(x, p):", f"    out = np.empty({dim})"]
+    lines += [f"    out[{k}] = {_call(f'_f{k}', dim, P, row_s, row_p)}" for k in range(dim)]
+    lines += ["    return out", "", _JIT, "def g_row(x, p):",
+              f"    return {_call('_g', dim, P, row_s, row_p)}", ""]
+    hs, hp = "x[i, {}]", "p[i, {}]"
+    lines += [_JIT, "def plant_f(x, p, out):", "    for i in range(x.shape[0]):"]
+    lines += [f"        out[i, {k}] = {_call(f'_f{k}', dim, P, hs, hp)}" for k in range(dim)]
+    lines += ["", _JIT, "def plant_g(x, p, out):", "    for i in range(x.shape[0]):",
+              f"        out[i] = {_call('_g', dim, P, hs, hp)}", ""]
+    if dim == 1 and P <= 3:
+        lines += _short_form("drift_s", "_f0", P) + _short_form("gain_s", "_g", P)
+    return "\n".join(lines) + "\n"
+
+
+def cost_source(phi: sp.Expr, grad: Sequence[sp.Expr], hess: Sequence[Sequence[sp.Expr]],
+                dim: int, params: Sequence[str], texts: dict[str, object]) -> str:
+    """The module source of a cost with value ``phi``, gradient ``grad`` and Hessian ``hess``."""
+    P = len(params)
+    lines = _header("costs", texts, dim, params)
+    lines += _scalar("_phi", phi, dim, params)
+    for k, gk in enumerate(grad):
+        lines += _scalar(f"_grad{k}", gk, dim, params)
+    for k in range(dim):
+        for l in range(dim):
+            lines += _scalar(f"_hess{k}_{l}", hess[k][l], dim, params)
+    rs, rp = "x[{}]", "p[{}]"
+    lines += [_JIT, "def phi_row(x, p):", f"    return {_call('_phi', dim, P, rs, rp)}", "",
+              _JIT, "def grad_row(x, p):", f"    out = np.empty({dim})"]
+    lines += [f"    out[{k}] = {_call(f'_grad{k}', dim, P, rs, rp)}" for k in range(dim)]
+    lines += ["    return out", "", _JIT, "def hess_row(x, p):", f"    out = np.empty(({dim}, {dim}))"]
+    lines += [f"    out[{k}, {l}] = {_call(f'_hess{k}_{l}', dim, P, rs, rp)}"
+              for k in range(dim) for l in range(dim)]
+    lines += ["    return out", ""]
+    hs, hp = "x[i, {}]", "p[i, {}]"
+    lines += [_JIT, "def cost_values(x, p, out):", "    for i in range(x.shape[0]):",
+              f"        out[i] = {_call('_phi', dim, P, hs, hp)}", "",
+              _JIT, "def cost_grad(x, p, out):", "    for i in range(x.shape[0]):"]
+    lines += [f"        out[i, {k}] = {_call(f'_grad{k}', dim, P, hs, hp)}" for k in range(dim)]
+    lines += ["", _JIT, "def cost_hess_row(x, i, p, out):"]
+    lines += [f"    out[{k}, {l}] = {_call(f'_hess{k}_{l}', dim, P, hs, hp)}"
+              for k in range(dim) for l in range(dim)]
+    lines += [""]
+    if dim == 1 and P <= 3:
+        lines += (_short_form("value_s", "_phi", P) + _short_form("grad_s", "_grad0", P)
+                  + _short_form("hess_s", "_hess0_0", P))
+    return "\n".join(lines) + "\n"
+
+
+def source_hash(source: str) -> str:
+    """The key of a generated module: sha256 of its source (which names sidt's version)."""
+    from .. import __version__
+
+    return hashlib.sha256(f"{__version__}\n{source}".encode()).hexdigest()[:20]
+
+
+def load_module(source: str) -> tuple[ModuleType, Path, str]:
+    """Write ``source`` to the cache (once) and import it; memoised per process.
+
+    Returns
+    -------
+    module, path, hash
+    """
+    digest = source_hash(source)
+    name = f"sidt_expr_{digest}"
+    path = cache_directory() / f"{name}.py"
+    mod = _MODULES.get(digest)
+    if mod is not None:
+        return mod, Path(mod.__file__), digest
+    text = source + f'\nSOURCE_HASH = "{digest}"\n'
+    if not path.is_file() or path.read_text(encoding="utf-8") != text:
+        # a unique temporary file, then an atomic rename: concurrent writers (sweep workers)
+        # never see a partial module
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{name}-", suffix=".py")
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    spec = importlib.util.spec_from_file_location(name, path)
+    assert spec is not None and spec.loader is not None
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    _MODULES[digest] = mod
+    return mod, path, digest

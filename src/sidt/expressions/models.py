@@ -1,0 +1,238 @@
+"""Plants and costs from expression strings: checked, differentiated, compiled and cached.
+
+:func:`plant` and :func:`costs` build the :class:`sidt.plants.Plant` and
+:class:`sidt.costs.Costs` objects of :func:`sidt.plants.expression` and
+:func:`sidt.costs.expression`; :func:`with_values` swaps parameter values on either without
+recompiling.  Each object carries an :class:`Expression` with the generated module.
+"""
+
+from __future__ import annotations
+
+import keyword
+import re
+from dataclasses import dataclass, replace
+from pathlib import Path
+from types import ModuleType
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import sympy as sp
+
+from .. import checks
+from .._serial import MAX_LISTED, digest
+from ..errors import ConfigError
+from . import codegen, safe, symbolic
+
+__all__ = ["Expression", "plant", "costs", "with_values", "MAX_PARAMS"]
+
+#: most parameters one model may declare
+MAX_PARAMS = 32
+_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]{0,31}\Z")
+_RESERVED = {"x", *safe.FUNCTIONS, *safe.CONSTANTS}
+
+
+@dataclass(frozen=True, eq=False)
+class Expression:
+    """The compiled form of an expression model (what the kernels are built from).
+
+    Parameters
+    ----------
+    module : module
+        The generated module (see :mod:`sidt.expressions.codegen` for what it defines).
+    path : pathlib.Path
+        Its file in sidt's cache.
+    source_hash : str
+        The hash that names it (of its source and sidt's version).
+    param_names : tuple of str
+        The parameters in column order of the model's parameter matrix (with none, the
+        matrix has one unused column of zeros).
+    dim : int
+        The state dimension m.
+    exprs : dict
+        The sympy expressions, in the state symbols (``x`` or ``x[k]``) and parameter
+        names: ``f`` (tuple of m) and ``g`` for plants; ``phi``, ``grad`` (tuple of m)
+        and ``hess`` (m tuples of m) for costs.
+    texts : dict
+        The strings the model was given, by field.
+    """
+
+    module: ModuleType
+    path: Path
+    source_hash: str
+    param_names: tuple
+    dim: int
+    exprs: dict
+    texts: dict
+
+    @property
+    def has_scalar_forms(self) -> bool:
+        """Whether the module defines the scalar forms ``(y, q0, q1, q2)``."""
+        return self.dim == 1 and len(self.param_names) <= 3
+
+
+def _param_names(params: Any, where: str) -> tuple[str, ...]:
+    if params is None:
+        return ()
+    if not isinstance(params, Mapping):
+        raise ConfigError(f"{where} must be a table of name = value (one number or one per "
+                          f"node), got {checks.short(params)}")
+    if len(params) > MAX_PARAMS:
+        raise ConfigError(f"{where} declares {len(params)} parameters; at most {MAX_PARAMS}")
+    for name in params:
+        if not isinstance(name, str) or not _NAME.match(name) or keyword.iskeyword(name) \
+                or name in _RESERVED:
+            raise ConfigError(f"{where}: {checks.short(name)} is not a usable parameter name "
+                              "(a letter, then letters, digits or _, at most 32; not x, a "
+                              "function or pi/e)")
+    return tuple(params)
+
+
+def _param_matrix(params: Mapping | None, names: Sequence[str], n: int, where: str) -> np.ndarray:
+    if not names:
+        return np.zeros((n, 1))
+    cols = []
+    for name in names:
+        arr = checks.real_array(params[name], f"{where}.{name}", finite=True)
+        if arr.ndim > 1 or arr.size not in (1, n):
+            raise ConfigError(f"{where}.{name} must be a number or {n} numbers (one per node), "
+                              f"got shape {arr.shape}")
+        cols.append(np.broadcast_to(arr.reshape(-1), (n,)))
+    return np.ascontiguousarray(np.column_stack(cols), dtype=float)
+
+
+def _spec_params(names: Sequence[str], matrix: np.ndarray) -> dict:
+    """Parameter values for a model's spec: a number when all nodes share it, the list,
+    or beyond ``MAX_LISTED`` nodes its length and digest."""
+    out: dict[str, Any] = {}
+    for j, name in enumerate(names):
+        col = matrix[:, j]
+        if np.all(col == col[0]):
+            out[name] = float(col[0])
+        elif col.size > MAX_LISTED:
+            out[name] = {"length": int(col.size), "sha256": digest(col)}
+        else:
+            out[name] = col.tolist()
+    return out
+
+
+def _expr(text: Any, field: str, names: Sequence[str], dim: int) -> sp.Expr:
+    tree = safe.parse(text, field, names, dim)
+    return symbolic.build(tree, field, dim, names)
+
+
+def _strings(value: Any, field: str, dim: int | None, dim_field: str) -> list:
+    """``f`` / ``grad``: a string for m = 1, else a list of m strings; returns the list."""
+    if isinstance(value, str):
+        items = [value]
+    elif isinstance(value, (list, tuple)):
+        items = list(value)
+        if not items:
+            raise ConfigError(f"{field} is an empty list; give one expression per state component")
+    else:
+        raise ConfigError(f"{field} must be a string or a list of strings, got "
+                          f"{checks.short(value)}")
+    if dim is not None and len(items) != dim:
+        raise ConfigError(f"{field} has {len(items)} expression(s) but the state has m = {dim} "
+                          f"components ({dim_field}); give one per component")
+    for k, s in enumerate(items):
+        if not isinstance(s, str):
+            raise ConfigError(f"{field}[{k}] must be a string, got {checks.short(s)}")
+    return items
+
+
+def plant(n: Any, f: Any, g: Any = "1", params: Mapping | None = None, dim: int | None = None,
+          g_min: float = 1e-10):
+    """A :class:`sidt.plants.Plant` from expressions (see :func:`sidt.plants.expression`)."""
+    from ..plants import Plant
+
+    n = checks.integer(n, "n", minimum=1)
+    if dim is not None:
+        dim = checks.integer(dim, "plant.dim", minimum=1)
+    g_min = checks.real(g_min, "plant.g_min", minimum=0.0)
+    names = _param_names(params, "plant.params")
+    items = _strings(f, "plant.f", dim, "costs.dim")
+    m = len(items)  # (a one-element list is m = 1, as a string)
+    fe = tuple(_expr(s, f"plant.f[{k}]" if m > 1 else "plant.f", names, m)
+               for k, s in enumerate(items))
+    ge = _expr(g, "plant.g", names, m)
+    texts = {"f": items if m > 1 else items[0], "g": g}
+    source = codegen.plant_source(fe, ge, m, names, texts)
+    module, path, h = codegen.load_module(source)
+    info = Expression(module, path, h, names, m, {"f": fe, "g": ge}, texts)
+    matrix = _param_matrix(params, names, n, "plant.params")
+    spec = {"kind": "expression", **texts, "params": _spec_params(names, matrix)}
+    obj = Plant("expression", module.plant_f, module.plant_g, matrix, g_min=g_min, spec=spec,
+                builtin=False, expression=info)
+    _check_constant_gain(obj)
+    return obj
+
+
+def _check_constant_gain(obj: Any) -> None:
+    """A gain without the state in it is checked on every node now (Assumption 1), as the
+    built-in linear plant's ``b``."""
+    info = obj.expression
+    if any(s in info.exprs["g"].free_symbols for s in symbolic.state_symbols(info.dim)):
+        return  # the kernels check |g| > g_min where they divide by it
+    gains = obj.gain(np.zeros((obj.n, info.dim)))
+    bad = np.flatnonzero(~(np.abs(gains) > obj.g_min))
+    if bad.size:
+        i = int(bad[0])
+        raise ConfigError(f"plant.g is {gains[i]:.3g} at node {i} (|g| <= g_min = {obj.g_min:g}): "
+                          "the input gain must be nonzero (Assumption 1)")
+
+
+def costs(n: Any, phi: Any, dim: Any = 1, params: Mapping | None = None, grad: Any = None,
+          convex: bool | None = None):
+    """A :class:`sidt.costs.Costs` from expressions (see :func:`sidt.costs.expression`)."""
+    from ..costs import Costs
+
+    n = checks.integer(n, "n", minimum=1)
+    m = checks.integer(dim, "costs.dim", minimum=1)
+    names = _param_names(params, "costs.params")
+    pe = _expr(phi, "costs.phi", names, m)
+    texts: dict[str, Any] = {"phi": phi}
+    if grad is None:
+        ge = symbolic.gradient(pe, m, "costs.phi")
+    else:
+        items = _strings(grad, "costs.grad", m, "costs.dim")
+        ge = tuple(_expr(s, f"costs.grad[{k}]" if m > 1 else "costs.grad", names, m)
+                   for k, s in enumerate(items))
+        texts["grad"] = items if m > 1 else items[0]
+    he = symbolic.hessian(ge, m, "costs.grad" if grad is not None else "costs.phi")
+    source = codegen.cost_source(pe, ge, he, m, names, texts)
+    module, path, h = codegen.load_module(source)
+    info = Expression(module, path, h, names, m, {"phi": pe, "grad": ge, "hess": he}, texts)
+    matrix = _param_matrix(params, names, n, "costs.params")
+    spec = {"kind": "expression", **texts, "params": _spec_params(names, matrix)}
+    return Costs("expression", module.cost_values, module.cost_grad, matrix, m, convex, spec,
+                 builtin=False, expression=info)
+
+
+def with_values(obj: Any, values: Mapping, where: str, n: int | None = None) -> Any:
+    """A copy of the expression model ``obj`` with some parameters given new values
+    (``{name: number or one per node}``), on the same compiled code; ``n`` changes the
+    node count (every parameter not given is then broadcast from a shared value)."""
+    info = obj.expression
+    if not isinstance(values, Mapping):
+        raise ConfigError(f"{where} must be a table of name = value, got {checks.short(values)}")
+    unknown = [k for k in values if k not in info.param_names]
+    if unknown:
+        raise ConfigError(f"{where}: {checks.short(unknown[0])} is not a parameter of this model "
+                          f"(declared: {', '.join(info.param_names) or 'none'})")
+    n_new = obj.n if n is None else checks.integer(n, "n", minimum=1)
+    merged: dict[str, Any] = {}
+    for j, name in enumerate(info.param_names):
+        if name in values:
+            merged[name] = values[name]
+            continue
+        col = obj.params[:, j]
+        if n_new != obj.n and not np.all(col == col[0]):
+            raise ConfigError(f"{where}.{name} differs between nodes: give it for the {n_new} "
+                              "nodes too")
+        merged[name] = col if n_new == obj.n else col[0]
+    matrix = _param_matrix(merged, info.param_names, n_new, where)
+    spec = {**obj.spec, "params": _spec_params(info.param_names, matrix)}
+    new = replace(obj, params=matrix, spec=spec)
+    if "g" in info.exprs:
+        _check_constant_gain(new)
+    return new
