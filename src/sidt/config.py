@@ -15,8 +15,11 @@ Format (every key optional unless marked; unknown keys are rejected with the val
 
     [plant]
     kind = "paper"            # "paper" (f = c x^2, g = 1) | "single-integrator" | "linear"
-    coefficient = 1.0         # paper: c
+    coefficient = 1.0         # paper: c        | "expression"
     # a = 0.0, b = 1.0        # linear: f = a x, g = b (scalars or one per node)
+    # f = "a*x**2 - sin(x)"   # expression: the drift (m > 1: a list in x[0], x[1], ...),
+    # g = "1 + 0.5*cos(x)"    #   the input gain, and [plant.params] a = [1, 2, ...] (one
+                              #   value per node, or one for all); see sidt.expressions
 
     [costs]                   # required
     kind = "quadratic-scalar" # Table I: a ||x||^2 + b.x + c
@@ -26,6 +29,8 @@ Format (every key optional unless marked; unknown keys are rejected with the val
     c = [1, 2]
     # kind = "table2": a, c   (||x - c||^2 + a sum sin^2(x - c))
     # kind = "quadratic": Q, b, c   (1/2 x^T Q x + b.x + c)
+    # kind = "expression": phi = "(x - c)**2 + 2*sin(x - c)**2", optional grad, and
+    #   [costs.params] c = [1, 2, ...]  (gradient and Hessian derived symbolically)
 
     [controller]
     kind = "sidt"             # or "gradient-consensus" (theta, k0), "zero-gradient-sum" (gamma),
@@ -94,7 +99,9 @@ _COST_KEYS = {
     "quadratic-scalar": {"kind", "dim", "a", "b", "c"},
     "table2": {"kind", "dim", "a", "c"},
     "quadratic": {"kind", "dim", "Q", "b", "c"},
+    "expression": {"kind", "dim", "phi", "grad", "params"},
 }
+_EXPRESSION_PLANT_KEYS = {"kind", "f", "g", "params"}
 
 
 def _check_keys(section: dict, allowed: set[str], where: str) -> None:
@@ -190,17 +197,22 @@ def _network(sec: dict) -> Network:
     return Network.from_edges(sec["n"], sec["edges"])
 
 
-def _plant(sec: dict, n: int) -> plants_mod.Plant:
+def _plant(sec: dict, n: int, dim: int | None = None) -> plants_mod.Plant:
+    kind = sec.get("kind", "paper") if isinstance(sec, dict) else None
+    if kind == "expression":
+        _check_keys(sec, _EXPRESSION_PLANT_KEYS, "plant] (kind = expression")
+        if "f" not in sec:
+            raise ConfigError("[plant] kind = expression needs f (the drift, e.g. f = \"x**2\")")
+        return plants_mod.expression(n, sec["f"], sec.get("g", "1"), sec.get("params"), dim=dim)
     _check_keys(sec, _SECTIONS["plant"], "plant")
-    kind = sec.get("kind", "paper")
     if kind == "paper":
         return plants_mod.paper(n, sec.get("coefficient", 1.0))
     if kind == "single-integrator":
         return plants_mod.single_integrator(n)
     if kind == "linear":
         return plants_mod.linear(n, sec.get("a", 0.0), sec.get("b", 1.0))
-    raise ConfigError(f"[plant] kind must be paper, single-integrator or linear; got {kind!r} "
-                      "(custom plants are built in Python with sidt.plants.custom)")
+    raise ConfigError(f"[plant] kind must be paper, single-integrator, linear or expression; "
+                      f"got {kind!r} (plants from Python functions: sidt.plants.custom)")
 
 
 def _costs(sec: dict, n: int) -> costs_mod.Costs:
@@ -209,6 +221,11 @@ def _costs(sec: dict, n: int) -> costs_mod.Costs:
         raise ConfigError(f"[costs] kind must be one of {', '.join(_COST_KEYS)}; got {kind!r}")
     _check_keys(sec, _COST_KEYS[kind], "costs")
     dim = int(sec.get("dim", 1))
+    if kind == "expression":
+        if "phi" not in sec:
+            raise ConfigError("[costs] kind = expression needs phi (the local cost, e.g. "
+                              "phi = \"(x - c)**2\")")
+        return costs_mod.expression(n, sec["phi"], dim, sec.get("params"), sec.get("grad"))
     if kind == "quadratic-scalar":
         return costs_mod.quadratic_scalar(n, sec.get("a", 1.0), sec.get("b", 0.0), sec.get("c", 0.0), dim=dim)
     if kind == "table2":
@@ -260,8 +277,8 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
             raise ConfigError(f"scenario needs a [{key}] table")
     net = _network(data["network"])
     n = net.n
-    plant = _plant(data.get("plant", {}), n)
     costs = _costs(data["costs"], n)
+    plant = _plant(data.get("plant", {}), n, costs.dim)
     csec = dict(data.get("controller", {}))
     if not isinstance(csec, dict):
         raise ConfigError("[controller] must be a table")

@@ -242,9 +242,19 @@ class Problem:
         A controller's gains may be given by name (those its declaration lists, for
         example ``theta``, ``eps``, ``k0``, ``switch``, ``sigma`` for SIDT, ``alpha``,
         ``beta``, ``k0`` for pi-consensus: :func:`sidt.controllers.gain_names`), solver
-        fields likewise (``method``, ``dt``, ``save_dt``, ``blowup``, ``kinks``).
+        fields likewise (``method``, ``dt``, ``save_dt``, ``blowup``, ``kinks``), and the
+        named parameters of expression plants and costs as ``"plant.NAME"`` and
+        ``"costs.NAME"`` (``p.with_(**{"costs.c": 2.0})``; a number or one per node).
         """
         from .controllers import gain_names
+
+        for key in [k for k in changes if k.startswith(("plant.", "costs."))]:
+            section, name = key.split(".", 1)
+            model = changes.get(section, getattr(self, section))
+            if model.expression is None:
+                raise ConfigError(f"{key}: only expression models have named parameters (this "
+                                  f"{section} is {model.name!r})")
+            changes[section] = model.with_params({name: changes.pop(key)})
 
         ctrl = {k: changes.pop(k) for k in gain_names() if k in changes}
         solv = {k: changes.pop(k) for k in ("method", "dt", "save_dt", "blowup", "kinks")

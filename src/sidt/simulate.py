@@ -176,9 +176,11 @@ def _check_batch(problems: Sequence[Problem]) -> None:
             and np.array_equal(p.network.weights, first.network.weights))
         if not net_same:
             raise ConfigError(f"problems[{b}] has another network; a batch shares one network")
+        same_hooks = (p.plant.builtin and first.plant.builtin) or (
+            p.plant.f is first.plant.f and p.plant.g is first.plant.g
+            and p.plant.g_min == first.plant.g_min)
         if p.plant is not first.plant and not (
-                p.plant.builtin and first.plant.builtin
-                and np.array_equal(p.plant.params, first.plant.params)):
+                same_hooks and np.array_equal(p.plant.params, first.plant.params)):
             raise ConfigError(f"problems[{b}] has another plant; a batch shares one plant")
         # (the built-in families share one hook, so the family is told by name: quadratic
         # with m = 1 has the rows' shape of quadratic-scalar)

@@ -170,7 +170,10 @@ def parse(text: object, field: str, params: Sequence[str], dim: int) -> Node:
                           f"{MAX_DEPTH} are accepted")
     try:
         tree = ast.parse(text.strip(), mode="eval")
-    except (SyntaxError, ValueError, MemoryError, RecursionError) as exc:
+    except RecursionError:
+        raise ConfigError(f"{field}: the expression is nested too deeply (more than "
+                          f"{MAX_DEPTH} levels)") from None
+    except (SyntaxError, ValueError, MemoryError) as exc:
         msg = getattr(exc, "msg", None) or str(exc) or type(exc).__name__
         raise ConfigError(f"{field}: not a valid expression ({msg.splitlines()[0][:80]})") from None
     return _convert(tree.body, field, tuple(params), dim)

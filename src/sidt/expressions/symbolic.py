@@ -44,12 +44,12 @@ def param_symbols(names: Sequence[str]) -> tuple[sp.Symbol, ...]:
     return tuple(sp.Symbol(name, real=True) for name in names)
 
 
-def _number(text: str) -> sp.Expr:
+def _number(text: str, field: str) -> sp.Expr:
     value = int(text) if text.lstrip("-").isdigit() else float(text)
     if isinstance(value, int):
         return sp.Integer(value)
     if not math.isfinite(value):
-        raise ConfigError(f"the literal {text} is not a finite number")
+        raise ConfigError(f"{field}: the literal {text} is not a finite number")
     return sp.Float(value)
 
 
@@ -72,7 +72,7 @@ def build(tree: Node, field: str, dim: int, params: Sequence[str]) -> sp.Expr:
             continue
         args = [done[id(a)] for a in node.args]
         if node.kind == "num":
-            out = _number(str(node.value))
+            out = _number(str(node.value), field)
         elif node.kind == "state":
             out = xs[int(node.value)]
         elif node.kind == "param":
@@ -143,8 +143,11 @@ class _Printer(PythonCodePrinter):
 
     def _print_Integer(self, expr: sp.Integer) -> str:
         v = int(expr)
-        return str(v) if abs(v) < 2 ** 53 else repr(float(expr) if abs(v) < 2 ** 1024 else
-                                                       math.copysign(math.inf, v))
+        if abs(v) < 2 ** 53:
+            return str(v)
+        if abs(v) < 2 ** 1023:
+            return repr(float(v))
+        return "math.inf" if v > 0 else "(-math.inf)"
 
     def _print_Rational(self, expr: sp.Rational) -> str:
         p, q = int(expr.p), int(expr.q)

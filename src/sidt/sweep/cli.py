@@ -102,7 +102,7 @@ def _fmt(v) -> str:
 
 def _print_plan(plan, args) -> None:
     from .runner import default_chunk_size, default_workers, make_chunks
-    from .spec import BATCH_FIELDS
+    from .spec import BATCH_FIELDS, batch_group
 
     print(f"scenario: {plan.scenario_name} (n = {plan.n}, m = {plan.dim}, x* = "
           f"[{', '.join(f'{v:.4g}' for v in plan.x_star)}]), sidt {plan.sidt_version}")
@@ -114,7 +114,7 @@ def _print_plan(plan, args) -> None:
         tag = "" if len(f) == 1 else "  (zipped: " + ", ".join(a.name for a in f) + ")"
         for a in f:
             print(f"  {a.name:<{w}} {len(a):5d}  {a.describe()}{tag}")
-    groups = {tuple(r.params[k] for k in BATCH_FIELDS) for r in plan.runs}
+    groups = {batch_group(r.params) for r in plan.runs}
     print(f"batch groups (runs sharing {', '.join(BATCH_FIELDS)}): {len(groups)}")
     if args.scheduler:
         size = args.chunk_size

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from ..errors import ConfigError
-from .spec import BATCH_FIELDS, SweepPlan
+from .spec import SweepPlan, batch_group
 from .store import Store
 
 __all__ = ["SweepStats", "run_sweep", "make_chunks", "default_chunk_size", "default_workers"]
@@ -95,7 +95,7 @@ def make_chunks(runs: list, chunk_size: int) -> list[list]:
     into chunks of at most ``chunk_size`` runs (plan order kept)."""
     groups: dict[tuple, list] = {}
     for r in runs:
-        groups.setdefault(tuple(r.params[k] for k in BATCH_FIELDS), []).append(r)
+        groups.setdefault(batch_group(r.params), []).append(r)
     chunks = []
     for g in groups.values():
         for i in range(0, len(g), chunk_size):

@@ -23,6 +23,10 @@ Format (see ``docs/sweeps.md``)::
     k0 = [0.05, 0.1]                # crossed with the [axes] and with other groups
     eps = [11.0, 22.0]
 
+A parameter of an expression plant or cost is an axis (or a [base] entry) under its quoted
+dotted name, ``"costs.c" = [1.0, 1.5]`` or ``"plant.a" = {start = 0.5, stop = 2, num = 4}``:
+a number for every node, or a list with one number per node.
+
 Every run is described by its *resolved* parameters (all overridable fields, swept or not)
 and keyed by a hash of those, of the scenario's content and of the sidt version
 (:func:`run_key`); the key does not depend on how a value was written, on the order of the
@@ -46,7 +50,7 @@ from ..controllers import declared_gains, gain_names
 from ..errors import ConfigError
 
 __all__ = ["Axis", "Run", "SweepPlan", "load_sweep", "parse_sweep", "run_key", "OVERRIDES",
-           "FLOAT_FIELDS", "CHOICE_FIELDS", "BATCH_FIELDS"]
+           "FLOAT_FIELDS", "CHOICE_FIELDS", "BATCH_FIELDS", "batch_group", "is_model_param"]
 
 #: controller gains: every registered controller's declared gains (a run resolves those
 #: its scenario's controller has)
@@ -61,6 +65,19 @@ OVERRIDES = (*FLOAT_FIELDS, *CHOICE_FIELDS, "history")
 AXIS_NAMES = (*OVERRIDES, "radius")
 #: runs in one batched call must agree on these (simulate_batch shares them)
 BATCH_FIELDS = ("t_end", "final_window", "history_input", "method", "dt", "blowup")
+
+def is_model_param(name: Any) -> bool:
+    """Whether ``name`` is an expression model's parameter (``plant.NAME``, ``costs.NAME``)."""
+    return isinstance(name, str) and name.startswith(("plant.", "costs.")) and \
+        name.split(".", 1)[1].isidentifier()
+
+
+def batch_group(params: dict) -> tuple:
+    """What the runs of one batched call share: :data:`BATCH_FIELDS` and the plant's
+    parameters (a batch shares one plant; cost parameters may differ)."""
+    plant = tuple(sorted((k, json.dumps(v)) for k, v in params.items() if k.startswith("plant.")))
+    return (*(params[k] for k in BATCH_FIELDS), *plant)
+
 
 _TOP = ("sweep", "base", "axes", "zip")
 _SWEEP_KEYS = ("name", "scenario", "seed", "combine", "trajectory_every")
@@ -93,6 +110,23 @@ def _check_keys(table: Any, allowed, where: str) -> None:
     unknown = sorted(set(table) - set(allowed))
     if unknown:
         raise ConfigError(f"unknown key '{unknown[0]}' in {where}; valid keys: {_valid(allowed)}")
+
+
+def _model_keys(table: Any, allowed, where: str) -> Any:
+    """``table`` with ``plant = {a = ..}`` / ``costs = {c = ..}`` (what TOML makes of an
+    unquoted ``costs.c = ..``) flattened to ``"costs.c"`` keys, its keys checked against
+    ``allowed`` and the expression-model parameter names."""
+    if not isinstance(table, dict):
+        return _check_keys(table, allowed, where)
+    flat: dict[str, Any] = {}
+    for k, v in table.items():
+        if k in ("plant", "costs") and isinstance(v, dict):
+            for name, value in v.items():
+                flat[f"{k}.{name}"] = value
+        else:
+            flat[k] = v
+    _check_keys({k: v for k, v in flat.items() if not is_model_param(k)}, allowed, where)
+    return flat
 
 
 def _nice(v: float) -> float:
@@ -256,6 +290,13 @@ def _history_value(v: Any, where: str) -> list:
 
 
 def _scalar_value(name: str, v: Any, where: str) -> Any:
+    if is_model_param(name):
+        from ..checks import real_array
+
+        arr = real_array(v, f"{where} (a number, or one per node)", finite=True)
+        if arr.ndim > 1:
+            raise ConfigError(f"{where} must be a number or a list of numbers (one per node)")
+        return float(arr) if arr.ndim == 0 else arr.tolist()
     if name in CHOICE_FIELDS:
         if v not in CHOICE_FIELDS[name]:
             raise ConfigError(f"{where} must be one of {', '.join(CHOICE_FIELDS[name])}, got {v!r}")
@@ -266,9 +307,10 @@ def _scalar_value(name: str, v: Any, where: str) -> Any:
 
 
 def _axis(name: str, spec: Any, where: str, default_seed: int) -> Axis:
-    if name not in AXIS_NAMES:
-        raise ConfigError(f"unknown axis '{name}' in {where.rsplit('.', 1)[0]}; valid axes: "
-                          f"{_valid(AXIS_NAMES)}")
+    if name not in AXIS_NAMES and not is_model_param(name):
+        raise ConfigError(f"unknown axis '{name}' in {where.rsplit(' ', 1)[0]}; valid axes: "
+                          f"{_valid(AXIS_NAMES)}, or an expression model's parameter as "
+                          "\"costs.NAME\" / \"plant.NAME\"")
     if isinstance(spec, list):
         if not spec:
             raise ConfigError(f"axis '{name}' is empty ({where} = []); give at least one value")
@@ -470,7 +512,7 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
 
     # ---- [base]
     base_raw = data.get("base", {})
-    _check_keys(base_raw, (*OVERRIDES, "radius"), "[base]")
+    base_raw = _model_keys(base_raw, (*OVERRIDES, "radius"), "[base]")
     base: dict[str, Any] = {}
     for k, v in base_raw.items():
         if k == "history" and isinstance(v, dict):
@@ -480,7 +522,7 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
 
     # ---- axes and zip groups
     axes_raw = data.get("axes", {})
-    _check_keys(axes_raw, AXIS_NAMES, "[axes]")
+    axes_raw = _model_keys(axes_raw, AXIS_NAMES, "[axes]")
     axes = [_axis(k, v, f"[axes] {k}", seed) for k, v in axes_raw.items()]
     zips_raw = data.get("zip", [])
     if isinstance(zips_raw, dict):
@@ -489,7 +531,7 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
         raise ConfigError("zip groups are written [[zip]] (an array of tables)")
     groups = []
     for g, table in enumerate(zips_raw, start=1):
-        _check_keys(table, AXIS_NAMES, f"[[zip]] #{g}")
+        table = _model_keys(table, AXIS_NAMES, f"[[zip]] #{g}")
         if not table:
             raise ConfigError(f"[[zip]] #{g} is empty; give two or more axes of equal length")
         grp = [_axis(k, v, f"[[zip]] #{g} {k}", seed) for k, v in table.items()]
@@ -559,6 +601,7 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
             except ConfigError as exc:
                 raise ConfigError(f"axis '{a.name}' value #{k} ({v!r}): {exc}") from None
     resolved0 = _resolved_base(p0)
+    resolved0.update({k: v for k, v in base.items() if is_model_param(k)})
     version = sidt.__version__
     digest = scenario_digest(scen_text, stem)
     hist0 = ({"kind": "values", "values": base["history"]} if "history" in base
