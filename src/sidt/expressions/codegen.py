@@ -1,8 +1,10 @@
 """Python source for an expression model, written once to sidt's cache and imported from there.
 
-A model's module defines, with ``numba.njit(cache=True, error_model="numpy")``:
+A model's module defines, compiled by numba (``cache=True, error_model="numpy"``):
 
-* one scalar function per formula, ``_f0(s0, .., q0, ..)`` (states ``s``, parameters ``q``);
+* one scalar function per formula, ``_f0(s0, .., q0, ..)`` (states ``s``, parameters ``q``):
+  a formula the user wrote is compiled from its checked tree, in the order written; a
+  derived one (gradient, Hessian) from sympy's expression;
 * row functions of one node, ``x`` (m,) and ``p`` (P,): ``f_row, g_row`` (plants) or
   ``phi_row, grad_row, hess_row`` (costs);
 * the array hooks the kernels call (:mod:`sidt._model_hooks`): ``plant_f, plant_g`` or
@@ -31,13 +33,19 @@ from typing import Sequence
 
 import sympy as sp
 
+from .safe import Node
 from .symbolic import param_symbols, state_symbols, to_code
 
 __all__ = ["plant_source", "cost_source", "load_module", "cache_directory"]
 
 _MODULES: dict[str, ModuleType] = {}
-_JIT = '@nb.njit(cache=True, error_model="numpy")'
-_INLINE = '@nb.njit(cache=True, error_model="numpy", inline="always")'
+# The decorators of the generated functions.  (Spelt in two pieces so this module, which
+# holds no compiled code itself, does not count as one for the digest that names numba's
+# cache of sidt's kernels, sidt._cache: changing the generator must not recompile them;
+# each generated module is keyed by its own source instead.)
+_DECORATOR = "@nb.nj" "it"
+_JIT = _DECORATOR + '(cache=True, error_model="numpy")'
+_INLINE = _DECORATOR + '(cache=True, error_model="numpy", inline="always")'
 
 
 def cache_directory() -> Path:
@@ -62,9 +70,65 @@ def _names(dim: int, params: Sequence[str]) -> dict[sp.Symbol, str]:
     return {**{x: f"s{k}" for k, x in enumerate(xs)}, **{q: f"q{j}" for j, q in enumerate(ps)}}
 
 
-def _scalar(name: str, expr: sp.Expr, dim: int, params: Sequence[str]) -> list[str]:
+#: the code of each whitelisted function (:data:`sidt.expressions.safe.FUNCTIONS`)
+_CALLS = {"sin": "math.sin", "cos": "math.cos", "tan": "math.tan", "exp": "math.exp",
+          "log": "math.log", "sqrt": "math.sqrt", "abs": "abs", "tanh": "math.tanh",
+          "sinh": "math.sinh", "cosh": "math.cosh", "arctan": "math.atan", "atan": "math.atan",
+          "arcsin": "math.asin", "asin": "math.asin", "arccos": "math.acos",
+          "acos": "math.acos", "arcsinh": "math.asinh", "asinh": "math.asinh"}
+
+
+def _literal(text: str, exponent: bool) -> str:
+    """A number literal as code: a float, except an integer exponent (``x**2`` stays an
+    integer power, as numba computes ``x*x`` for it)."""
+    if exponent and text.lstrip("-").isdigit():
+        return text
+    v = float(text)
+    return repr(v) if v != float("inf") else "math.inf"
+
+
+def tree_code(tree: Node, params: Sequence[str]) -> str:
+    """Python source of a checked tree in the order it was written (fully parenthesised,
+    so the operations and their rounding are exactly those of the text).
+
+    Given formulas are compiled from their tree, not from sympy's canonical form: a copy
+    of a hand-written formula then gives its bits (``2*(x - c)`` is not ``2*x - 2*c``).
+    """
+    index = {name: j for j, name in enumerate(params)}
+    done: dict[int, str] = {}
+    stack: list[tuple[Node, bool, bool]] = [(tree, False, False)]
+    while stack:
+        node, expanded, exponent = stack.pop()
+        if node.args and not expanded:
+            stack.append((node, True, exponent))
+            for k, a in enumerate(node.args):
+                stack.append((a, False, node.kind == "binop" and node.value == "**" and k == 1))
+            continue
+        a = [done[id(c)] for c in node.args]
+        if node.kind == "num":
+            out = _literal(str(node.value), exponent)
+        elif node.kind == "state":
+            out = f"s{node.value}"
+        elif node.kind == "param":
+            out = f"q{index[str(node.value)]}"
+        elif node.kind == "const":
+            out = "math.pi" if node.value == "pi" else "math.e"
+        elif node.kind == "neg":
+            out = f"(-{a[0]})"
+        elif node.kind == "call":
+            out = f"{_CALLS[str(node.value)]}({a[0]})"
+        else:
+            out = f"({a[0]} {node.value} {a[1]})"
+        done[id(node)] = out
+    return done[id(tree)]
+
+
+def _scalar(name: str, expr: sp.Expr | Node, dim: int, params: Sequence[str]) -> list[str]:
+    """A scalar function of the states and parameters: from a checked tree (a given
+    formula) or a sympy expression (a derived one)."""
     args = ", ".join([f"s{k}" for k in range(dim)] + [f"q{j}" for j in range(len(params))])
-    return [_JIT, f"def {name}({args}):", f"    return {to_code(expr, _names(dim, params))}", ""]
+    body = tree_code(expr, params) if isinstance(expr, Node) else to_code(expr, _names(dim, params))
+    return [_JIT, f"def {name}({args}):", f"    return {body}", ""]
 
 
 def _call(name: str, dim: int, nparams: int, state: str, param: str) -> str:
@@ -91,9 +155,9 @@ def _header(kind: str, texts: dict[str, object], dim: int, params: Sequence[str]
     return lines
 
 
-def plant_source(f: Sequence[sp.Expr], g: sp.Expr, dim: int, params: Sequence[str],
+def plant_source(f: Sequence[Node], g: Node, dim: int, params: Sequence[str],
                  texts: dict[str, object]) -> str:
-    """The module source of a plant with drift components ``f`` and gain ``g``."""
+    """The module source of a plant with drift components ``f`` and gain ``g`` (trees)."""
     P = len(params)
     lines = _header("plant", texts, dim, params)
     for k, fk in enumerate(f):
@@ -114,9 +178,10 @@ def plant_source(f: Sequence[sp.Expr], g: sp.Expr, dim: int, params: Sequence[st
     return "\n".join(lines) + "\n"
 
 
-def cost_source(phi: sp.Expr, grad: Sequence[sp.Expr], hess: Sequence[Sequence[sp.Expr]],
+def cost_source(phi: Node, grad: Sequence[Node | sp.Expr], hess: Sequence[Sequence[sp.Expr]],
                 dim: int, params: Sequence[str], texts: dict[str, object]) -> str:
-    """The module source of a cost with value ``phi``, gradient ``grad`` and Hessian ``hess``."""
+    """The module source of a cost with value ``phi`` (a tree), gradient ``grad`` (given
+    trees or derived sympy expressions) and Hessian ``hess`` (derived)."""
     P = len(params)
     lines = _header("costs", texts, dim, params)
     lines += _scalar("_phi", phi, dim, params)

@@ -115,9 +115,10 @@ def _spec_params(names: Sequence[str], matrix: np.ndarray) -> dict:
     return out
 
 
-def _expr(text: Any, field: str, names: Sequence[str], dim: int) -> sp.Expr:
+def _expr(text: Any, field: str, names: Sequence[str], dim: int) -> tuple[safe.Node, sp.Expr]:
+    """The checked tree of ``text`` and its sympy expression."""
     tree = safe.parse(text, field, names, dim)
-    return symbolic.build(tree, field, dim, names)
+    return tree, symbolic.build(tree, field, dim, names)
 
 
 def _strings(value: Any, field: str, dim: int | None, dim_field: str) -> list:
@@ -152,11 +153,11 @@ def plant(n: Any, f: Any, g: Any = "1", params: Mapping | None = None, dim: int 
     names = _param_names(params, "plant.params")
     items = _strings(f, "plant.f", dim, "costs.dim")
     m = len(items)  # (a one-element list is m = 1, as a string)
-    fe = tuple(_expr(s, f"plant.f[{k}]" if m > 1 else "plant.f", names, m)
-               for k, s in enumerate(items))
-    ge = _expr(g, "plant.g", names, m)
+    fs = [_expr(s, f"plant.f[{k}]" if m > 1 else "plant.f", names, m) for k, s in enumerate(items)]
+    gt, ge = _expr(g, "plant.g", names, m)
+    fe = tuple(e for _, e in fs)
     texts = {"f": items if m > 1 else items[0], "g": g}
-    source = codegen.plant_source(fe, ge, m, names, texts)
+    source = codegen.plant_source([t for t, _ in fs], gt, m, names, texts)
     module, path, h = codegen.load_module(source)
     info = Expression(module, path, h, names, m, {"f": fe, "g": ge}, texts)
     matrix = _param_matrix(params, names, n, "plant.params")
@@ -189,17 +190,19 @@ def costs(n: Any, phi: Any, dim: Any = 1, params: Mapping | None = None, grad: A
     n = checks.integer(n, "n", minimum=1)
     m = checks.integer(dim, "costs.dim", minimum=1)
     names = _param_names(params, "costs.params")
-    pe = _expr(phi, "costs.phi", names, m)
+    pt, pe = _expr(phi, "costs.phi", names, m)
     texts: dict[str, Any] = {"phi": phi}
     if grad is None:
         ge = symbolic.gradient(pe, m, "costs.phi")
+        gcode: Sequence[Any] = ge
     else:
         items = _strings(grad, "costs.grad", m, "costs.dim")
-        ge = tuple(_expr(s, f"costs.grad[{k}]" if m > 1 else "costs.grad", names, m)
-                   for k, s in enumerate(items))
+        gs = [_expr(s, f"costs.grad[{k}]" if m > 1 else "costs.grad", names, m)
+              for k, s in enumerate(items)]
+        ge, gcode = tuple(e for _, e in gs), [t for t, _ in gs]
         texts["grad"] = items if m > 1 else items[0]
     he = symbolic.hessian(ge, m, "costs.grad" if grad is not None else "costs.phi")
-    source = codegen.cost_source(pe, ge, he, m, names, texts)
+    source = codegen.cost_source(pt, gcode, he, m, names, texts)
     module, path, h = codegen.load_module(source)
     info = Expression(module, path, h, names, m, {"phi": pe, "grad": ge, "hess": he}, texts)
     matrix = _param_matrix(params, names, n, "costs.params")
