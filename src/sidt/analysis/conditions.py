@@ -66,6 +66,11 @@ class ConditionReport:
 
 
 def _hessian_eigs(costs, i: int, z: np.ndarray, h: float) -> np.ndarray:
+    """Eigenvalues of node i's Hessian at ``z``: the derived one of expression costs,
+    else central differences of the gradient with step ``h``."""
+    if costs.expression is not None:
+        H = costs.node_hessian(i, z)
+        return np.linalg.eigvalsh(0.5 * (H + H.T))
     m = z.size
     H = np.empty((m, m))
     for k in range(m):

@@ -183,9 +183,16 @@ def metrics_of(rep: Report) -> list[str]:
     import pandas as pd
 
     df = rep.runs
-    skip = set(PARAM_COLUMNS) | {"idx", "completed_at"}
+    skip = set(PARAM_COLUMNS) | set(_model_columns(df)) | {"idx", "completed_at"}
     found = [c for c in df.columns if c not in skip and pd.api.types.is_numeric_dtype(df[c])]
     return found or list(NUMERIC_METRICS)
+
+
+def _model_columns(df) -> list[str]:
+    """The stored expression-model parameters (``costs.c``, ``plant.a``)."""
+    from .spec import is_model_param
+
+    return [c for c in df.columns if is_model_param(c)]
 
 
 def _check_metric(rep: Report, metric: str) -> None:
@@ -197,7 +204,8 @@ def _check_metric(rep: Report, metric: str) -> None:
 def plot_heatmap(rep: Report, metric: str, x: str, y: str, path: Path, agg: str = "mean") -> Path:
     """Heatmap of ``agg(metric)`` over the axes ``x`` (columns) and ``y`` (rows)."""
     _check_metric(rep, metric)
-    valid = [c for c in PARAM_COLUMNS if c in rep.runs.columns and rep.runs[c].nunique() > 1]
+    valid = [c for c in (*PARAM_COLUMNS, *_model_columns(rep.runs))
+             if c in rep.runs.columns and rep.runs[c].nunique() > 1]
     for a in (x, y):
         if a not in valid:
             raise ConfigError(f"--heatmap axis '{a}' does not vary in this sweep; valid: "

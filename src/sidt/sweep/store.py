@@ -343,6 +343,8 @@ class Store:
 
         Returns (rows inserted, seconds spent).  A key already present is skipped (it can
         only be the same deterministic run reported twice)."""
+        from .spec import is_model_param
+
         t0 = time.perf_counter()
         con = self.con
         rows, trajs = [], []
@@ -358,6 +360,11 @@ class Store:
                 "history_kind": h["kind"], "history_label": r["history_label"],
                 "seed": r["seed"],
             }
+            for k, v in p.items():   # expression-model parameters ("costs.c"): a column each
+                if is_model_param(k):
+                    vals[k] = json.dumps(v) if isinstance(v, list) else v
+                    if k not in self._columns():
+                        extra.add(k)
             vals.update(status=r["status"], message=r["message"], converged=r["converged"],
                         verdict=r["verdict"])
             for k, v in r["metrics"].items():   # every summary metric, new ones included
