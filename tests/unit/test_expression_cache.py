@@ -1,0 +1,89 @@
+"""An expression model's code and its kernel copy are cached on disk: a second process
+runs it without compiling.  Plain Python callables cannot be cached that way; they say in
+one stderr line what their compile costs."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from numba.core.caching import NullCache
+
+import sidt
+from sidt.engine.general import kernel_for
+from sidt.engine.specialize import UNCACHED_NOTICE, hook_key
+from tests.expression_models import expression_copy
+
+ROOT = Path(__file__).resolve().parents[2]
+
+SCRIPT = """
+import json, time
+t0 = time.perf_counter()
+import sidt
+from tests.expression_models import expression_copy
+base, expr = expression_copy("paper-convex")
+r = sidt.simulate(expr.with_(t_end=1.0, final_window=0.5, delay=0.01))
+print(json.dumps({"compile": r.compile_time, "total": time.perf_counter() - t0,
+                  "spread": r.metrics["final_spread"]}))
+"""
+
+
+def _process() -> dict:
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT)])}
+    out = subprocess.run([sys.executable, "-c", SCRIPT], cwd=ROOT, env=env, capture_output=True,
+                         text=True, timeout=600, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_a_second_process_loads_the_kernel_without_compiling():
+    first = _process()            # compiles on a cold cache, loads on a warm one
+    second = _process()
+    assert second["compile"] < 1.0, second
+    assert second["spread"] == first["spread"]
+    # the kernel copy is in numba's disk cache under the name of its hook set
+    _, expr = expression_copy("paper-convex")
+    hooks = {"plant_f": expr.plant.f, "plant_g": expr.plant.g, "cost_values": expr.costs.value,
+             "cost_grad": expr.costs.grad,
+             "cost_hess_row": expr.costs.expression.module.cost_hess_row}
+    suffix = hook_key(hooks)
+    assert suffix is not None
+    index = list(Path(numba.config.CACHE_DIR).rglob(f"general._run_member_plain__h{suffix}-*.nbi"))
+    assert len(index) == 1, index
+
+
+def _f(x, p):
+    return -x
+
+
+def _g(x, p):
+    return 1.0
+
+
+def test_python_callables_say_what_their_compile_costs(capsys):
+    plant = sidt.plants.custom(2, 1, f=_f, g=_g)
+    costs = sidt.costs.quadratic_scalar(2, 1.0, 0.0)
+    capsys.readouterr()
+    loop = kernel_for(plant, costs)          # builds the (lazy) copy: nothing compiles yet
+    err = capsys.readouterr().err
+    assert err == UNCACHED_NOTICE + "\n"
+    assert "30-40 s in every new process" in err and "sidt.plants.expression" in err
+    assert kernel_for(plant, costs) is loop   # memoised: said once
+    assert capsys.readouterr().err == ""
+    assert hook_key({"plant_f": plant.f}) is None
+    assert isinstance(loop._cache, NullCache)              # compiled in every process
+    _, expr = expression_copy("paper-convex")
+    assert not isinstance(kernel_for(expr.plant, expr.costs)._cache, NullCache)
+
+
+def test_generated_hooks_have_a_key_that_depends_on_the_model():
+    a = sidt.costs.expression(2, phi="x**2 + k*x", params={"k": 1.0})
+    b = sidt.costs.expression(2, phi="x**2 + k*x + 0.5", params={"k": 1.0})
+    ka, kb = hook_key({"cost_values": a.value}), hook_key({"cost_values": b.value})
+    assert ka and kb and ka != kb
+    assert hook_key({"cost_values": a.with_params({"k": np.array([1.0, 2.0])}).value}) == ka
