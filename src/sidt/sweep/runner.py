@@ -9,6 +9,9 @@
 * The client process is the store's only writer: it commits each task's rows in one
   transaction as the task completes, so an interruption at any point loses at most the
   tasks still running, and ``resume=True`` skips every stored key.
+* On a local cluster the client compiles (or loads) the kernels the tasks use before the
+  workers start (:func:`compile_first`), so on a cold cache each kernel is compiled once and
+  the workers load it from numba's disk cache, instead of every worker compiling it at once.
 """
 
 from __future__ import annotations
@@ -27,7 +30,8 @@ from ..errors import ConfigError
 from .spec import SweepPlan, batch_group
 from .store import Store
 
-__all__ = ["SweepStats", "run_sweep", "make_chunks", "default_chunk_size", "default_workers"]
+__all__ = ["SweepStats", "run_sweep", "make_chunks", "default_chunk_size", "default_workers",
+           "compile_first"]
 
 MAX_DEFAULT_CHUNK = 32
 #: a local cluster may oversubscribe the cores this many times at most
@@ -170,6 +174,22 @@ def _warm_up_status(enabled: bool, text: str = "starting the Dask cluster"):
     return Console(stderr=True).status(text)
 
 
+def compile_first(plan: SweepPlan, chunk: list) -> dict:
+    """Run what the workers will run, briefly, in this process: their warm-up and a copy of
+    ``chunk`` (a task) shortened to two steps.  The kernels those compile are then in
+    numba's disk cache for the workers to load.  Returns the shortened task's output."""
+    from .tasks import run_chunk, warm_up
+
+    warm_up()
+    short = []
+    for r in chunk:
+        params = dict(r.params)
+        params["t_end"] = 2 * params["dt"]
+        params["final_window"] = params["dt"]
+        short.append((r.idx, r.key, params))
+    return run_chunk(plan.spec(), short)
+
+
 def _start_client(scheduler: str | None, workers: int, threads_per_worker: int):
     import dask
     from distributed import Client, LocalCluster
@@ -270,6 +290,11 @@ def run_sweep(plan: SweepPlan, store_path, *, scheduler: str | None = None,
         if done:
             echo(f"resuming: {len(done)} runs already stored, {len(pending)} to run")
         t_start = time.perf_counter()
+        if not scheduler:   # the workers share this machine's cache: fill it once, here
+            with _warm_up_status(progress, "compiling the kernels once for the workers (cached "
+                                           "on disk; a warm cache only loads them)"):
+                compile_first(plan, make_chunks(pending, chunk_size or default_chunk_size(
+                    len(pending), (workers or default_workers()) * threads_per_worker))[0])
         with _warm_up_status(progress):
             client, cluster = _start_client(scheduler, workers or default_workers(),
                                             threads_per_worker)
