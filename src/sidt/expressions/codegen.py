@@ -65,9 +65,10 @@ def cache_directory() -> Path:
     return fallback
 
 
-def _names(dim: int, params: Sequence[str]) -> dict[sp.Symbol, str]:
+def _names(dim: int, params: Sequence[str], state: str = "s{}") -> dict[sp.Symbol, str]:
     xs, ps = state_symbols(dim), param_symbols(params)
-    return {**{x: f"s{k}" for k, x in enumerate(xs)}, **{q: f"q{j}" for j, q in enumerate(ps)}}
+    return {**{x: state.format(k) for k, x in enumerate(xs)},
+            **{q: f"q{j}" for j, q in enumerate(ps)}}
 
 
 #: the code of each whitelisted function (:data:`sidt.expressions.safe.FUNCTIONS`)
@@ -87,7 +88,7 @@ def _literal(text: str, exponent: bool) -> str:
     return repr(v) if v != float("inf") else "math.inf"
 
 
-def tree_code(tree: Node, params: Sequence[str]) -> str:
+def tree_code(tree: Node, params: Sequence[str], state: str = "s{}") -> str:
     """Python source of a checked tree in the order it was written (fully parenthesised,
     so the operations and their rounding are exactly those of the text).
 
@@ -108,7 +109,7 @@ def tree_code(tree: Node, params: Sequence[str]) -> str:
         if node.kind == "num":
             out = _literal(str(node.value), exponent)
         elif node.kind == "state":
-            out = f"s{node.value}"
+            out = state.format(node.value)
         elif node.kind == "param":
             out = f"q{index[str(node.value)]}"
         elif node.kind == "const":
@@ -123,12 +124,18 @@ def tree_code(tree: Node, params: Sequence[str]) -> str:
     return done[id(tree)]
 
 
+def _code(expr: sp.Expr | Node, dim: int, params: Sequence[str], state: str = "s{}") -> str:
+    """The code of a formula: from a checked tree (a given formula) or a sympy expression
+    (a derived one); the state components are named by the template ``state``."""
+    if isinstance(expr, Node):
+        return tree_code(expr, params, state)
+    return to_code(expr, _names(dim, params, state))
+
+
 def _scalar(name: str, expr: sp.Expr | Node, dim: int, params: Sequence[str]) -> list[str]:
-    """A scalar function of the states and parameters: from a checked tree (a given
-    formula) or a sympy expression (a derived one)."""
+    """A scalar function of the states ``s0, ..`` and parameters ``q0, ..``."""
     args = ", ".join([f"s{k}" for k in range(dim)] + [f"q{j}" for j in range(len(params))])
-    body = tree_code(expr, params) if isinstance(expr, Node) else to_code(expr, _names(dim, params))
-    return [_JIT, f"def {name}({args}):", f"    return {body}", ""]
+    return [_JIT, f"def {name}({args}):", f"    return {_code(expr, dim, params)}", ""]
 
 
 def _call(name: str, dim: int, nparams: int, state: str, param: str) -> str:
@@ -137,10 +144,11 @@ def _call(name: str, dim: int, nparams: int, state: str, param: str) -> str:
     return f"{name}({', '.join(args)})"
 
 
-def _short_form(name: str, target: str, nparams: int) -> list[str]:
-    """``name(y, q0, q1, q2)`` calling ``target`` with the parameters it has."""
-    args = ", ".join(["y"] + [f"q{j}" for j in range(nparams)])
-    return [_INLINE, f"def {name}(y, q0, q1, q2):", f"    return {target}({args})", ""]
+def _short_form(name: str, expr: sp.Expr | Node, params: Sequence[str]) -> list[str]:
+    """``name(y, q0, q1, q2)`` of a scalar state with the formula's own body (inlined into a
+    caller, it is the formula itself, with no call left)."""
+    return [_INLINE, f"def {name}(y, q0, q1, q2):",
+            f"    return {_code(expr, 1, params, state='y')}", ""]
 
 
 def _header(kind: str, texts: dict[str, object], dim: int, params: Sequence[str]) -> list[str]:
@@ -174,7 +182,7 @@ def plant_source(f: Sequence[Node], g: Node, dim: int, params: Sequence[str],
     lines += ["", _JIT, "def plant_g(x, p, out):", "    for i in range(x.shape[0]):",
               f"        out[i] = {_call('_g', dim, P, hs, hp)}", ""]
     if dim == 1 and P <= 3:
-        lines += _short_form("drift_s", "_f0", P) + _short_form("gain_s", "_g", P)
+        lines += _short_form("drift_s", f[0], params) + _short_form("gain_s", g, params)
     return "\n".join(lines) + "\n"
 
 
@@ -208,8 +216,8 @@ def cost_source(phi: Node, grad: Sequence[Node | sp.Expr], hess: Sequence[Sequen
               for k in range(dim) for l in range(dim)]
     lines += [""]
     if dim == 1 and P <= 3:
-        lines += (_short_form("value_s", "_phi", P) + _short_form("grad_s", "_grad0", P)
-                  + _short_form("hess_s", "_hess0_0", P))
+        lines += (_short_form("value_s", phi, params) + _short_form("grad_s", grad[0], params)
+                  + _short_form("hess_s", hess[0][0], params))
     return "\n".join(lines) + "\n"
 
 
