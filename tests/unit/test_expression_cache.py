@@ -1,5 +1,5 @@
 """An expression model's code and its kernel copy are cached on disk: a second process
-runs it without compiling.  Plain Python callables cannot be cached that way; they say in
+runs it without compiling (and without importing sympy).  Plain Python callables cannot be cached that way; they say in
 one stderr line what their compile costs."""
 
 from __future__ import annotations
@@ -29,15 +29,17 @@ import sidt
 from tests.expression_models import expression_copy
 base, expr = expression_copy("paper-convex")
 r = sidt.simulate(expr.with_(t_end=1.0, final_window=0.5, delay=0.01))
+import sys
 print(json.dumps({"compile": r.compile_time, "total": time.perf_counter() - t0,
-                  "spread": r.metrics["final_spread"]}))
+                  "spread": r.metrics["final_spread"], "sympy": "sympy" in sys.modules}))
 """
 
 
 def _process() -> dict:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "src"), str(ROOT)])}
     out = subprocess.run([sys.executable, "-c", SCRIPT], cwd=ROOT, env=env, capture_output=True,
-                         text=True, timeout=600, check=True)
+                         text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -45,6 +47,7 @@ def test_a_second_process_loads_the_kernel_without_compiling():
     first = _process()            # compiles on a cold cache, loads on a warm one
     second = _process()
     assert second["compile"] < 1.0, second
+    assert not second["sympy"]        # the model came from the cache's index: nothing derived
     assert second["spread"] == first["spread"]
     # the kernel copy is in numba's disk cache under the name of its hook set
     _, expr = expression_copy("paper-convex")

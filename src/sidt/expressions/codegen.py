@@ -1,4 +1,4 @@
-"""Python source for an expression model, written once to sidt's cache and imported from there.
+"""Python source for an expression model (what :mod:`sidt.expressions.cache` stores).
 
 A model's module defines, compiled by numba (``cache=True, error_model="numpy"``):
 
@@ -12,23 +12,10 @@ A model's module defines, compiled by numba (``cache=True, error_model="numpy"``
 * for m = 1 and at most 3 parameters, scalar functions ``(y, q0, q1, q2) -> float``
   (``inline="always"``; unused parameters ignored): ``drift_s, gain_s`` or
   ``value_s, grad_s, hess_s``.
-
-The file is named by a hash of its source and sidt's version and lives in
-``$SIDT_CACHE_DIR/expressions`` (default ``~/.cache/sidt``; a temporary directory when that
-cannot be written).  numba caches the compiled functions next to sidt's other kernels, so a
-second process imports the module and loads the machine code without compiling.  The only
-state kept is a per-process memo of the modules imported.
 """
 
 from __future__ import annotations
 
-import hashlib
-import importlib.util
-import os
-import sys
-import tempfile
-from pathlib import Path
-from types import ModuleType
 from typing import Sequence
 
 import sympy as sp
@@ -36,9 +23,8 @@ import sympy as sp
 from .safe import Node
 from .symbolic import param_symbols, state_symbols, to_code
 
-__all__ = ["plant_source", "cost_source", "load_module", "cache_directory"]
+__all__ = ["plant_source", "cost_source", "tree_code"]
 
-_MODULES: dict[str, ModuleType] = {}
 # The decorators of the generated functions.  (Spelt in two pieces so this module, which
 # holds no compiled code itself, does not count as one for the digest that names numba's
 # cache of sidt's kernels, sidt._cache: changing the generator must not recompile them;
@@ -46,23 +32,6 @@ _MODULES: dict[str, ModuleType] = {}
 _DECORATOR = "@nb.nj" "it"
 _JIT = _DECORATOR + '(cache=True, error_model="numpy")'
 _INLINE = _DECORATOR + '(cache=True, error_model="numpy", inline="always")'
-
-
-def cache_directory() -> Path:
-    """Where generated model modules live: ``$SIDT_CACHE_DIR/expressions`` (default
-    ``~/.cache/sidt/expressions``, as :mod:`sidt._cache`), created if needed; a directory
-    under the system's temporary directory when that one cannot be written."""
-    base = Path(os.environ.get("SIDT_CACHE_DIR") or Path.home() / ".cache" / "sidt")
-    target = base / "expressions"
-    try:
-        target.mkdir(parents=True, exist_ok=True)
-        if os.access(target, os.W_OK):
-            return target
-    except OSError:
-        pass
-    fallback = Path(tempfile.gettempdir()) / f"sidt-expressions-{os.getuid()}"
-    fallback.mkdir(parents=True, exist_ok=True)
-    return fallback
 
 
 def _names(dim: int, params: Sequence[str], state: str = "s{}") -> dict[sp.Symbol, str]:
@@ -219,40 +188,3 @@ def cost_source(phi: Node, grad: Sequence[Node | sp.Expr], hess: Sequence[Sequen
         lines += (_short_form("value_s", phi, params) + _short_form("grad_s", grad[0], params)
                   + _short_form("hess_s", hess[0][0], params))
     return "\n".join(lines) + "\n"
-
-
-def source_hash(source: str) -> str:
-    """The key of a generated module: sha256 of its source (which names sidt's version)."""
-    from .. import __version__
-
-    return hashlib.sha256(f"{__version__}\n{source}".encode()).hexdigest()[:20]
-
-
-def load_module(source: str) -> tuple[ModuleType, Path, str]:
-    """Write ``source`` to the cache (once) and import it; memoised per process.
-
-    Returns
-    -------
-    module, path, hash
-    """
-    digest = source_hash(source)
-    name = f"sidt_expr_{digest}"
-    path = cache_directory() / f"{name}.py"
-    mod = _MODULES.get(digest)
-    if mod is not None:
-        return mod, Path(mod.__file__), digest
-    text = source + f'\nSOURCE_HASH = "{digest}"\n'
-    if not path.is_file() or path.read_text(encoding="utf-8") != text:
-        # a unique temporary file, then an atomic rename: concurrent writers (sweep workers)
-        # never see a partial module
-        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{name}-", suffix=".py")
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    _MODULES[digest] = mod
-    return mod, path, digest

@@ -1,5 +1,7 @@
 """Plants and costs from expression strings: checked, differentiated, compiled and cached.
 
+sympy is imported only to derive and generate a model the cache does not hold yet.
+
 :func:`plant` and :func:`costs` build the :class:`sidt.plants.Plant` and
 :class:`sidt.costs.Costs` objects of :func:`sidt.plants.expression` and
 :func:`sidt.costs.expression`; :func:`with_values` swaps parameter values on either without
@@ -8,20 +10,20 @@ recompiling.  Each object carries an :class:`Expression` with the generated modu
 
 from __future__ import annotations
 
+import functools
 import keyword
 import re
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from types import ModuleType
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
-import sympy as sp
 
 from .. import checks
 from .._serial import MAX_LISTED, digest
 from ..errors import ConfigError
-from . import codegen, safe, symbolic
+from . import cache, safe
 
 __all__ = ["Expression", "plant", "costs", "with_values", "MAX_PARAMS"]
 
@@ -48,12 +50,19 @@ class Expression:
         matrix has one unused column of zeros).
     dim : int
         The state dimension m.
+    texts : dict
+        The strings the model was given, by field.
+    trees : dict
+        Their checked syntax trees (:class:`sidt.expressions.safe.Node`), by field (a
+        tuple for ``f`` and a given ``grad``).
+
+    Attributes
+    ----------
     exprs : dict
         The sympy expressions, in the state symbols (``x`` or ``x[k]``) and parameter
         names: ``f`` (tuple of m) and ``g`` for plants; ``phi``, ``grad`` (tuple of m)
-        and ``hess`` (m tuples of m) for costs.
-    texts : dict
-        The strings the model was given, by field.
+        and ``hess`` (m tuples of m) for costs.  Built on first use when the module came
+        from the cache (a process that only runs a cached model never imports sympy).
     """
 
     module: ModuleType
@@ -61,13 +70,41 @@ class Expression:
     source_hash: str
     param_names: tuple
     dim: int
-    exprs: dict
     texts: dict
+    trees: dict
+    derive: Callable[[], dict] = field(repr=False)
+
+    @functools.cached_property
+    def exprs(self) -> dict:
+        """The sympy expressions (see the class docstring)."""
+        return self.derive()
 
     @property
     def has_scalar_forms(self) -> bool:
         """Whether the module defines the scalar forms ``(y, q0, q1, q2)``."""
         return self.dim == 1 and len(self.param_names) <= 3
+
+
+def _compiled(request: dict, derive: Callable[[], dict],
+              source: Callable[[dict], str]) -> tuple[tuple, dict | None]:
+    """The generated module of ``request``: from the cache's index, or derived (which also
+    checks the expressions), generated, written and recorded.  Returns ``((module, path,
+    hash), exprs or None)``."""
+    key = cache.request_key(request)
+    found = cache.lookup(key)
+    if found is not None:
+        return found, None
+    exprs = derive()
+    made = cache.load_module(source(exprs))
+    cache.remember(key, made[2])
+    return made, exprs
+
+
+def _expression(made: tuple, exprs: dict | None, **fields: Any) -> Expression:
+    info = Expression(*made, **fields)
+    if exprs is not None:
+        info.__dict__["exprs"] = exprs     # (the cached_property's slot)
+    return info
 
 
 def _param_names(params: Any, where: str) -> tuple[str, ...]:
@@ -115,12 +152,6 @@ def _spec_params(names: Sequence[str], matrix: np.ndarray) -> dict:
     return out
 
 
-def _expr(text: Any, field: str, names: Sequence[str], dim: int) -> tuple[safe.Node, sp.Expr]:
-    """The checked tree of ``text`` and its sympy expression."""
-    tree = safe.parse(text, field, names, dim)
-    return tree, symbolic.build(tree, field, dim, names)
-
-
 def _strings(value: Any, field: str, dim: int | None, dim_field: str) -> list:
     """``f`` / ``grad``: a string for m = 1, else a list of m strings; returns the list."""
     if isinstance(value, str):
@@ -153,14 +184,28 @@ def plant(n: Any, f: Any, g: Any = "1", params: Mapping | None = None, dim: int 
     names = _param_names(params, "plant.params")
     items = _strings(f, "plant.f", dim, "costs.dim")
     m = len(items)  # (a one-element list is m = 1, as a string)
-    fs = [_expr(s, f"plant.f[{k}]" if m > 1 else "plant.f", names, m) for k, s in enumerate(items)]
-    gt, ge = _expr(g, "plant.g", names, m)
-    fe = tuple(e for _, e in fs)
+    fields = [f"plant.f[{k}]" if m > 1 else "plant.f" for k in range(m)]
+    ft = tuple(safe.parse(s, fld, names, m) for s, fld in zip(items, fields))
+    gt = safe.parse(g, "plant.g", names, m)
     texts = {"f": items if m > 1 else items[0], "g": g}
-    source = codegen.plant_source([t for t, _ in fs], gt, m, names, texts)
-    module, path, h = codegen.load_module(source)
-    info = Expression(module, path, h, names, m, {"f": fe, "g": ge}, texts)
     matrix = _param_matrix(params, names, n, "plant.params")
+
+    def derive() -> dict:
+        from . import symbolic
+
+        return {"f": tuple(symbolic.build(t, fld, m, names) for t, fld in zip(ft, fields)),
+                "g": symbolic.build(gt, "plant.g", m, names)}
+
+    def source(exprs: dict) -> str:
+        from . import codegen
+
+        return codegen.plant_source(ft, gt, m, names, texts)
+
+    made, exprs = _compiled({"kind": "plant", "texts": texts, "params": list(names), "dim": m},
+                            derive, source)
+    info = _expression(made, exprs, param_names=names, dim=m, texts=texts,
+                       trees={"f": ft, "g": gt}, derive=derive)
+    module = info.module
     spec = {"kind": "expression", **texts, "params": _spec_params(names, matrix)}
     obj = Plant("expression", module.plant_f, module.plant_g, matrix, g_min=g_min, spec=spec,
                 builtin=False, expression=info)
@@ -172,7 +217,7 @@ def _check_constant_gain(obj: Any) -> None:
     """A gain without the state in it is checked on every node now (Assumption 1), as the
     built-in linear plant's ``b``."""
     info = obj.expression
-    if any(s in info.exprs["g"].free_symbols for s in symbolic.state_symbols(info.dim)):
+    if safe.uses_state(info.trees["g"]):
         return  # the kernels check |g| > g_min where they divide by it
     gains = obj.gain(np.zeros((obj.n, info.dim)))
     bad = np.flatnonzero(~(np.abs(gains) > obj.g_min))
@@ -190,22 +235,39 @@ def costs(n: Any, phi: Any, dim: Any = 1, params: Mapping | None = None, grad: A
     n = checks.integer(n, "n", minimum=1)
     m = checks.integer(dim, "costs.dim", minimum=1)
     names = _param_names(params, "costs.params")
-    pt, pe = _expr(phi, "costs.phi", names, m)
+    pt = safe.parse(phi, "costs.phi", names, m)
     texts: dict[str, Any] = {"phi": phi}
-    if grad is None:
-        ge = symbolic.gradient(pe, m, "costs.phi")
-        gcode: Sequence[Any] = ge
-    else:
+    trees: dict[str, Any] = {"phi": pt}
+    gfields: list[str] = []
+    if grad is not None:
         items = _strings(grad, "costs.grad", m, "costs.dim")
-        gs = [_expr(s, f"costs.grad[{k}]" if m > 1 else "costs.grad", names, m)
-              for k, s in enumerate(items)]
-        ge, gcode = tuple(e for _, e in gs), [t for t, _ in gs]
+        gfields = [f"costs.grad[{k}]" if m > 1 else "costs.grad" for k in range(m)]
+        trees["grad"] = tuple(safe.parse(s, fld, names, m) for s, fld in zip(items, gfields))
         texts["grad"] = items if m > 1 else items[0]
-    he = symbolic.hessian(ge, m, "costs.grad" if grad is not None else "costs.phi")
-    source = codegen.cost_source(pt, gcode, he, m, names, texts)
-    module, path, h = codegen.load_module(source)
-    info = Expression(module, path, h, names, m, {"phi": pe, "grad": ge, "hess": he}, texts)
     matrix = _param_matrix(params, names, n, "costs.params")
+
+    def derive() -> dict:
+        from . import symbolic
+
+        pe = symbolic.build(pt, "costs.phi", m, names)
+        if grad is None:
+            ge = symbolic.gradient(pe, m, "costs.phi")
+        else:
+            ge = tuple(symbolic.build(t, fld, m, names) for t, fld in zip(trees["grad"], gfields))
+        he = symbolic.hessian(ge, m, "costs.grad" if grad is not None else "costs.phi")
+        return {"phi": pe, "grad": ge, "hess": he}
+
+    def source(exprs: dict) -> str:
+        from . import codegen
+
+        return codegen.cost_source(pt, trees.get("grad", exprs["grad"]), exprs["hess"], m,
+                                   names, texts)
+
+    made, exprs = _compiled({"kind": "costs", "texts": texts, "params": list(names), "dim": m},
+                            derive, source)
+    info = _expression(made, exprs, param_names=names, dim=m, texts=texts, trees=trees,
+                       derive=derive)
+    module = info.module
     spec = {"kind": "expression", **texts, "params": _spec_params(names, matrix)}
     return Costs("expression", module.cost_values, module.cost_grad, matrix, m, convex, spec,
                  builtin=False, expression=info)
@@ -236,6 +298,6 @@ def with_values(obj: Any, values: Mapping, where: str, n: int | None = None) -> 
     matrix = _param_matrix(merged, info.param_names, n_new, where)
     spec = {**obj.spec, "params": _spec_params(info.param_names, matrix)}
     new = replace(obj, params=matrix, spec=spec)
-    if "g" in info.exprs:
+    if "g" in info.trees:
         _check_constant_gain(new)
     return new

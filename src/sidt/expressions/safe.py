@@ -27,7 +27,7 @@ from typing import Sequence
 
 from ..errors import ConfigError
 
-__all__ = ["Node", "parse", "FUNCTIONS", "CONSTANTS", "MAX_LENGTH", "MAX_DEPTH",
+__all__ = ["Node", "parse", "uses_state", "FUNCTIONS", "CONSTANTS", "MAX_LENGTH", "MAX_DEPTH",
            "MAX_EXPONENT", "MAX_LITERAL"]
 
 #: the callable functions (one argument each); ``arctan`` and ``atan`` are the same
@@ -111,6 +111,17 @@ def _has_name(node: Node) -> bool:
     while stack:
         n = stack.pop()
         if n.kind in ("state", "param"):
+            return True
+        stack.extend(n.args)
+    return False
+
+
+def uses_state(tree: Node) -> bool:
+    """Whether the state appears in ``tree``."""
+    stack = [tree]
+    while stack:
+        n = stack.pop()
+        if n.kind == "state":
             return True
         stack.extend(n.args)
     return False
