@@ -58,3 +58,16 @@ def test_the_sweep_over_a_cost_parameter():
         assert gap[(w, 0.01)] > gap[(w, 0.002)]
     assert gap[(2.0, 0.002)] < gap[(0.5, 0.002)] < gap[(0.0, 0.002)]
     assert gap[(1.0, 0.002)] < 0.05 < gap[(0.0, 0.002)]
+
+
+def test_a_gain_that_reaches_g_min_stops_the_run_as_for_the_builtins(problem):
+    # g = 1 + 0.5 cos(x0) is 0.505 at x0 = 3: below a threshold g_min = 0.6
+    plant = problem.plant.with_params(problem.plant.params, g_min=0.6)
+    assert plant.f is problem.plant.f and plant.g_min == 0.6
+    hist = np.array([[3.0, 0.0]] + [[0.0, 0.0]] * 5)
+    r = sidt.simulate(problem.with_(plant=plant, history=hist, t_end=0.5, final_window=0.1),
+                      throw=False)
+    assert r.status is sidt.Status.SINGULAR_GAIN
+    assert "g_0(x) = 0.505" in r.message and "g_min = 0.6" in r.message
+    with pytest.raises(sidt.SimulationError, match="Assumption 1"):
+        sidt.simulate(problem.with_(plant=plant, history=hist, t_end=0.5, final_window=0.1))
