@@ -147,3 +147,29 @@ def test_sweep_over_a_cost_parameter(tmp_path):
     bad = text.replace("costs.a", "costs.zz")
     with pytest.raises(sidt.ConfigError, match="'zz' is not a parameter of this model"):
         parse_sweep(tomllib.loads(bad), text=bad, path=tmp_path / "w.toml")
+
+
+def test_sweep_over_a_plant_parameter_keeps_batches_to_one_plant(tmp_path):
+    import tomllib
+
+    from sidt.sweep.runner import make_chunks
+
+    (tmp_path / "expr.toml").write_text(SCENARIO)
+    text = ('[sweep]\nscenario = "expr.toml"\n[base]\nt_end = 2.0\nfinal_window = 1.0\n'
+            '[axes]\n"plant.c" = [1.0, 0.5]\ndelay = [0.0, 0.01]\n')
+    plan = parse_sweep(tomllib.loads(text), text=text, path=tmp_path / "w.toml")
+    chunks = make_chunks(plan.runs, 32)
+    assert sorted(len(c) for c in chunks) == [2, 2]
+    assert all(len({r.params["plant.c"] for r in c}) == 1 for c in chunks)
+    base = sidt.scenarios.load("paper-convex").with_(t_end=2.0, final_window=1.0)
+    for chunk in chunks:
+        out = run_chunk(plan.spec(), [(r.idx, r.key, r.params) for r in chunk])
+        for r, row in zip(chunk, out["rows"]):
+            # c = 0.5 and 1 are powers of two: c x^2 rounds as the built-in c * x * x
+            ref = sidt.simulate(base.with_(delay=r.params["delay"],
+                                           plant=sidt.plants.paper(5, r.params["plant.c"])))
+            assert row["summary"]["final_spread"] == ref.metrics["final_spread"]
+    mixed = [b for c in chunks for b in c][1:3]
+    problems = [sidt.sweep.tasks.build_problem(plan.spec(), r.params)[0] for r in mixed]
+    with pytest.raises(sidt.ConfigError, match="a batch shares one plant"):
+        sidt.simulate_batch(problems)
