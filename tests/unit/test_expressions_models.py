@@ -124,8 +124,10 @@ def test_a_constant_zero_gain_is_refused_as_for_the_builtins():
         sidt.plants.expression(3, f="x", g="b", params={"b": [1, -1, 0]})
     with pytest.raises(ConfigError, match="plant.g is 1e-12"):
         sidt.plants.expression(2, f="x", g="1e-12")
+    assert not sidt.plants.expression(2, f="x", g="2*b", params={"b": 1}).expression.gain_uses_state
     # a gain that depends on the state is checked where the controller divides by it
     p = sidt.plants.expression(2, f="x", g="x", g_min=0.1)
+    assert p.expression.gain_uses_state
     assert p.g_min == 0.1 and p.gain(np.array([[0.0], [2.0]])).tolist() == [0.0, 2.0]
 
 

@@ -84,6 +84,12 @@ class Expression:
         """Whether the module defines the scalar forms ``(y, q0, q1, q2)``."""
         return self.dim == 1 and len(self.param_names) <= 3
 
+    @property
+    def gain_uses_state(self) -> bool:
+        """For a plant: whether its gain ``g`` depends on the state (False: a constant per
+        node, checked against ``g_min`` when the plant is built)."""
+        return "g" in self.trees and safe.uses_state(self.trees["g"])
+
 
 def _compiled(request: dict, derive: Callable[[], dict],
               source: Callable[[dict], str]) -> tuple[tuple, dict | None]:
@@ -217,7 +223,7 @@ def _check_constant_gain(obj: Any) -> None:
     """A gain without the state in it is checked on every node now (Assumption 1), as the
     built-in linear plant's ``b``."""
     info = obj.expression
-    if safe.uses_state(info.trees["g"]):
+    if info.gain_uses_state:
         return  # the kernels check |g| > g_min where they divide by it
     gains = obj.gain(np.zeros((obj.n, info.dim)))
     bad = np.flatnonzero(~(np.abs(gains) > obj.g_min))
