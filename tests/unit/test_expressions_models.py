@@ -149,3 +149,13 @@ def test_with_params_changes_the_optimum():
     assert q.optimum.x_star[0] == pytest.approx(3.0, abs=1e-8)
     with pytest.raises(ConfigError, match="only expression models have named parameters"):
         p.with_(**{"plant.a": 1.0})
+
+
+def test_a_given_gradient_in_r2_and_its_derived_hessian():
+    c = sidt.costs.expression(2, phi="x[0]**2 + x[0]*x[1] + 2*x[1]**2", dim=2,
+                              grad=["2*x[0] + x[1]", "x[0] + 4*x[1]"])
+    z = np.array([0.5, -1.5])
+    assert c.node_gradient(0, z).tolist() == [2 * 0.5 - 1.5, 0.5 - 6.0]
+    np.testing.assert_array_equal(c.node_hessian(1, z), [[2.0, 1.0], [1.0, 4.0]])
+    assert c.spec["grad"] == ["2*x[0] + x[1]", "x[0] + 4*x[1]"]
+    assert c.expression.trees["grad"][1].kind == "binop"
