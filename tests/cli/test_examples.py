@@ -1,5 +1,5 @@
 """The shipped examples: a user's system in R^2 written as expressions, and a sweep over one
-of its cost parameters (examples/README section of the top-level README)."""
+of its cost parameters (the README's "Your own system as expressions")."""
 
 from __future__ import annotations
 
