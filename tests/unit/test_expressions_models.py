@@ -159,3 +159,10 @@ def test_a_given_gradient_in_r2_and_its_derived_hessian():
     np.testing.assert_array_equal(c.node_hessian(1, z), [[2.0, 1.0], [1.0, 4.0]])
     assert c.spec["grad"] == ["2*x[0] + x[1]", "x[0] + 4*x[1]"]
     assert c.expression.trees["grad"][1].kind == "binop"
+
+
+def test_constant_exponents_compile_as_written():
+    p = sidt.plants.expression(1, f="x**-2 + x**(1/2) + 2**-1")
+    assert p.drift(np.array([[4.0]]))[0, 0] == 1 / 16 + 2 + 0.5
+    src = p.expression.path.read_text()
+    assert "(s0 ** (-2))" in src and "(s0 ** (1.0 / 2.0))" in src and "(2.0 ** (-1))" in src

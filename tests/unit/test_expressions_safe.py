@@ -49,6 +49,9 @@ HOSTILE = [
     ("x**(9**9**9)", "constant exponent"),
     ("(2**60)**60", "power of a constant expression"),
     ("x**1000", "larger than"),
+    ("x**(8*9)", "larger than"),
+    ("x**(1/0)", "constant exponent"),
+    ("x**sin(1)", "constant exponent"),
     ("(" * 100_000 + "x" + ")" * 100_000, "characters"),
     ("(" * 200 + "x" + ")" * 200, "nests"),
     ("-" * 3000 + "x", "nested too deeply"),
@@ -130,7 +133,7 @@ def test_enough_hostile_strings():
 @pytest.mark.parametrize("text", [
     "a*x**2 - sin(x)", "1 + 0.5*cos(x)", "-x", "+x", "x**-2", "e**x", "pi*x", "arctan(x)/2",
     "abs(x) + sqrt(x**2 + 1) + tanh(x) + sinh(x) + cosh(x) + exp(-x) + log(1 + x**2) + tan(x)",
-    "2**10 * x", "(-2)**3", "x**(a + 1)", "x**0.5",
+    "2**10 * x", "(-2)**3", "x**(a + 1)", "x**0.5", "x**(1/3)", "x**-(2*3)", "(1/2)**(-3)", "x**pi", "pi**2",
 ])
 def test_whitelisted_expressions_parse(text):
     _check(text)

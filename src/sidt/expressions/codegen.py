@@ -72,7 +72,9 @@ def tree_code(tree: Node, params: Sequence[str], state: str = "s{}") -> str:
         if node.args and not expanded:
             stack.append((node, True, exponent))
             for k, a in enumerate(node.args):
-                stack.append((a, False, node.kind == "binop" and node.value == "**" and k == 1))
+                # (an exponent's literal stays an integer through a unary minus: x**-2)
+                stack.append((a, False, (node.kind == "binop" and node.value == "**" and k == 1)
+                              or (node.kind == "neg" and exponent)))
             continue
         a = [done[id(c)] for c in node.args]
         if node.kind == "num":

@@ -12,17 +12,19 @@ An expression is a string in Python syntax that may contain only
 The text is length-capped before Python's parser sees it, the parsed tree is walked without
 recursion and its depth is capped, and nothing is ever evaluated: the result is a small tree
 of :class:`Node` tuples from which :mod:`sidt.expressions.symbolic` builds the sympy
-expression.  A power whose exponent has no state or parameter in it must have a number
-literal of magnitude at most :data:`MAX_EXPONENT` as exponent, and if its base has none
-either, that base must be a number or constant (so ``9**9**9`` and ``(2**60)**60`` are refused
-without being computed).  Each rejection is a :class:`sidt.ConfigError` of one line naming
+expression.  A power whose exponent has no state or parameter in it must have as exponent
+number literals and ``pi``, ``e`` joined by ``+ - * /`` (``x**(1/3)``), of magnitude at most
+:data:`MAX_EXPONENT`, and if its base has none either, that base must be such a number or
+a constant (so ``9**9**9`` and ``(2**60)**60`` are refused without being computed).  Each rejection is a :class:`sidt.ConfigError` of one line naming
 the field and the offending token or construct.
 """
 
 from __future__ import annotations
 
 import ast
+import math
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Sequence
 
 from ..errors import ConfigError
@@ -127,13 +129,35 @@ def uses_state(tree: Node) -> bool:
     return False
 
 
-def _number_magnitude(node: Node) -> float | None:
-    """The magnitude of a (possibly negated) number literal, else None."""
-    while node.kind == "neg":
-        node = node.args[0]
-    if node.kind == "num":
-        return abs(float(node.value))
-    return None
+def _constant_value(tree: Node) -> Fraction | None:
+    """The value of a tree of number literals and ``pi``, ``e`` joined by ``+ - * /`` and
+    unary minus (exact for literals; no powers, names or calls, so its size is bounded by
+    the text's), else None."""
+    done: dict[int, Fraction | None] = {}
+    stack: list[tuple[Node, bool]] = [(tree, False)]
+    while stack:
+        node, expanded = stack.pop()
+        if node.args and not expanded:
+            stack.append((node, True))
+            stack.extend((a, False) for a in node.args)
+            continue
+        vals = [done[id(a)] for a in node.args]
+        if any(v is None for v in vals):
+            out = None
+        elif node.kind == "num":
+            out = Fraction(str(node.value))
+        elif node.kind == "const":
+            out = Fraction(math.pi if node.value == "pi" else math.e)
+        elif node.kind == "neg":
+            out = -vals[0]
+        elif node.kind == "binop" and node.value in "+-*/":
+            a, b = vals
+            out = (a + b if node.value == "+" else a - b if node.value == "-" else
+                   a * b if node.value == "*" else (a / b if b != 0 else None))
+        else:
+            out = None
+        done[id(node)] = out
+    return done[id(tree)]
 
 
 def parse(text: object, field: str, params: Sequence[str], dim: int) -> Node:
@@ -281,15 +305,15 @@ def _build(node: ast.AST, args: list[Node], field: str, params: tuple, dim: int)
     if isinstance(node, ast.BinOp):
         op = _BINOPS[type(node.op)]
         if op == "**" and not _has_name(args[1]):
-            mag = _number_magnitude(args[1])
-            if mag is None:
-                raise ConfigError(f"{field}: a constant exponent must be a number literal, got "
-                                  f"'{ast.unparse(node.right)[:40]}' (nested constant powers "
-                                  "such as 9**9**9 are refused unevaluated)")
-            if mag > MAX_EXPONENT:
+            value = _constant_value(args[1])
+            if value is None:
+                raise ConfigError(f"{field}: a constant exponent must be a number (literals "
+                                  f"with + - * /), got '{ast.unparse(node.right)[:40]}' (nested "
+                                  "constant powers such as 9**9**9 are refused unevaluated)")
+            if abs(value) > MAX_EXPONENT:
                 raise ConfigError(f"{field}: the exponent {ast.unparse(node.right)[:40]} is "
                                   f"larger than {MAX_EXPONENT} in magnitude")
-            if not _has_name(args[0]) and _number_magnitude(args[0]) is None \
+            if not _has_name(args[0]) and _constant_value(args[0]) is None \
                     and args[0].kind != "const":
                 raise ConfigError(f"{field}: a power of a constant expression "
                                   f"('{ast.unparse(node)[:40]}') is refused unevaluated; "
