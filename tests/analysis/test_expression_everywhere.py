@@ -173,3 +173,9 @@ def test_sweep_over_a_plant_parameter_keeps_batches_to_one_plant(tmp_path):
     problems = [sidt.sweep.tasks.build_problem(plan.spec(), r.params)[0] for r in mixed]
     with pytest.raises(sidt.ConfigError, match="a batch shares one plant"):
         sidt.simulate_batch(problems)
+
+
+def test_control_input(pair):
+    base, expr = pair
+    y = np.array([[-1.0], [0.5], [2.0], [0.0], [1.5]])
+    np.testing.assert_array_equal(sidt.control_input(expr, y), sidt.control_input(base, y))
