@@ -143,6 +143,11 @@ class Problem:
             raise ConfigError(f"plant has parameters for {self.plant.n} nodes but the network has {n}")
         if self.costs.n != n:
             raise ConfigError(f"costs are given for {self.costs.n} nodes but the network has {n}")
+        plant_dim = getattr(self.plant.expression, "dim", None)
+        if plant_dim is not None and plant_dim != self.costs.dim:
+            raise ConfigError(f"plant.f has {plant_dim} component(s) but the state has m = "
+                              f"{self.costs.dim} (costs.dim); give one drift expression per "
+                              "component")
         d = self.delay
         if not isinstance(d, (int, float, np.floating, np.integer)) or not np.isfinite(d) or d < 0:
             raise ConfigError(f"delay must be a finite number >= 0, got {d!r}")
@@ -237,9 +242,19 @@ class Problem:
         A controller's gains may be given by name (those its declaration lists, for
         example ``theta``, ``eps``, ``k0``, ``switch``, ``sigma`` for SIDT, ``alpha``,
         ``beta``, ``k0`` for pi-consensus: :func:`sidt.controllers.gain_names`), solver
-        fields likewise (``method``, ``dt``, ``save_dt``, ``blowup``, ``kinks``).
+        fields likewise (``method``, ``dt``, ``save_dt``, ``blowup``, ``kinks``), and the
+        named parameters of expression plants and costs as ``"plant.NAME"`` and
+        ``"costs.NAME"`` (``p.with_(**{"costs.c": 2.0})``; a number or one per node).
         """
         from .controllers import gain_names
+
+        for key in [k for k in changes if k.startswith(("plant.", "costs."))]:
+            section, name = key.split(".", 1)
+            model = changes.get(section, getattr(self, section))
+            if model.expression is None:
+                raise ConfigError(f"{key}: only expression models have named parameters (this "
+                                  f"{section} is {model.name!r})")
+            changes[section] = model.with_params({name: changes.pop(key)})
 
         ctrl = {k: changes.pop(k) for k in gain_names() if k in changes}
         solv = {k: changes.pop(k) for k in ("method", "dt", "save_dt", "blowup", "kinks")
