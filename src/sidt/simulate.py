@@ -11,6 +11,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .engine import abi, general as K, select
+from .engine.compose import composed_models, kernel_rows
 from .engine.select import memory_estimate
 from .errors import ConfigError, SimulationError
 from .delays import delay_table
@@ -360,10 +361,13 @@ def simulate_batch(
     win_max = np.full((B, n, m), -np.inf)
     win_mean = np.zeros((B, m))
     stats = np.zeros((B, abi.N_STATS))
-    cost_p = (np.ascontiguousarray(first.costs.params)[None] if B == 1 else  # (no copy)
-              np.ascontiguousarray(np.stack([p.costs.params for p in problems])))
+    # (the rows the kernels read: kernel_rows adds the code column that the composed loops
+    # of an expression model read)
+    composed = composed_models(first.plant, first.costs)
+    cost_p = (np.ascontiguousarray(kernel_rows(first.costs, composed))[None] if B == 1 else
+              np.ascontiguousarray(np.stack([kernel_rows(p.costs, composed) for p in problems])))
     xstar = np.ascontiguousarray(np.stack([o.x_star for o in optima]).astype(float))
-    plant_p = np.ascontiguousarray(first.plant.params, dtype=float)  # (one compiled layout)
+    plant_p = np.ascontiguousarray(kernel_rows(first.plant, composed), dtype=float)
 
     def general_args() -> tuple:
         # (built only for the general kernel: x0 is a copy of the last history sample;
@@ -537,8 +541,11 @@ def control_input(problem: Problem, y: np.ndarray) -> np.ndarray:
     out = np.empty_like(y)
     z = np.zeros((problem.n, _controller_states(problem)))
     fn = K.kernel_for(problem.plant, problem.costs, "eval_feedback", law=problem.controller.law)
+    composed = composed_models(problem.plant, problem.costs)
     bad = fn(y, z, problem.network.indptr, problem.network.indices, problem.network.weights,
-             problem.plant.params, problem.costs.params, problem.controller.params(),
+             np.ascontiguousarray(kernel_rows(problem.plant, composed), dtype=float),
+             np.ascontiguousarray(kernel_rows(problem.costs, composed), dtype=float),
+             problem.controller.params(),
              float(problem.plant.g_min), out)
     if bad >= 0:
         raise SimulationError(f"input gain g_{bad}(y) is zero at node {bad} (Assumption 1)")

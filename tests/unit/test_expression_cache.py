@@ -18,6 +18,7 @@ from numba.core.caching import NullCache
 import sidt
 from sidt.engine.general import kernel_for
 from sidt.engine.specialize import UNCACHED_NOTICE, hook_key
+from sidt.families.scalar import composition_tag
 from tests.expression_models import expression_copy
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -49,15 +50,12 @@ def test_a_second_process_loads_the_kernel_without_compiling():
     assert second["compile"] < 1.0, second
     assert not second["sympy"]        # the model came from the cache's index: nothing derived
     assert second["spread"] == first["spread"]
-    # the kernel copy is in numba's disk cache under the name of its hook set
+    # m = 1, at most three parameters: the model is a family of scalar formulas, and the
+    # fused kernel's loop composed with it is in numba's disk cache under their tag
     _, expr = expression_copy("paper-convex")
-    hooks = {"plant_f": expr.plant.f, "plant_g": expr.plant.g, "cost_values": expr.costs.value,
-             "cost_grad": expr.costs.grad,
-             "cost_hess_row": expr.costs.expression.module.cost_hess_row}
-    suffix = hook_key(hooks)
-    assert suffix is not None
-    index = list(Path(numba.config.CACHE_DIR).rglob(f"general._run_member_plain__h{suffix}-*.nbi"))
-    assert len(index) == 1, index
+    tag = composition_tag(expr.plant.family, expr.costs.family)
+    index = list(Path(numba.config.CACHE_DIR).rglob(f"driver._member_fast*__{tag}-*.nbi"))
+    assert len(index) >= 1, index
 
 
 def _f(x, p):

@@ -160,3 +160,28 @@ def test_a_law_variant_runs_on_every_kernel_and_sweeps_its_own_gain(tanh_control
     assert [row["status"] for row in out["rows"]] == ["success"] * 3
     # each run its own width: three different runs
     assert len({row["summary"]["control_effort"] for row in out["rows"]}) == 3
+
+
+def test_expression_models_run_on_the_scalar_kernels_as_the_built_ins_they_copy():
+    """An expression model with m = 1 and at most three parameters is a family of scalar
+    formulas: the fused and lock-step kernels run it, with the built-in families' bits for
+    a copy of them (the formulas as the built-ins write them)."""
+    built = _paper(MIN_BATCH)
+    first = built[0]
+    n = first.n
+    plant = sidt.plants.expression(n, f="c*x*x", params={"c": first.plant.params[:, 1]})
+    costs = sidt.costs.expression(n, phi="(x - c)**2 + a*sin(x - c)**2",
+                                  grad="2.0*(x - c) + a*sin(2.0*(x - c))",
+                                  params={"a": first.costs.params[:, 1],
+                                          "c": first.costs.params[:, 2]})
+    assert plant.family is not None and costs.family is not None
+    own = [p.with_(plant=plant, costs=costs) for p in built]
+    for kernel in ("fast", "lockstep"):
+        ref = sidt.simulate_batch(built, kernel=kernel, method="rk4", dt=1e-3, save_every=50)
+        got = sidt.simulate_batch(own, kernel=kernel, method="rk4", dt=1e-3, save_every=50)
+        for a, b in zip(ref, got):
+            np.testing.assert_array_equal(a.states, b.states, err_msg=kernel)
+    # a gain that depends on the state: the general kernel, refused by the scalar ones
+    moving = sidt.plants.expression(n, f="c*x*x", g="2 + cos(x)", params={"c": 1.0})
+    with pytest.raises(sidt.ConfigError, match="input gain depends on the state"):
+        sidt.simulate(first.with_(plant=moving), kernel="fast")

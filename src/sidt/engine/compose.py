@@ -31,7 +31,8 @@ from typing import Any, Mapping
 import numba as nb
 from numba.core.registry import CPUDispatcher
 
-__all__ = ["compose", "code_tag", "reaches", "for_models", "scalar_models_reason"]
+__all__ = ["compose", "code_tag", "reaches", "for_models", "composed_models", "kernel_rows",
+           "scalar_models_reason"]
 
 _MEMO: dict[tuple[int, str], Any] = {}
 
@@ -132,13 +133,41 @@ def compose(loop: Any, replace: Mapping[Any, Any], tag: str) -> Any:
     return copy(loop)
 
 
+def composed_models(plant: Any, costs: Any) -> bool:
+    """Whether the kernels run ``plant`` and ``costs`` composed with their families'
+    formulas: one of them is a family of scalar formulas and the other one is too, or
+    built in (a family beside Python callables runs on the callables' kernel copy)."""
+    models = (plant, costs)
+    if all(getattr(m, "family", None) is None for m in models):
+        return False
+    return all(m.builtin or getattr(m, "family", None) is not None for m in models)
+
+
+def kernel_rows(model: Any, composed: bool) -> Any:
+    """The parameter rows the kernels read for ``model``: its own, or, for a family whose
+    model keeps its parameters without the code column (expression models), those with
+    it, as the composed loops read them (:mod:`sidt.families.scalar`)."""
+    fam = getattr(model, "family", None)
+    if not composed or fam is None or not fam.bare_rows:
+        return model.params
+    import numpy as np
+
+    from ..families.scalar import MAX_PARAMS, USER_CODE
+
+    rows = np.zeros((model.params.shape[0], 1 + MAX_PARAMS))
+    rows[:, 0] = USER_CODE
+    rows[:, 1:1 + model.params.shape[1]] = model.params
+    return rows
+
+
 def for_models(loop: Any, plant: Any, costs: Any, law: Any = None) -> Any:
     """``loop`` composed with the formulas of ``plant``'s and ``costs``' own families
-    (:class:`sidt.families.scalar.ScalarFamily`) and with the terms of a law variant
-    (:meth:`sidt.controllers.base.Law.variant`); ``loop`` itself for built-in families and
-    laws."""
-    pf = getattr(plant, "family", None)
-    cf = getattr(costs, "family", None)
+    (:class:`sidt.families.scalar.ScalarFamily`, where :func:`composed_models`) and with
+    the terms of a law variant (:meth:`sidt.controllers.base.Law.variant`); ``loop`` itself
+    for built-in families and laws."""
+    composed = composed_models(plant, costs)
+    pf = plant.family if composed else None
+    cf = costs.family if composed else None
     terms = dict(law.terms) if law is not None and law.base is not None else {}
     if pf is None and cf is None and not terms:
         return loop
@@ -154,12 +183,12 @@ def scalar_models_reason(plant: Any, costs: Any) -> str | None:
     """Why the scalar kernels (fused, lock-step) cannot run ``plant`` and ``costs``, or None:
     they run the built-in families and families of your own whose input gain does not
     depend on the state."""
-    for what, model in (("plant", plant), ("costs", costs)):
-        fam = getattr(model, "family", None)
-        if not model.builtin and fam is None:
-            return (f"the {what} are user callables (the scalar kernels take built-in "
-                    "families and families of scalar formulas, sidt.families.scalar)")
-        if what == "plant" and fam is not None and fam.state_gain:
-            return ("the plant's input gain depends on the state (the scalar kernels take "
-                    "gains that do not)")
+    if not (plant.builtin and costs.builtin) and not composed_models(plant, costs):
+        return ("the plant or the costs are user callables (the scalar kernels take built-in "
+                "families and families of scalar formulas: sidt.families.scalar, and "
+                "expression models with m = 1 and at most 3 parameters)")
+    fam = getattr(plant, "family", None)
+    if fam is not None and fam.state_gain:
+        return ("the plant's input gain depends on the state (the scalar kernels take gains "
+                "that do not)")
     return None

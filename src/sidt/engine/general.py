@@ -36,7 +36,7 @@ from ..controllers._dispatch import controller_state_rhs, feedback
 from ..controllers.sidt import SIDT_LAW
 from ..controllers.sidt_predictor import PREDICTOR_LAW, predict_state
 from ..errors import ConfigError
-from .compose import for_models
+from .compose import composed_models, for_models
 from .members import compiled_variant, run_members
 from .ring import _slot, hermite_weights, split_time
 from .hetero import hetero_feedback
@@ -562,13 +562,12 @@ def kernel_for(plant, costs, entry="_run_member_plain", law=None):
     variant = law is not None and law.base is not None
     if plant.builtin and costs.builtin:
         return for_models(globals()[entry], plant, costs, law) if variant else globals()[entry]
-    if plant.family is not None or costs.family is not None:  # families of scalar formulas
-        for what, model in (("plant", plant), ("costs", costs)):
-            if not model.builtin and model.family is None:
-                raise ConfigError(f"the {what} are Python callables and the other model a "
-                                  "family of scalar formulas: give both in one of the two "
-                                  "forms")
+    if composed_models(plant, costs):  # families of scalar formulas (and built-ins)
         return for_models(globals()[entry], plant, costs, law)
+    for what, model in (("plant", plant), ("costs", costs)):
+        if model.family is not None and model.expression is None:
+            raise ConfigError(f"the {what} are a family of scalar formulas and the other "
+                              "model Python callables: give both in one of the two forms")
     if variant:
         raise ConfigError(f"the law {law.name!r} (a variant of {law.root.name!r}) runs with "
                           "built-in families or families of scalar formulas, not with Python "

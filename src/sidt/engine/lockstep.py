@@ -40,7 +40,7 @@ import numba as nb
 import numpy as np
 
 from ..controllers.sidt import gradient_term, law_edge, law_input
-from .compose import for_models
+from .compose import composed_models, for_models, kernel_rows
 from .members import run_members
 from .ring import _slot, hermite_weights
 from .abi import (S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_MAX_CONS, S_MAX_UB,
@@ -505,7 +505,8 @@ def supports(problems: Sequence[Any], splits: Sequence[tuple[int, float]], ctrl_
         return "the members' delays differ (each step would read other ring slots)"
     if np.any(ctrl_p[:, 5] != ctrl_p[0, 5]):
         return "the members' switches differ"
-    if len({float(p.costs.params[0, 0]) for p in problems}) != 1:
+    composed = composed_models(problems[0].plant, problems[0].costs)
+    if len({float(kernel_rows(p.costs, composed)[0, 0]) for p in problems}) != 1:
         return "the members' cost families differ (a chunk runs one family)"
     first = problems[0]
     g = first.plant.gain(np.zeros((first.n, 1)))  # (gains that do not depend on the state)

@@ -214,9 +214,25 @@ def plant(n: Any, f: Any, g: Any = "1", params: Mapping | None = None, dim: int 
     module = info.module
     spec = {"kind": "expression", **texts, "params": _spec_params(names, matrix)}
     obj = Plant("expression", module.plant_f, module.plant_g, matrix, g_min=g_min, spec=spec,
-                builtin=False, expression=info)
+                builtin=False, expression=info, family=_family(info, "plant"))
     _check_constant_gain(obj)
     return obj
+
+
+def _family(info: Expression, role: str) -> Any:
+    """The model as a family of scalar formulas (:class:`sidt.families.scalar.ScalarFamily`:
+    every kernel composes its loops with them) where the module has the scalar forms
+    (m = 1, at most 3 parameters); else None (the general kernel's copy for the hooks)."""
+    if not info.has_scalar_forms:
+        return None
+    from ..families.scalar import ScalarFamily
+
+    m = info.module
+    formulas = ({"drift": m.drift_s, "gain": m.gain_s} if role == "plant" else
+                {"value": m.value_s, "grad": m.grad_s, "hess": m.hess_s})
+    return ScalarFamily("expression", role, formulas, info.param_names,
+                        gain_uses_state=role == "plant" and info.gain_uses_state,
+                        tag=info.source_hash, bare_rows=True)
 
 
 def _check_constant_gain(obj: Any) -> None:
@@ -276,7 +292,7 @@ def costs(n: Any, phi: Any, dim: Any = 1, params: Mapping | None = None, grad: A
     module = info.module
     spec = {"kind": "expression", **texts, "params": _spec_params(names, matrix)}
     return Costs("expression", module.cost_values, module.cost_grad, matrix, m, convex, spec,
-                 builtin=False, expression=info)
+                 builtin=False, expression=info, family=_family(info, "costs"))
 
 
 def with_values(obj: Any, values: Mapping, where: str, n: int | None = None) -> Any:

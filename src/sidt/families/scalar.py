@@ -180,6 +180,10 @@ class ScalarFamily:
     tag : str, optional
         An identifier of the formulas' code (the composed kernels' cache key); by default
         a digest of their source (:func:`sidt.engine.compose.code_tag`).
+    bare_rows : bool
+        The models of this family keep their parameters without the code column (the
+        expression models, :mod:`sidt.expressions`): the kernels read them with it
+        (:func:`sidt.engine.compose.kernel_rows`).
     """
 
     name: str
@@ -188,6 +192,7 @@ class ScalarFamily:
     params: tuple = ()
     gain_uses_state: bool = True
     tag: str = ""
+    bare_rows: bool = False
     family: Family = field(init=False)
 
     def __post_init__(self) -> None:

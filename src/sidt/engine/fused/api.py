@@ -10,7 +10,7 @@ import numpy as np
 from ...controllers.sidt import SIDT_LAW
 from ...families.scalar import USER_CODE
 from ..abi import N_STATS
-from ..compose import for_models, scalar_models_reason
+from ..compose import composed_models, for_models, kernel_rows, scalar_models_reason
 from .common import FAST_METHODS, TILE_STEPS, _COST_CODES, _PLANT_CODES, block_size
 from .driver import MEMBER_LOOPS, run_batch_fast
 from .stencil_runs import stencil_runs
@@ -58,13 +58,15 @@ def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, f
         return f"the state dimension is m = {first.dim} (the fused step has m = 1 only)"
     if method.name not in FAST_METHODS:
         return f"method {method.name!r} is not one of {', '.join(FAST_METHODS)}"
-    pcode = float(first.plant.params[0, 0])
-    codes = (USER_CODE,) if first.plant.family is not None else _PLANT_CODES
-    if pcode not in codes or np.any(first.plant.params[:, 0] != pcode):
+    composed = composed_models(first.plant, first.costs)
+    rows = kernel_rows(first.plant, composed)
+    pcode = float(rows[0, 0])
+    codes = (USER_CODE,) if composed and first.plant.family is not None else _PLANT_CODES
+    if pcode not in codes or np.any(rows[:, 0] != pcode):
         return f"plant family code {pcode:g} is not implemented by the fused step"
-    codes = (USER_CODE,) if first.costs.family is not None else _COST_CODES
+    codes = (USER_CODE,) if composed and first.costs.family is not None else _COST_CODES
     for p in problems:
-        cc = p.costs.params[:, 0]
+        cc = kernel_rows(p.costs, composed)[:, 0]
         if float(cc[0]) not in codes or np.any(cc != cc[0]):
             return f"cost family code {float(cc[0]):g} is not implemented by the fused step"
     for p in problems:
