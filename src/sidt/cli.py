@@ -148,6 +148,9 @@ def _add_scenario(p: argparse.ArgumentParser) -> None:
     p.add_argument("scenario", help="a built-in scenario name (see 'sidt list'), a scenario "
                                     ".toml file, or a result that carries its scenario (a run's "
                                     "summary.json or trajectory.nc; reproduce's summary.json#K)")
+    p.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", dest="set",
+                   help="change one scenario field, validated like the file's own (repeatable), "
+                        "e.g. --set controller.eps=16 --set costs.c=[1,2,1,2,1]")
 
 
 def _add_outputs(p: argparse.ArgumentParser, what: str) -> None:
@@ -169,12 +172,18 @@ def _sub(sub, name: str, help: str, example: str, **kw) -> argparse.ArgumentPars
                           formatter_class=argparse.RawDescriptionHelpFormatter, **kw)
 
 
-def _load_with_solver(args: argparse.Namespace):
+def _load(args: argparse.Namespace, **over):
+    """The scenario of ``args`` with the options' overrides, then its ``--set`` changes."""
     from . import scenarios
+    from .overrides import apply_overrides
 
+    return apply_overrides(scenarios.load(args.scenario, **over), args.set)
+
+
+def _load_with_solver(args: argparse.Namespace):
     over = {k: v for k, v in {"t_end": args.t_end, "final_window": args.final_window,
                               "dt": args.dt, "method": args.method}.items() if v is not None}
-    return scenarios.load(args.scenario, **over)
+    return _load(args, **over)
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -268,7 +277,6 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    from . import scenarios
     from .simulate import simulate
 
     overrides = {k: v for k, v in {
@@ -276,7 +284,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         "method": args.method, "switch": args.switch, "sigma": args.sigma,
         "history_input": args.history_input,
     }.items() if v is not None}
-    problem = scenarios.load(args.scenario, **overrides)
+    problem = _load(args, **overrides)
     if args.delay_model is not None:
         problem = problem.with_(delay_model=_make_delay_model(args.delay_model, args.delay))
     _check_run_options(args, problem)
@@ -460,17 +468,16 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
-    from . import scenarios
     from .analysis import check_conditions
 
-    problem = scenarios.load(args.scenario)
+    problem = _load(args)
     rep = check_conditions(problem, args.radius, n_samples=args.samples).to_dict()
     if args.json:
         print(json.dumps(rep))
         return 0
     yn = lambda b: "holds" if b else "FAILS"  # noqa: E731
     print(f"region: x* +- {rep['radius']:.4g}  ({rep['n_samples']} samples)")
-    print(f"eps >= 2n:        {yn(rep['eps_ok'])} (eps = {rep['eps']:.4g}, 2n = {rep['eps_required']:.4g})")
+    print(f"eps >= 2n:        {yn(rep['eps_ok'])} (eps = {_human(rep['eps'], 'none')}, 2n = {rep['eps_required']:.4g})")
     print(f"Assumption 1 (g): {yn(rep['assumption1'])} (min |g| = {min(rep['g_min_abs']):.4g})")
     print(f"Assumption 2 (L): {yn(rep['assumption2'])} (max L = {max(rep['lipschitz']):.4g})")
     print(f"Assumption 3 (m): {yn(rep['assumption3'])} (min curvature = {min(rep['strong_convexity']):.4g})")

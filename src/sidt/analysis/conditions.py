@@ -42,7 +42,7 @@ class ConditionReport:
     radius: float
     region: list
     n_samples: int
-    eps: float
+    eps: float | None
     eps_required: float
     eps_ok: bool
     g_min_abs: list
@@ -145,9 +145,13 @@ def check_conditions(problem: Problem, radius: float | None = None, *, n_samples
         notes.append("Assumption 4 fails on the samples (P-L constant 0): some node cost has a "
                      "non-minimal stationary point or a flat region.")
     eps_req = 2.0 * n
-    eps_ok = problem.controller.eps >= eps_req
-    if not eps_ok:
-        notes.append(f"eps = {problem.controller.eps:g} < 2n = {eps_req:g}: Theorems 1 and 2 do not "
+    eps = getattr(problem.controller, "eps", None)   # (the theorems are about the SIDT law)
+    eps_ok = eps is not None and eps >= eps_req
+    if eps is None:
+        notes.append(f"controller {problem.controller.name!r} has no eps: Theorems 1 and 2 are "
+                     "about the SIDT law and do not apply to it.")
+    elif not eps_ok:
+        notes.append(f"eps = {eps:g} < 2n = {eps_req:g}: Theorems 1 and 2 do not "
                      "apply (the sign term need not dominate the disagreement).")
     t1 = bool(eps_ok and a1 and a2 and a3)
     t2 = bool(eps_ok and a1 and a2 and a4)
@@ -162,7 +166,7 @@ def check_conditions(problem: Problem, radius: float | None = None, *, n_samples
                      "is not P-L, whatever the per-node checks say.")
     return ConditionReport(
         radius=float(radius), region=[lo.tolist(), hi.tolist()], n_samples=int(n_samples),
-        eps=float(problem.controller.eps), eps_required=eps_req, eps_ok=bool(eps_ok),
+        eps=None if eps is None else float(eps), eps_required=eps_req, eps_ok=bool(eps_ok),
         g_min_abs=g_min.tolist(), g_max_abs=g_max.tolist(), assumption1=a1,
         lipschitz=lips, assumption2=a2, strong_convexity=mins, assumption3=a3,
         pl_constant=pls, assumption4=a4, theorem1_applies=t1, theorem2_applies=t2,
