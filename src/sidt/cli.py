@@ -1,4 +1,4 @@
-"""Command line: ``sidt run | reproduce | margin | bound | check | compare | sweep |
+"""Command line: ``sidt run | reproduce | margin | bound | check | compare | tune | sweep |
 sweep-report | list``.
 
 Exit codes: 0 success, 1 the run diverged (results still written), 2 user error (one line on
@@ -270,6 +270,9 @@ def _build_parser() -> argparse.ArgumentParser:
     from .sweep.cli import add_parsers as add_sweep_parsers
 
     add_sweep_parsers(sub, _Parser)
+    from .tuning.cli import add_parser as add_tune_parser
+
+    add_tune_parser(sub, sys.modules[__name__])
 
     ls = _sub(sub, "list", "list the built-in scenarios", "sidt list --json")
     ls.add_argument("--json", action="store_true", help="print as JSON")
@@ -534,6 +537,10 @@ def _dispatch(args: argparse.Namespace) -> int:
     _check_scenario_path(getattr(args, "scenario", None))
     if args.command in SWEEP_COMMANDS:
         return run_sweep(args)
+    if args.command == "tune":
+        from .tuning.cli import run as run_tune
+
+        return run_tune(args, sys.modules[__name__])
     return {"run": _cmd_run, "reproduce": _cmd_reproduce, "list": _cmd_list,
             "margin": _cmd_margin, "bound": _cmd_bound, "check": _cmd_check,
             "compare": _cmd_compare}[args.command](args)

@@ -49,6 +49,11 @@ Format (every key optional unless marked; unknown keys are rejected with the val
     value = [-5, 5]
     input = "feedback"        # or "zero"
 
+    [tune]                    # read by `sidt tune` only (sidt.tuning.space)
+    gains = ["theta", "eps", "k0"]
+    constraints = ["eps>=2n"]
+    bounds = {eps = [10.0, 40.0, "linear"]}
+
     [simulation]
     t_end = 60.0
     final_window = 10.0
@@ -81,7 +86,7 @@ from .problem import Problem, SolverOptions
 __all__ = ["problem_from_dict", "load_toml", "read_text", "parse_toml"]
 
 _TOP = {"name", "description", "network", "plant", "costs", "controller", "delay", "history",
-        "simulation"}
+        "simulation", "tune"}
 _SECTIONS = {
     "network": {"laplacian", "adjacency", "edges", "n", "topology"},
     "plant": {"kind", "coefficient", "a", "b"},
@@ -254,6 +259,8 @@ def delay_model_from_dict(sec: dict) -> Any:
 def problem_from_dict(data: dict[str, Any]) -> Problem:
     """Build a Problem from a parsed scenario (see the module docstring for the format)."""
     _check_keys(data, _TOP, "top level")
+    if not isinstance(data.get("tune", {}), dict):   # (read by sidt tune: sidt.tuning.space)
+        raise ConfigError(f"[tune] must be a table, got {checks.short(data['tune'])}")
     _check_types(data)
     for key in ("network", "costs"):
         if key not in data:
