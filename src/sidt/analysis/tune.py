@@ -116,7 +116,7 @@ def tune(problem: Problem, *, objectives: Sequence[str] = ("margin",),
          d_max: float = 0.5, n_grid: int = 25, refine: int = 6,
          tune_table: Mapping[str, Any] | None = None, gains: Sequence[str] | None = None,
          bounds: Mapping[str, Any] | None = None, constraints: Sequence[str] | None = None,
-         population: int = 20, verify_result: bool = True,
+         population: int = 20, lag: int | None = None, verify_result: bool = True,
          on_trial: Callable[[int, dict], None] | None = None,
          on_stage: Callable[[str], None] | None = None) -> TuneResult:
     """Tune ``problem``'s controller gains.
@@ -158,6 +158,10 @@ def tune(problem: Problem, *, objectives: Sequence[str] = ("margin",),
         The search space: a ``[tune]`` table and overrides (:func:`sidt.tuning.space.build_space`).
     population : int
         NSGA-II population size.
+    lag : int, optional
+        A new study samples trial j from the finished trials ``<= j - lag`` (default: the
+        number of worker threads, so that they all stay busy); a resumed study keeps its
+        own.  Equal seed and lag give equal trials, whatever the workers.
     verify_result : bool
         Measure the best gains and the baseline on the held-out ensemble.
     on_trial, on_stage : callable, optional
@@ -175,6 +179,7 @@ def tune(problem: Problem, *, objectives: Sequence[str] = ("margin",),
     seed = checks.integer(seed, "seed", minimum=0)
     histories = checks.integer(histories, "histories", minimum=0)
     population = checks.integer(population, "population", minimum=2)
+    lag = None if lag is None else checks.integer(lag, "lag", minimum=1)
     if scheduler and workers:
         raise ConfigError("--workers applies to the local cluster only; with --scheduler, start "
                           "as many 'dask worker --nthreads 1' processes as you want")
@@ -199,7 +204,7 @@ def tune(problem: Problem, *, objectives: Sequence[str] = ("margin",),
     try:
         st = StudyStore(store, meta, settings.directions, resume=resume)
         try:
-            lag = int(st.study.user_attrs.get("lag", executor.threads))
+            lag = int(st.study.user_attrs.get("lag", lag or executor.threads))
             if "lag" not in st.study.user_attrs:
                 st.study.set_user_attr("lag", lag)
             task = ({"problem": problem, "settings": settings.to_dict()} if workers == 0

@@ -83,6 +83,16 @@ class StudyStore:
         optuna.logging.set_verbosity(optuna.logging.WARNING)
         self.path = Path(path) if path is not None else None
         self._fd: int | None = None
+        self._engine: Any = None
+        try:
+            self._open(meta, directions, resume)
+        except BaseException:
+            self.close()
+            raise
+
+    def _open(self, meta: Mapping[str, Any], directions: list[str], resume: bool) -> None:
+        import optuna
+
         if self.path is None:
             storage: Any = optuna.storages.InMemoryStorage()
         else:
@@ -90,6 +100,7 @@ class StudyStore:
             storage = optuna.storages.RDBStorage(
                 f"sqlite:///{self.path.resolve()}",
                 engine_kwargs={"connect_args": {"timeout": 60}})
+            self._engine = storage.engine
         names = [s.study_name for s in optuna.get_all_study_summaries(storage)] \
             if self.path is not None else []
         if STUDY_NAME in names:
@@ -141,7 +152,10 @@ class StudyStore:
                               "another --store path)")
 
     def close(self) -> None:
-        """Release the lock."""
+        """Close the database and release the lock."""
+        if self._engine is not None:
+            self._engine.dispose()
+            self._engine = None
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None
