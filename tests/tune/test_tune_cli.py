@@ -86,3 +86,14 @@ def test_a_store_is_not_overwritten_without_resume(tmp_path, capsys):
     bad.write_text("not a database")
     assert main([*TINY, "--store", str(bad)]) == 2
     assert "not an Optuna study file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["paper-convex", "paper-nonconvex"])
+def test_the_scenario_file_written_reads_back_as_the_same_problem(name, tmp_path):
+    from sidt import scenarios
+    from sidt.tuning.report import scenario_toml
+
+    p = scenarios.load(name).with_(theta=0.123456789012345, eps=17.5)
+    path = tmp_path / "s.toml"
+    path.write_text(scenario_toml(p.to_dict()))
+    assert scenarios.load(str(path)).to_dict() == p.to_dict()
