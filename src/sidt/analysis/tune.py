@@ -76,9 +76,9 @@ class TuneResult:
 
 def _trial_rows(store, settings) -> list[dict[str, Any]]:
     rows = []
-    for slot, t in sorted(store.finished().items()):
-        rows.append({"slot": slot, "number": t.number, "state": t.state.name.lower(),
-                     "gains": dict(t.params), "values": t.values,
+    for t in store.stored():
+        rows.append({"slot": int(t.user_attrs["slot"]), "number": t.number,
+                     "state": t.state.name.lower(), "gains": dict(t.params), "values": t.values,
                      "reason": t.user_attrs.get("reason"),
                      "n_simulations": t.user_attrs.get("n_simulations"),
                      "wall_s": t.user_attrs.get("wall_s")})

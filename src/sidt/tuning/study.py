@@ -84,6 +84,7 @@ class StudyStore:
         self.path = Path(path) if path is not None else None
         self._fd: int | None = None
         self._engine: Any = None
+        self._finished: dict[int, Any] | None = None
         try:
             self._open(meta, directions, resume)
         except BaseException:
@@ -161,14 +162,22 @@ class StudyStore:
             self._fd = None
 
     def finished(self) -> dict[int, Any]:
-        """slot -> the finished (complete or pruned) FrozenTrial of that slot."""
-        from optuna.trial import TrialState
+        """slot -> the finished (complete or pruned) FrozenTrial of that slot (read from the
+        storage once, then kept up to date by :meth:`write`: this process is the only
+        writer)."""
+        if self._finished is None:
+            from optuna.trial import TrialState
 
-        states = tuple(getattr(TrialState, s) for s in _FINISHED)
-        out = {}
-        for t in self.study.get_trials(deepcopy=False, states=states):
-            out.setdefault(int(t.user_attrs["slot"]), t)
-        return out
+            states = tuple(getattr(TrialState, s) for s in _FINISHED)
+            self._finished = {}
+            for t in self.study.get_trials(deepcopy=False, states=states):
+                self._finished.setdefault(int(t.user_attrs["slot"]), t)
+        return dict(self._finished)
+
+    def stored(self) -> list[Any]:
+        """The finished trials as the storage holds them (with their trial numbers), by slot."""
+        self._finished = None
+        return [t for _, t in sorted(self.finished().items())]
 
     def write(self, params: dict, space: SearchSpace, values: list[float] | None,
               attrs: dict[str, Any], system_attrs: dict[str, Any],
@@ -184,6 +193,8 @@ class StudyStore:
             distributions=dists, user_attrs=attrs, system_attrs=system_attrs,
             intermediate_values=intermediate or {})
         self.study.add_trial(trial)
+        if self._finished is not None:
+            self._finished[int(attrs["slot"])] = trial
 
 
 def sample_slot(store: StudyStore, slot: int, lag: int, space: SearchSpace, seed: int,
