@@ -3,7 +3,8 @@
 Three measurements, each with :func:`sidt.analysis.tune` (what ``sidt tune`` calls):
 
 1. ``convex-margin``: paper-convex, maximise the delay margin at r = 5 with the stability
-   tolerances (consensus 5, optimality 0.5, ultimate 10), 100 trials (``--quick``: 20) on a
+   tolerances (consensus 5, optimality 0.5, ultimate 10), delays scanned up to 1 in 25
+   steps and bisected 6 times, 100 trials (``--quick``: 20) on a
    local Dask cluster of 2 single-thread workers; then the best and the paper's gains on
    the held-out ensemble (32 histories against 8).  Target: the whole tune (cluster start,
    trials and verification) in < 10 min on the 2-core machine; reported: the held-out
@@ -12,7 +13,8 @@ Three measurements, each with :func:`sidt.analysis.tune` (what ``sidt tune`` cal
    default tolerances), 100 trials (``--quick``: 20), 2 workers.  Reported: the held-out
    ultimate bounds of both gain sets.
 3. ``throughput``: the convex-margin study of 40 trials (``--quick``: 12) on 1 and on 2
-   single-thread Dask workers, both with lag 2, so that both run the very same trials
+   single-thread Dask workers, both with lag 8 (the default of 2 workers), so that both
+   run the very same trials
    (the 1-worker run just runs them one at a time) and the trial rate compares equal work.
    Target: 2 workers >= 1.6x the trials per second of 1 (wall time of the trials, cluster
    start excluded; the stores are checked to hold identical trials).  Also reported: the
@@ -35,6 +37,10 @@ HERE = Path(__file__).resolve().parent
 DEFAULT_JSON = HERE / "out" / "bench_tune.json"
 STABILITY = {"consensus": 5.0, "optimality": 0.5, "ultimate": 10.0}
 TARGET_WALL_S = 600.0
+#: the margin's delay scan ends here (25 intervals): the tuned gains tolerate more than 0.5
+D_MAX = 1.0
+#: the lag of both throughput runs: what a 2-worker study has by default
+LAG = 8
 TARGET_RATIO = 1.6
 
 
@@ -57,7 +63,7 @@ def convex_margin(trials: int, workers: int) -> dict:
     from sidt.analysis import tune
 
     res = tune(scenarios.load("paper-convex"), objectives=["margin"], radii=[5.0],
-               trials=trials, workers=workers, seed=0, tolerances=STABILITY)
+               trials=trials, workers=workers, seed=0, tolerances=STABILITY, d_max=D_MAX)
     return _summary(res)
 
 
@@ -78,7 +84,7 @@ def throughput(trials: int) -> dict:
     seqs = {}
     for w in (1, 2):
         res = tune(scenarios.load("paper-convex"), objectives=["margin"], radii=[5.0],
-                   trials=trials, workers=w, lag=2, seed=0, tolerances=STABILITY,
+                   trials=trials, workers=w, lag=LAG, seed=0, tolerances=STABILITY, d_max=D_MAX,
                    verify_result=False)
         s = res.session
         busy = sum(t["wall_s"] or 0.0 for t in res.trials)
@@ -131,7 +137,7 @@ def main() -> int:
                         "pass": tb is not None and bb is not None and tb < bb})
     if "throughput" in only:
         m = 12 if args.quick else 40
-        print(f"throughput: {m} trials on 1 and 2 workers (lag 2) ...", flush=True)
+        print(f"throughput: {m} trials on 1 and 2 workers (lag {LAG}) ...", flush=True)
         r = res["throughput"] = throughput(m)
         print(f"  1 worker {r['1_workers']['trials_per_s']:.3f} trials/s, 2 workers "
               f"{r['2_workers']['trials_per_s']:.3f} trials/s: ratio {r['ratio']:.2f} "

@@ -87,8 +87,9 @@ def test_settings_refuse_a_small_held_out_ensemble_and_bad_objectives():
 
 def test_a_dask_study_samples_what_a_serial_one_with_the_same_lag_does():
     pytest.importorskip("distributed")
-    serial = _tune(trials=5, lag=2, verify_result=False)
-    dask = _tune(trials=5, workers=2, verify_result=False)
-    assert dask.lag == 2
+    # (12 trials: slots 10 and 11 are the first TPE samples, from the slots <= 8 and <= 9)
+    serial = _tune(trials=12, lag=2, verify_result=False)
+    dask = _tune(trials=12, workers=2, lag=2, verify_result=False)
+    assert dask.lag == 2 and dask.session["threads"] == 2
     assert [t["gains"] for t in dask.trials] == [t["gains"] for t in serial.trials]
     assert [t["values"] for t in dask.trials] == [t["values"] for t in serial.trials]

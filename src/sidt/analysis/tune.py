@@ -21,7 +21,7 @@ from .. import checks
 from ..errors import ConfigError
 from ..problem import Problem
 
-__all__ = ["TuneResult", "tune", "MAX_PARETO_CHECKED"]
+__all__ = ["TuneResult", "tune", "default_lag", "MAX_PARETO_CHECKED"]
 
 #: Pareto-front points verified on the held-out ensemble (spread along the front)
 MAX_PARETO_CHECKED = 5
@@ -72,6 +72,13 @@ class TuneResult:
     def to_dict(self) -> dict[str, Any]:
         """JSON-friendly dict."""
         return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def default_lag(threads: int) -> int:
+    """The lag of a new study run on ``threads`` worker threads: 1 for one (every trial
+    sees every earlier one), else ``4 * threads``, so that a long trial holds up the
+    others only once the other workers have finished three trials each meanwhile."""
+    return 1 if threads <= 1 else 4 * int(threads)
 
 
 def _trial_rows(store, settings) -> list[dict[str, Any]]:
@@ -159,9 +166,9 @@ def tune(problem: Problem, *, objectives: Sequence[str] = ("margin",),
     population : int
         NSGA-II population size.
     lag : int, optional
-        A new study samples trial j from the finished trials ``<= j - lag`` (default: the
-        number of worker threads, so that they all stay busy); a resumed study keeps its
-        own.  Equal seed and lag give equal trials, whatever the workers.
+        A new study samples trial j from the finished trials ``<= j - lag`` (default
+        :func:`default_lag` of the worker threads, so that they all stay busy); a resumed
+        study keeps its own.  Equal seed and lag give equal trials, whatever the workers.
     verify_result : bool
         Measure the best gains and the baseline on the held-out ensemble.
     on_trial, on_stage : callable, optional
@@ -204,7 +211,7 @@ def tune(problem: Problem, *, objectives: Sequence[str] = ("margin",),
     try:
         st = StudyStore(store, meta, settings.directions, resume=resume)
         try:
-            lag = int(st.study.user_attrs.get("lag", lag or executor.threads))
+            lag = int(st.study.user_attrs.get("lag", lag or default_lag(executor.threads)))
             if "lag" not in st.study.user_attrs:
                 st.study.set_user_attr("lag", lag)
             task = ({"problem": problem, "settings": settings.to_dict()} if workers == 0

@@ -44,6 +44,10 @@ def add_parser(sub, cli) -> None:
                          "0 runs the trials one at a time in this process")
     tu.add_argument("--scheduler", metavar="ADDRESS",
                     help="an existing Dask scheduler, e.g. tcp://host:8786")
+    tu.add_argument("--lag", type=cli._int_at_least(1),
+                    help="trial j is sampled from the finished trials <= j - LAG (default 1 in "
+                         "this process, 4 per worker thread on Dask); equal --seed and --lag "
+                         "give equal trials whatever the workers")
     tu.add_argument("--seed", type=cli._int_at_least(0), default=0,
                     help="seed of the sampler and the tuning histories (held-out: seed + 1)")
     tu.add_argument("--histories", type=cli._int_at_least(0), default=4,
@@ -114,7 +118,7 @@ def run(args: argparse.Namespace, cli) -> int:
                    scheduler=args.scheduler, seed=args.seed, histories=args.histories,
                    held_out=args.held_out, tolerances=tol, d_max=args.d_max, n_grid=args.grid,
                    refine=args.refine, tune_table=read_tune_table(args.scenario), gains=gains,
-                   bounds=bounds, constraints=args.constraint, on_trial=on_trial,
+                   bounds=bounds, constraints=args.constraint, lag=args.lag, on_trial=on_trial,
                    on_stage=lambda text: bar.note(text, 0))
     out = res.to_dict()
     if args.out is not None:

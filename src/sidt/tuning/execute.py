@@ -5,8 +5,9 @@
 * ``workers = K``: a local Dask cluster of K worker processes of one thread each (one numba
   thread per task); ``scheduler = "tcp://host:8786"``: an existing cluster.
 
-Up to ``lag`` trials run at once: slot ``j`` starts once every slot ``<= j - lag`` has
-finished (:mod:`sidt.tuning.study` samples it from exactly those).  Each trial is one task:
+As many trials run at once as there are worker threads, and slot ``j`` starts once every
+slot ``<= j - lag`` has finished (:mod:`sidt.tuning.study` samples it from exactly
+those).  Each trial is one task:
 it rebuilds the problem from the scenario's tables, sets the trial's gains and measures
 them (:func:`sidt.tuning.measure.measure`); the client stores each trial as it finishes.
 """

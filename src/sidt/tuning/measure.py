@@ -11,7 +11,8 @@
 The ensemble at one delay runs as one batched simulation (:func:`sidt.simulate_batch`).
 A trial is *pruned* (stopped early and marked hopeless) when it cannot be feasible or
 cannot beat the best margin found so far: some history fails at ``gate + dt`` (then its
-margin is at most ``gate``), at d = 0, or, for the other objectives, at the target delay.
+margin is at most ``gate``), at d = 0, or, for the other objectives, at the target delay;
+and once the best margin reaches the end of the scan ``d_max`` (nothing can beat it).
 """
 
 from __future__ import annotations
@@ -166,6 +167,9 @@ def measure(problem: Problem, settings: Settings, hists: dict[float, list[Labell
     if "margin" in want:
         if gate is not None and prune:
             d = _grid_up(gate + dt, dt)
+            if d > settings.d_max:
+                return stop(f"the best margin so far, {gate:g}, already reaches d_max = "
+                            f"{settings.d_max:g}: no trial can beat it (raise --d-max)")
             results = _batch(problem, everyone, d)
             out["n_simulations"] += len(everyone)
             bad = [(h.label, v.reason) for h, res in zip(everyone, results)

@@ -76,6 +76,11 @@ def table_lines(res: dict[str, Any]) -> list[str]:
     lines.append("")
     lines.append(" " * lw + "".join(f"{c[0]:>{w}s}" for c in cols))
     lines += [f"{name:{lw}s}" + "".join(f"{v:>{w}s}" for v in vals) for name, vals in body]
+    if "margin" in st["objectives"] and best["values"][0] >= st["d_max"]:
+        lines.append("")
+        lines.append(f"note: the best margin reaches the end of the delay scan (--d-max "
+                     f"{_num(st['d_max'])}): the gains tolerate at least that; raise --d-max "
+                     "to tell such gains apart")
     if "verdict" in best:
         ho = res["verification"].get("n_histories", {})
         lines.append("")
