@@ -45,8 +45,8 @@ def add_parser(sub, cli) -> None:
     tu.add_argument("--scheduler", metavar="ADDRESS",
                     help="an existing Dask scheduler, e.g. tcp://host:8786")
     tu.add_argument("--lag", type=cli._int_at_least(1),
-                    help="trial j is sampled from the finished trials <= j - LAG (default 1 in "
-                         "this process, 4 per worker thread on Dask); equal --seed and --lag "
+                    help="trial j is sampled from the finished trials <= j - LAG (default 1 on one "
+                         "worker thread, else 4 per thread); equal --seed and --lag "
                          "give equal trials whatever the workers")
     tu.add_argument("--seed", type=cli._int_at_least(0), default=0,
                     help="seed of the sampler and the tuning histories (held-out: seed + 1)")

@@ -19,6 +19,7 @@ import itertools
 import json
 import os
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -143,12 +144,14 @@ class _Dask:
         return fut, None, err
 
     def close(self) -> None:
-        try:
-            self.client.close()
-            if self.cluster is not None:
-                self.cluster.close()
-        except Exception:  # pragma: no cover - best effort at shutdown
-            pass
+        with warnings.catch_warnings():   # (distributed's own shutdown noise)
+            warnings.simplefilter("ignore")
+            try:
+                self.client.close()
+                if self.cluster is not None:
+                    self.cluster.close()
+            except Exception:  # pragma: no cover - best effort at shutdown
+                pass
 
 
 def start_executor(workers: int, scheduler: str | None):
@@ -157,7 +160,9 @@ def start_executor(workers: int, scheduler: str | None):
         return _InProcess()
     from ..sweep.runner import _check_workers, _start_client
 
-    client, cluster = _start_client(scheduler, workers or 1, 1)
+    with warnings.catch_warnings():   # (a busy dashboard port: distributed picks another)
+        warnings.simplefilter("ignore", UserWarning)
+        client, cluster = _start_client(scheduler, workers or 1, 1)
     try:
         _check_workers(client, None)
     except BaseException:
