@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 
-TRIALS = 24
+TRIALS = 20
 ARGS = ["tune", "paper-convex", "--objective", "ultimate-bound", "--radius", "1",
         "--delay", "0.01", "--trials", str(TRIALS), "--workers", "0", "--seed", "5",
         "--histories", "0", "--held-out", "16", "--t-end", "6", "--final-window", "2",
@@ -72,16 +72,16 @@ def _trials(store: Path) -> list[tuple]:
 def test_sigkill_three_times_then_resume_keeps_every_trial_once(tmp_path):
     rng = random.Random(20261221)
     store = tmp_path / "killed.sqlite"
+    targets = sorted(rng.sample(range(2, TRIALS - 3), 3))   # finished trials at each kill
     kills = []
-    for _ in range(3):
-        before = _n_finished(store)
+    for target in targets:
         proc = subprocess.Popen(_cmd(store), env=_env(), stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)
         deadline = time.monotonic() + 120
-        while _n_finished(store) < before + 2 and proc.poll() is None \
+        while _n_finished(store) < target and proc.poll() is None \
                 and time.monotonic() < deadline:
-            time.sleep(0.02)
-        time.sleep(rng.uniform(0.0, 0.4))     # a random moment inside the trials
+            time.sleep(0.005)
+        time.sleep(rng.uniform(0.0, 0.05))     # a random moment inside the next trial
         assert proc.poll() is None, "the run ended before it could be killed"
         proc.send_signal(signal.SIGKILL)
         proc.wait()
