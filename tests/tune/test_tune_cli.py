@@ -97,3 +97,16 @@ def test_the_scenario_file_written_reads_back_as_the_same_problem(name, tmp_path
     path = tmp_path / "s.toml"
     path.write_text(scenario_toml(p.to_dict()))
     assert scenarios.load(str(path)).to_dict() == p.to_dict()
+
+
+def test_an_existing_dask_scheduler_runs_the_trials(capsys):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  dashboard_address=None) as cluster:
+        i = TINY.index("--workers")
+        args = TINY[:i] + TINY[i + 2:]
+        rc = main([*args, "--objective", "ultimate-bound", "--trials", "3",
+                   "--scheduler", cluster.scheduler_address, "--json"])
+    assert rc == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["session"]["threads"] == 1 and len(res["trials"]) == 3
