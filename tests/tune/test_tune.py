@@ -93,3 +93,22 @@ def test_a_dask_study_samples_what_a_serial_one_with_the_same_lag_does():
     assert dask.lag == 2 and dask.session["threads"] == 2
     assert [t["gains"] for t in dask.trials] == [t["gains"] for t in serial.trials]
     assert [t["values"] for t in dask.trials] == [t["values"] for t in serial.trials]
+
+
+def test_with_several_radii_the_worst_counts_and_names_the_failure():
+    p = _problem()
+
+    def run(radii):
+        s = Settings(objectives=("margin",), radii=radii, histories=0, held_out=16,
+                     tolerances=STABILITY, d_max=0.4, n_grid=8, refine=2)
+        out = measure(p, s, ensembles(p, s), want=["margin"], prune=False)
+        return out, {float(r): v for r, v in out["margins"].items()}
+
+    out, margins = run((0.5, 2.0))
+    assert margins[2.0] < margins[0.5]          # a larger ball tolerates less delay
+    assert out["margin"] == margins[2.0] and out["failing"]["radius"] == 2.0
+    # (t_end = 10 is too short for r = 5 even at d = 0: no margin, and it stays the worst
+    # when a radius with a margin comes after it)
+    out, margins = run((5.0, 0.5))
+    assert margins[5.0] is None and margins[0.5] is not None
+    assert out["margin"] is None and out["failing"]["radius"] == 5.0

@@ -177,13 +177,15 @@ def measure(problem: Problem, settings: Settings, hists: dict[float, list[Labell
             if bad:
                 return stop(f"fails at d = {d:g} (margin <= {gate:g}, the best so far): "
                             f"{bad[0][0]}: {bad[0][1]}")
-        margins, failing = {}, None
+        margins, failing, worst = {}, None, math.inf
         for r in settings.radii:
             m = delay_margin(problem, r, histories=hists[r], d_max=settings.d_max,
                              n_grid=settings.n_grid, refine=settings.refine, tol=tol)
             out["n_simulations"] += m.n_simulations
             margins[r] = m.margin
-            if m.margin is None or all(m.margin <= v for v in margins.values() if v is not None):
+            score = -math.inf if m.margin is None else m.margin
+            if failing is None or score < worst:   # (the worst radius names the failure)
+                worst = score
                 failing = {"radius": r, "history": m.failing_history, "reason": m.failing_reason,
                            "bracket": list(m.bracket)}
         out["margins"] = {str(r): v for r, v in margins.items()}
