@@ -17,6 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
+import numpy as np
+
 from .. import checks
 from ..errors import ConfigError
 from ..problem import Problem
@@ -201,7 +203,10 @@ def tune(problem: Problem, *, objectives: Sequence[str] = ("margin",),
     space = build_space(problem.controller, problem.n, table=tune_table, gains=gains,
                         bounds=bounds, constraints=constraints)
     base_gains = {k: float(v) for k, v in problem.controller.gains().items() if k in space.names}
-    scenario = problem.to_dict()
+    # (every trial replaces the history by the ensemble's: a history a scenario file cannot
+    # hold, such as a function, does not keep the scenario from reaching the workers)
+    scenario = (problem if problem.history.kind != "function" else problem.with_(
+        history=np.repeat(problem.optimum.x_star[None, :], problem.n, axis=0))).to_dict()
     meta = json.loads(json.dumps({"scenario": scenario, "settings": settings.to_dict(),
                                   "space": space.to_dict(), "seed": seed,
                                   "population": population, "sidt_version": sidt.__version__}))
