@@ -13,7 +13,6 @@ import sys
 import time
 from pathlib import Path
 
-import pytest
 
 TRIALS = 20
 ARGS = ["tune", "paper-convex", "--objective", "ultimate-bound", "--radius", "1",
