@@ -9,8 +9,9 @@ spanning cycle, ``connect="ring"``: ~10, seed 103) and a 2-D grid (rows x cols, 
 isqrt(n), 4-neighbour, not periodic) with random symmetric edge weights U[0.5, 1.5] (seed
 104).  The paper's plant x' = x^2 + u(t - d), costs x^2 + c_i x with c_i ~ U[1, 5] (seed
 0), the SIDT law with theta = 0.1, k0 = 0.1 and eps = 1 (the paper's eps = 11, tuned on 5
-nodes, makes the degree-10 ... 23 graphs diverge: a probe at n = 1000 blew up on every
-family at d = 0.05; eps = 1 keeps them bounded), d = 0.05, constant history repeating
+nodes, makes the degree-10 ... 23 graphs diverge: a probe at n = 1000 blew up on the
+random geometric, Barabasi-Albert and Erdos-Renyi graphs at d = 0.05; eps = 1 keeps every
+family bounded), d = 0.05, constant history repeating
 [-5, -2.5, 0, 2.5, 5], t in [0, ``--t-end``] (default 10).  Two switches: ``sat`` with
 the smooth boundary layer sigma = 0.5 and the ``sign`` law.  Edge weights a_ij enter the
 consensus term only; the switching term is unweighted (as in ``sidt.controllers.sidt``).
@@ -36,7 +37,7 @@ consensus term only; the switching term is unweighted (as in ``sidt.controllers.
   switch (``sat`` as ``s / Max(sigma, Abs(s))``, ``sign`` as ``sign(s)``), the C backend
   compiled once per problem (compile time reported), adaptive Bogacki-Shampine at atol =
   rtol = ``--jit-tols`` (default 1e-3 ... 1e-6), as ``bench_paper`` runs it, in a spawned
-  process given ``--jit-timeout`` seconds (default 1800) for its compile and all its runs;
+  process given ``--jit-timeout`` seconds (default 900) for its compile and all its runs;
   a problem whose compile or runs do not finish in that time is reported as such.  The
   sidt rows and the reference are re-run at jit-n for its matches.
 * **Repeats**, the same rule for every solver: a run is timed ``--repeats`` times (default
@@ -90,7 +91,9 @@ consensus term only; the switching term is unweighted (as in ``sidt.controllers.
   is (wall(t_end = d + ``--big-t``) - wall(t_end = d)) / (nnz steps), best of
   ``--repeats`` (at most 2) per call, so that neither the call's fixed cost (first touch of
   the ring's pages, the CSR scan) nor the first d / dt steps (delayed times in the
-  history) weigh in; the whole-call cost is printed too.  Target: within 2x of the bound.
+  history) weigh in; the whole-call cost is printed too.  Target: within 2x of the bound
+  (with all threads).  The same marginal cost on one thread (one call each) is printed with
+  the two-thread scaling: far below 2, another process held a core during the run.
 
 ``--quick``: n = 1000, big-n = 10^5, t_end = 1, ref-dt 2e-4, tolerances 1e-3 and 1e-4,
 repeats 1, jitcdde at jit-n = 30 on the Erdos-Renyi graph with sat at tol 1e-4 only, 64 MB
@@ -621,17 +624,25 @@ def big_case(family: str, switch: str, n: int, args, bounds: dict) -> dict:
     nnz = net.indices.size
     mode, threads = _parallel_for(n, "nodes")
     dt = 1e-3
-    walls = {}
-    for t_end in (D, D + args.big_t):
-        p, _, _ = make_problem(net, switch, t_end)
-        best = math.inf
-        for _ in range(min(2, args.repeats)):
-            t1 = time.perf_counter()
-            r = sidt.simulate(p, method="rk4", dt=dt, save_times=[0.0, t_end], parallel=mode)
-            best = min(best, time.perf_counter() - t1)
-        walls[t_end] = best
-        del p, r
     steps = round(args.big_t / dt)
+
+    def timed(par: str, repeats: int) -> dict[float, float]:
+        walls = {}
+        for t_end in (D, D + args.big_t):
+            p, _, _ = make_problem(net, switch, t_end)
+            best = math.inf
+            for _ in range(repeats):
+                t1 = time.perf_counter()
+                sidt.simulate(p, method="rk4", dt=dt, save_times=[0.0, t_end], parallel=par)
+                best = min(best, time.perf_counter() - t1)
+            walls[t_end] = best
+        return walls
+
+    walls = timed(mode, min(2, args.repeats))
+    # the same on one thread (one call each): the two-thread scaling says whether the
+    # second core was free (far below 2: another process held it during the run)
+    serial = timed("serial", 1) if threads > 1 else walls
+    serial_marginal = (serial[D + args.big_t] - serial[D]) / (nnz * steps) * 1e9
     whole_steps = round((D + args.big_t) / dt)
     marginal = (walls[D + args.big_t] - walls[D]) / (nnz * steps) * 1e9
     whole = walls[D + args.big_t] / (nnz * whole_steps) * 1e9
@@ -642,6 +653,8 @@ def big_case(family: str, switch: str, n: int, args, bounds: dict) -> dict:
            "seconds_t_end_d_plus": walls[D + args.big_t], "marginal_steps": steps,
            "marginal_ns_per_edge_slot": marginal, "whole_call_ns_per_edge_slot": whole,
            "marginal_ns_per_node_step": marginal * nnz / n,
+           "serial_marginal_ns_per_edge_slot": serial_marginal,
+           "two_thread_scaling": serial_marginal / marginal,
            "bound_ns": bnd["bound_ns"], "strict_bound_ns": bnd["strict_bound_ns"],
            "ratio_to_bound": marginal / bnd["bound_ns"],
            "ratio_to_strict_bound": marginal / bnd["strict_bound_ns"]}
@@ -651,8 +664,8 @@ def big_case(family: str, switch: str, n: int, args, bounds: dict) -> dict:
           f"marginal {marginal:.2f} ns/slot ({res['marginal_ns_per_node_step']:.1f} ns/node-step), whole call "
           f"{whole:.2f}; bound {bnd['bound_ns']:.2f} (strict {bnd['strict_bound_ns']:.2f}): "
           f"{res['ratio_to_bound']:.2f}x the bound ({res['ratio_to_strict_bound']:.2f}x strict) "
-          f"{'PASS' if res['pass'] else 'FAIL'}", flush=True)
-    del net
+          f"{'PASS' if res['pass'] else 'FAIL'}; one thread {serial_marginal:.2f} ns/slot "
+          f"({res['two_thread_scaling']:.2f}x)", flush=True)
     return res
 
 
@@ -681,8 +694,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--jit-families", default=None, help="families for jitcdde (default all)")
     ap.add_argument("--jit-switches", default=None, help="switches for jitcdde (default sat,sign)")
     ap.add_argument("--jit-tols", default=None, help="jitcdde atol = rtol values (default 1e-3,1e-4,1e-5,1e-6)")
-    ap.add_argument("--jit-timeout", type=float, default=1800.0,
-                    help="seconds for one jitcdde problem: compile and every run (default 1800)")
+    ap.add_argument("--jit-timeout", type=float, default=900.0,
+                    help="seconds for one jitcdde problem: compile and every run (default 900)")
     ap.add_argument("--stream-mb", type=int, default=None, help="machine-figure arrays, MB (default 256)")
     args, _ = ap.parse_known_args(argv)
     q = args.quick
