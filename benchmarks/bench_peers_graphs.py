@@ -11,9 +11,9 @@ isqrt(n), 4-neighbour, not periodic) with random symmetric edge weights U[0.5, 1
 0), the SIDT law with theta = 0.1, k0 = 0.1 and eps = 1 (the paper's eps = 11, tuned on 5
 nodes, makes the degree-10 ... 23 graphs diverge: a probe at n = 1000 blew up on the
 random geometric, Barabasi-Albert and Erdos-Renyi graphs at d = 0.05; eps = 1 keeps every
-family bounded), d = 0.05, constant history repeating
-[-5, -2.5, 0, 2.5, 5], t in [0, ``--t-end``] (default 10).  Two switches: ``sat`` with
-the smooth boundary layer sigma = 0.5 and the ``sign`` law.  Edge weights a_ij enter the
+family bounded), d = 0.05, constant history repeating [-5, -2.5, 0, 2.5, 5], t in [0,
+``--t-end``] (default 10).  Two switches: ``sat`` with the smooth boundary layer sigma =
+0.5 and the ``sign`` law.  Edge weights a_ij enter the
 consensus term only; the switching term is unweighted (as in ``sidt.controllers.sidt``).
 
 * **Error**: max over t = 0, 0.5, ..., t_end and the nodes of |x - x_ref|.
