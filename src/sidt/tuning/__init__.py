@@ -4,13 +4,28 @@ reproducible sampling (:mod:`.study`), running trials in this process or on Dask
 (:mod:`.execute`), held-out verification (:mod:`.verify`), and the table, JSON, figures
 and tuned scenario file (:mod:`.report`)."""
 
-from .execute import RunStats, evaluate_trial, run_slots, start_executor
-from .measure import OBJECTIVES, Settings, ensembles, measure, objective_values
-from .space import CONSTRAINTS, GainRange, SearchSpace, build_space, parse_bounds
-from .study import StudyStore, sample_slot
-from .verify import compare_values, conditions_of, verify
+from __future__ import annotations
 
-__all__ = ["CONSTRAINTS", "OBJECTIVES", "GainRange", "RunStats", "SearchSpace", "Settings",
-           "StudyStore", "build_space", "compare_values", "conditions_of", "ensembles",
-           "evaluate_trial", "measure", "objective_values", "parse_bounds", "run_slots",
-           "sample_slot", "start_executor", "verify"]
+import importlib
+from typing import Any
+
+#: public name -> its module (imported when the name is first used: the command line
+#: builds its parser without loading numpy, numba or Optuna)
+_WHERE = {"RunStats": "execute", "evaluate_trial": "execute", "run_slots": "execute",
+          "start_executor": "execute", "OBJECTIVES": "measure", "Settings": "measure",
+          "ensembles": "measure", "measure": "measure", "objective_values": "measure",
+          "CONSTRAINTS": "space", "GainRange": "space", "SearchSpace": "space",
+          "build_space": "space", "parse_bounds": "space", "StudyStore": "study",
+          "sample_slot": "study", "compare_values": "verify", "conditions_of": "verify",
+          "verify": "verify"}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    where = _WHERE.get(name)
+    if where is None:
+        raise AttributeError(f"module 'sidt.tuning' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{where}", __name__), name)
+    globals()[name] = value
+    return value
