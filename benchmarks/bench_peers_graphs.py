@@ -632,9 +632,10 @@ def big_case(family: str, switch: str, n: int, args, bounds: dict) -> dict:
             p, _, _ = make_problem(net, switch, t_end)
             best = math.inf
             for _ in range(repeats):
-                t1 = time.perf_counter()
-                sidt.simulate(p, method="rk4", dt=dt, save_times=[0.0, t_end], parallel=par)
-                best = min(best, time.perf_counter() - t1)
+                # (the kernel's own time: a first call's compile, or its cache load, is not
+                # part of it)
+                r = sidt.simulate(p, method="rk4", dt=dt, save_times=[0.0, t_end], parallel=par)
+                best = min(best, r.wall_time)
             walls[t_end] = best
         return walls
 
