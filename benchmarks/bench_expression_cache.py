@@ -2,10 +2,10 @@
 
 The first process meets a model nobody ran before (its expressions carry a fresh constant,
 so its generated module and kernel copy are new); sidt's built-in kernels are already in
-the cache, as after any earlier run.  It generates the module, compiles it and the general
-kernel's copy for it, and runs the paper's convex example with it.  The second process
-runs the same model: it imports the generated module from sidt's cache and numba loads
-the compiled kernel copy from disk.  Each figure is printed with the load average, since
+the cache, as after any earlier run.  It generates the module, compiles it and the kernel
+loop composed with it (m = 1: the fused kernel's, sidt.engine.compose), and runs the
+paper's convex example with it.  The second process runs the same model: it imports the
+generated module from sidt's cache and numba loads the composed loop from disk.  Each figure is printed with the load average, since
 the machine may be shared.
 
 Run ``python benchmarks/bench_expression_cache.py [--json PATH]`` (from the repository).
