@@ -15,8 +15,7 @@ when one of its names is first used.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from .._lazy import lazy_names
 
 #: public name -> its module (imported when the name is first used)
 _WHERE = {"load_report": "report", "SweepStats": "runner", "make_chunks": "runner",
@@ -27,14 +26,4 @@ _WHERE = {"load_report": "report", "SweepStats": "runner", "make_chunks": "runne
 __all__ = sorted(_WHERE)
 
 
-def __getattr__(name: str) -> Any:
-    where = _WHERE.get(name)
-    if where is None:
-        raise AttributeError(f"module 'sidt.sweep' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{where}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, globals())

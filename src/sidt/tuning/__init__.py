@@ -6,8 +6,7 @@ and tuned scenario file (:mod:`.report`)."""
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from .._lazy import lazy_names
 
 #: public name -> its module (imported when the name is first used: the command line
 #: builds its parser without loading numpy, numba or Optuna)
@@ -22,10 +21,4 @@ _WHERE = {"RunStats": "execute", "evaluate_trial": "execute", "run_slots": "exec
 __all__ = sorted(_WHERE)
 
 
-def __getattr__(name: str) -> Any:
-    where = _WHERE.get(name)
-    if where is None:
-        raise AttributeError(f"module 'sidt.tuning' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{where}", __name__), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, globals())
