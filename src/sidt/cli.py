@@ -530,6 +530,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     return rc
 
 
+def console() -> int:
+    """The ``sidt`` console script: :func:`main`, then skip the interpreter's garbage
+    collection at exit.
+
+    The objects numba and scipy leave behind take the collector about half a second to walk
+    at shutdown, a third of a warm ``sidt run``.  The command has finished and closed its
+    files by then, so they are frozen (:func:`gc.freeze`) and freed without the walk.
+    """
+    import gc
+
+    rc = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    gc.freeze()
+    return rc
+
+
 def _dispatch(args: argparse.Namespace) -> int:
     from .sweep.cli import COMMANDS as SWEEP_COMMANDS, run as run_sweep
 
@@ -557,4 +574,4 @@ def _report_warnings(caught: list) -> None:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())
+    raise SystemExit(console())

@@ -1,12 +1,16 @@
 """The exact (centralised) optimum ``x* = argmin_z sum_i phi_i(z)`` of problem (Cx).
 
 Under the consensus constraint the problem reduces to minimising ``Phi(z) = sum_i phi_i(z)``
-over a single ``z in R^m``.  sidt solves it with scipy:
+over a single ``z in R^m``:
 
-* m = 1: ``Phi`` is scanned on a fine grid around the local minimisers, every local
-  minimum and maximum of the scan is refined (Brent), and the smallest minimum is x*;
-* m > 1: BFGS (with the exact gradient) from a seeded multi-start set (Sobol points in a box
-  around the local minimisers, plus their mean).
+* m = 1: ``Phi`` is scanned on a fine grid around the local minimisers (all nodes and grid
+  points of a chunk in one call on small networks), and every local minimum and maximum of
+  the scan is refined inside its grid cell: bisection on ``Phi'`` to the last floating-point
+  bit where the derivative changes sign there, golden-section search on ``Phi`` otherwise.
+  The smallest minimum is x*.  (No scipy here: importing scipy.optimize would cost a warm
+  ``sidt run`` a third of a second.)
+* m > 1: scipy's BFGS (with the exact gradient) from a seeded multi-start set (Sobol points
+  in a box around the local minimisers, plus their mean).
 
 Every stationary point found is reported, so a nonconvex problem's other critical points
 are visible (the P-L property says every stationary point of Phi is a global minimiser).
@@ -56,12 +60,12 @@ class Optimum:
 
 
 def _local_minimisers(costs: Costs) -> np.ndarray:
-    from scipy import optimize
-
     if costs.builtin:
         closed = _closed_form_minimisers(costs)
         if closed is not None:
             return closed
+    from scipy import optimize
+
     pts = []
     for i in range(costs.n):
 
@@ -132,8 +136,6 @@ def find_optimum(costs: Costs, *, n_starts: int = 64, seed: int = 0, margin: flo
     grid : int
         Scan resolution for m = 1.
     """
-    from scipy import optimize
-
     m = costs.dim
     fun = costs.total
     jac = costs.total_gradient
@@ -144,29 +146,25 @@ def find_optimum(costs: Costs, *, n_starts: int = 64, seed: int = 0, margin: flo
     stationary: list[np.ndarray] = []
     if m == 1:
         zs = np.linspace(lo[0], hi[0], grid)
-        vals = np.array([fun(np.array([z])) for z in zs])
-        idx_min = [k for k in range(1, grid - 1) if vals[k] <= vals[k - 1] and vals[k] <= vals[k + 1]]
-        idx_max = [k for k in range(1, grid - 1) if vals[k] >= vals[k - 1] and vals[k] >= vals[k + 1]]
-        dz = zs[1] - zs[0]
+        vals = _scan(costs, zs)
+        inner = vals[1:-1]
+        idx_min = np.flatnonzero((inner <= vals[:-2]) & (inner <= vals[2:])) + 1
+        idx_max = np.flatnonzero((inner >= vals[:-2]) & (inner >= vals[2:])) + 1
+
+        def phi(z: float) -> float:
+            return fun(np.array([z]))
+
+        def dphi(z: float) -> float:
+            return float(jac(np.array([z]))[0])
+
         for k in idx_min:
-            r = optimize.minimize_scalar(lambda z: fun(np.array([z])),
-                                         bounds=(zs[k] - dz, zs[k] + dz), method="bounded",
-                                         options={"xatol": 1e-13})
-            z = np.array([r.x])
-            # polish with Newton on the gradient where possible
-            try:
-                z = np.array([optimize.newton(lambda t: jac(np.array([t]))[0], r.x, tol=1e-14,
-                                              maxiter=50)])
-            except (RuntimeError, OverflowError):
-                pass
-            candidates.append(z)
+            candidates.append(np.array([_cell_extremum(phi, dphi, zs[k - 1], zs[k + 1], 1.0)]))
         for k in idx_max:
-            r = optimize.minimize_scalar(lambda z: -fun(np.array([z])),
-                                         bounds=(zs[k] - dz, zs[k] + dz), method="bounded",
-                                         options={"xatol": 1e-13})
-            stationary.append(np.array([r.x]))
-        method = f"grid scan ({grid} points on [{lo[0]:g}, {hi[0]:g}]) + Brent/Newton refinement"
+            stationary.append(np.array([_cell_extremum(phi, dphi, zs[k - 1], zs[k + 1], -1.0)]))
+        method = (f"grid scan ({grid} points on [{lo[0]:g}, {hi[0]:g}]) + bisection on Phi' "
+                  "(golden section where Phi' does not change sign)")
     else:
+        from scipy import optimize
         from scipy.stats import qmc  # (scipy.stats takes ~1 s to import: only here)
 
         sampler = qmc.Sobol(d=m, seed=seed)
@@ -190,3 +188,65 @@ def find_optimum(costs: Costs, *, n_starts: int = 64, seed: int = 0, margin: flo
         grad_norm=float(np.linalg.norm(jac(best))),
         method=method,
     )
+
+
+_SCAN_ROWS = 1 << 15  # node-point evaluations per vectorised chunk of the m = 1 scan
+_SCAN_NODES = 64      # from this many nodes on, one Costs.total call per grid point is faster
+
+
+def _scan(costs: Costs, zs: np.ndarray) -> np.ndarray:
+    """``Phi(z) = sum_i phi_i(z)`` at every grid point ``z`` (m = 1), summed over the nodes
+    in node order.  Small networks evaluate many grid points per call (the per-call cost
+    dominates there); large ones call :meth:`Costs.total` per point (the evaluations
+    dominate, and copying the parameter rows would add to them)."""
+    n = costs.n
+    if n >= _SCAN_NODES:
+        return np.array([costs.total(np.array([z])) for z in zs])
+    per = max(1, _SCAN_ROWS // n)
+    vals = np.empty(zs.size)
+    for start in range(0, zs.size, per):
+        chunk = zs[start:start + per]
+        x = np.repeat(chunk, n)[:, None]
+        params = np.ascontiguousarray(np.tile(costs.params, (chunk.size, 1)))
+        out = np.empty(x.shape[0])
+        costs.value(x, params, out)
+        vals[start:start + chunk.size] = out.reshape(chunk.size, n).sum(axis=1)
+    return vals
+
+
+_GOLDEN = 0.5 * (3.0 - 5.0 ** 0.5)
+
+
+def _cell_extremum(phi: Callable[[float], float], dphi: Callable[[float], float], a: float,
+                   b: float, sense: float) -> float:
+    """The minimiser (``sense = 1``) or maximiser (``sense = -1``) of ``phi`` in the grid cell
+    ``[a, b]`` around a scan extremum: the root of ``sense * phi'`` by bisection, to the last
+    representable bit, where it changes sign from - to + on the cell; otherwise golden-section
+    search on ``sense * phi`` to a relative width of 1e-13."""
+    ga, gb = sense * dphi(a), sense * dphi(b)
+    if ga < 0.0 < gb:
+        while True:
+            mid = 0.5 * (a + b)
+            if not a < mid < b:
+                break
+            g = sense * dphi(mid)
+            if g < 0.0:
+                a = mid
+            elif g > 0.0:
+                b = mid
+            else:
+                return mid
+        return a if abs(dphi(a)) <= abs(dphi(b)) else b
+    c = a + _GOLDEN * (b - a)
+    d = b - _GOLDEN * (b - a)
+    fc, fd = sense * phi(c), sense * phi(d)
+    while b - a > 1e-13 * max(1.0, abs(a), abs(b)):
+        if fc <= fd:
+            b, d, fd = d, c, fc
+            c = a + _GOLDEN * (b - a)
+            fc = sense * phi(c)
+        else:
+            a, c, fc = c, d, fd
+            d = b - _GOLDEN * (b - a)
+            fd = sense * phi(d)
+    return 0.5 * (a + b)
