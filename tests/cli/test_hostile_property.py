@@ -63,6 +63,7 @@ def _base() -> dict:
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(field=st.sampled_from(FIELDS), value=VALUES)
+@example(field=("costs", "c"), value=1e308)  # (found: Phi overflowed at every grid point)
 def test_random_field_values_raise_only_sidt_errors(field, value):
     data = _base()
     section, key = field

@@ -133,3 +133,28 @@ def test_table2_multistart_m2_finds_global_minimum():
     assert opt.phi_star <= P.min() + 1e-12
     assert len(opt.minima) == 4
     np.testing.assert_allclose(costs.total_gradient(opt.x_star), 0.0, atol=1e-8)
+
+
+def test_overflowing_or_constant_costs_are_one_line_errors_not_a_scan_per_grid_point():
+    # Phi = 3e308 + ... overflows to inf at every grid point; a flat Phi is minimal
+    # everywhere: each was a refinement per grid point (minutes) before it was an error
+    with pytest.raises(sidt.ConfigError, match="not finite anywhere"):
+        find_optimum(sidt.costs.quadratic_scalar(3, 1.0, [1.0, 2.0, 3.0], 1e308))
+    with pytest.raises(sidt.ConfigError, match="constant on the search box"):
+        find_optimum(sidt.costs.quadratic_scalar(3, 0.0, 0.0, 1.0))
+
+
+def _flat_bottom(x, p):
+    return abs(x[0] - p[0]) + abs(x[0] - p[0] - 1.0)
+
+
+def _flat_bottom_grad(x, p):
+    return np.array([np.sign(x[0] - p[0]) + np.sign(x[0] - p[0] - 1.0)])
+
+
+def test_a_plateau_of_minimisers_is_one_minimum_inside_it():
+    costs = sidt.costs.custom(2, 1, _flat_bottom, _flat_bottom_grad, params=[[0.0], [0.0]])
+    opt = find_optimum(costs)
+    assert 0.0 <= opt.x_star[0] <= 1.0
+    assert opt.phi_star == pytest.approx(2.0, abs=1e-12)
+    assert len(opt.minima) == 1

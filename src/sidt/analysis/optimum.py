@@ -145,11 +145,11 @@ def find_optimum(costs: Costs, *, n_starts: int = 64, seed: int = 0, margin: flo
     candidates: list[np.ndarray] = []
     stationary: list[np.ndarray] = []
     if m == 1:
+        if not (np.isfinite(lo[0]) and np.isfinite(hi[0])):
+            raise ConfigError("some node's cost has no finite minimiser; are the costs bounded "
+                              "below?")
         zs = np.linspace(lo[0], hi[0], grid)
-        vals = _scan(costs, zs)
-        inner = vals[1:-1]
-        idx_min = np.flatnonzero((inner <= vals[:-2]) & (inner <= vals[2:])) + 1
-        idx_max = np.flatnonzero((inner >= vals[:-2]) & (inner >= vals[2:])) + 1
+        idx_min, idx_max = _scan_extrema(_scan(costs, zs))
 
         def phi(z: float) -> float:
             return fun(np.array([z]))
@@ -157,10 +157,10 @@ def find_optimum(costs: Costs, *, n_starts: int = 64, seed: int = 0, margin: flo
         def dphi(z: float) -> float:
             return float(jac(np.array([z]))[0])
 
-        for k in idx_min:
-            candidates.append(np.array([_cell_extremum(phi, dphi, zs[k - 1], zs[k + 1], 1.0)]))
-        for k in idx_max:
-            stationary.append(np.array([_cell_extremum(phi, dphi, zs[k - 1], zs[k + 1], -1.0)]))
+        for a, b in idx_min:
+            candidates.append(np.array([_cell_extremum(phi, dphi, zs[a], zs[b], 1.0)]))
+        for a, b in idx_max:
+            stationary.append(np.array([_cell_extremum(phi, dphi, zs[a], zs[b], -1.0)]))
         method = (f"grid scan ({grid} points on [{lo[0]:g}, {hi[0]:g}]) + bisection on Phi' "
                   "(golden section where Phi' does not change sign)")
     else:
@@ -212,6 +212,32 @@ def _scan(costs: Costs, zs: np.ndarray) -> np.ndarray:
         costs.value(x, params, out)
         vals[start:start + chunk.size] = out.reshape(chunk.size, n).sum(axis=1)
     return vals
+
+
+def _scan_extrema(vals: np.ndarray) -> tuple[list, list]:
+    """The grid cells ``(a, b)`` (indices into the scan) around each interior local minimum
+    and each finite interior local maximum of the scanned values.
+
+    A run of equal values (a plateau, or values that overflowed to inf) counts once: the
+    cell spans the whole run and one point on either side.  So a flat or overflowing
+    ``Phi`` gives a handful of cells, not one per grid point; NaN counts as +inf.
+    """
+    v = np.where(np.isnan(vals), np.inf, vals)
+    starts = np.flatnonzero(np.r_[True, v[1:] != v[:-1]])
+    ends = np.r_[starts[1:], v.size] - 1
+    run = v[starts]
+    if not np.isfinite(run).any():
+        raise ConfigError("sum_i phi_i is not finite anywhere on the search box (the costs "
+                          "overflow); check the costs' parameters")
+    if run.size == 1:
+        raise ConfigError("sum_i phi_i is constant on the search box: it has no unique "
+                          "minimiser; check the costs' parameters")
+    inner = slice(1, run.size - 1)
+    lower = (run[inner] < run[:-2]) & (run[inner] < run[2:])
+    upper = (run[inner] > run[:-2]) & (run[inner] > run[2:]) & np.isfinite(run[inner])
+    cells = list(zip(starts[inner] - 1, ends[inner] + 1))
+    return ([c for c, keep in zip(cells, lower) if keep],
+            [c for c, keep in zip(cells, upper) if keep])
 
 
 _GOLDEN = 0.5 * (3.0 - 5.0 ** 0.5)
