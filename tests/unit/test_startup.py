@@ -1,5 +1,5 @@
 """Starting sidt loads only what a command uses: ``import sidt`` and ``sidt --help`` load
-neither numpy nor numba (their wall time is measured by benchmarks/bench_compile.py)."""
+neither numpy nor numba (their wall time is measured by benchmarks/bench_startup.py)."""
 
 from __future__ import annotations
 
