@@ -9,7 +9,9 @@ times the same call again (the cache load).
 Cases (the loop each compiles, see ``sidt.engine.members``):
 
 * ``general``: the general kernel's member loop (``kernel="general"``, RK4, d = 0: the loop
-  ``sidt reproduce`` uses for all of its runs);
+  ``sidt reproduce`` uses for all of its runs), composed with the SIDT law and the paper's
+  plant and Table I costs;
+* ``general-node-delays``: its loop for per-node delays (and the predictor law);
 * ``fused-rk4``: the fused kernel's RK4 loop (the default for built-in problems);
 * ``fused-euler``, ``fused-heun``: its Euler and Heun loops;
 * ``fused-rk4-locate``: its RK4 loop with located corners (``kinks="locate"``);
@@ -46,6 +48,8 @@ p.optimum  # (the problems' setup, shared by the batch, outside the timed call)
 
 CASES = {
     "general": ("sidt.simulate(p, kernel='general', method='rk4')", 0.0),
+    "general-node-delays": ("sidt.simulate(p.with_(delay=0.0, actuator_delays=[0.05] * 5), "
+                            "kernel='general', method='rk4')", 0.05),
     "fused-rk4": ("sidt.simulate(p, kernel='fast', method='rk4')", 0.05),
     "fused-euler": ("sidt.simulate(p, kernel='fast', method='euler')", 0.05),
     "fused-heun": ("sidt.simulate(p, kernel='fast', method='heun')", 0.05),

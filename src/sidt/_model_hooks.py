@@ -19,6 +19,8 @@ user's functions (see :mod:`sidt.engine.specialize`).
 
 from __future__ import annotations
 
+import functools
+
 import numba as nb
 import numpy as np
 
@@ -27,7 +29,7 @@ from .families.dispatch import COSTS, LINEAR as _LINEAR, PAPER as _PAPER, PLANTS
 from .families.dispatch import QUAD as _QUAD, SINGLE as _SINGLE, T2 as _T2
 
 __all__ = ["plant_f", "plant_g", "cost_values", "cost_grad", "cost_hess_row", "PLANT_CODES",
-           "COST_CODES"]
+           "COST_CODES", "for_families"]
 
 #: the built-in families' codes by name (the first entry of each parameter row)
 PLANT_CODES = {name: f.code for name, f in PLANTS.items()}
@@ -37,6 +39,12 @@ _GAIN = linear.GAIN_COLUMN
 
 _J = dict(cache=True, error_model="numpy", inline="always")
 
+# Build-time constants: the family a copy of the hooks runs (:func:`for_families`), or
+# _ANY (a code no family has): dispatch on the code in the parameter rows at run time.
+_ANY = -1.0
+_PLANT = _ANY
+_COST = _ANY
+
 
 # ---------------------------------------------------------------- plants
 @nb.njit(**_J)
@@ -44,16 +52,16 @@ def plant_f(x, p, out):  # pragma: no cover - compiled
     """Drift of a built-in plant for all nodes (dispatch on ``p[0, 0]``)."""
     n, m = x.shape
     code = p[0, 0]
-    if code == _PAPER:
+    if _PLANT == _PAPER or (_PLANT == _ANY and code == _PAPER):
         for i in nb.prange(n):
             c = p[i, 1]
             for k in range(m):
                 out[i, k] = paper.drift(c, x[i, k])
-    elif code == _SINGLE:
+    elif _PLANT == _SINGLE or (_PLANT == _ANY and code == _SINGLE):
         for i in nb.prange(n):
             for k in range(m):
                 out[i, k] = single_integrator.drift(0.0, x[i, k])
-    elif code == _LINEAR:
+    elif _PLANT == _LINEAR or (_PLANT == _ANY and code == _LINEAR):
         for i in nb.prange(n):
             c = p[i, 1]
             for k in range(m):
@@ -66,7 +74,7 @@ def plant_f(x, p, out):  # pragma: no cover - compiled
 def plant_g(x, p, out):  # pragma: no cover - compiled
     """Input gains of a built-in plant: ``p[i, 2]`` for ``linear``, else 1."""
     n = x.shape[0]
-    if p[0, 0] == _LINEAR:
+    if _PLANT == _LINEAR or (_PLANT == _ANY and p[0, 0] == _LINEAR):
         for i in nb.prange(n):
             out[i] = p[i, _GAIN]
     else:
@@ -80,21 +88,21 @@ def cost_values(x, p, out):  # pragma: no cover - compiled
     """``phi_i(x_i)`` of a built-in cost for all nodes (dispatch on ``p[0, 0]``)."""
     n, m = x.shape
     code = p[0, 0]
-    if code == _QS:
+    if _COST == _QS or (_COST == _ANY and code == _QS):
         for i in nb.prange(n):
             a = p[i, 1]
             s = p[i, 2]
             for k in range(m):
                 s += quadratic_scalar.value_term(x[i, k], a, p[i, 3 + k])
             out[i] = s
-    elif code == _T2:
+    elif _COST == _T2 or (_COST == _ANY and code == _T2):
         for i in nb.prange(n):
             a = p[i, 1]
             s = 0.0
             for k in range(m):
                 s += table2.value_term(x[i, k], a, p[i, 2 + k])
             out[i] = s
-    elif code == _QUAD:
+    elif _COST == _QUAD or (_COST == _ANY and code == _QUAD):
         for i in nb.prange(n):
             out[i] = quadratic.value_row(x, p, i)
     else:
@@ -106,17 +114,17 @@ def cost_grad(x, p, out):  # pragma: no cover - compiled
     """``grad phi_i(x_i)`` of a built-in cost for all nodes."""
     n, m = x.shape
     code = p[0, 0]
-    if code == _QS:
+    if _COST == _QS or (_COST == _ANY and code == _QS):
         for i in nb.prange(n):
             a = p[i, 1]
             for k in range(m):
                 out[i, k] = quadratic_scalar.grad(x[i, k], a, p[i, 3 + k])
-    elif code == _T2:
+    elif _COST == _T2 or (_COST == _ANY and code == _T2):
         for i in nb.prange(n):
             a = p[i, 1]
             for k in range(m):
                 out[i, k] = table2.grad(x[i, k], a, p[i, 2 + k])
-    elif code == _QUAD:
+    elif _COST == _QUAD or (_COST == _ANY and code == _QUAD):
         for i in nb.prange(n):
             for k in range(m):
                 out[i, k] = quadratic.grad_row(x, p, i, k)
@@ -132,13 +140,13 @@ def cost_hess_row(x, i, p, out):  # pragma: no cover - compiled
     for k in range(m):
         for l in range(m):
             out[k, l] = 0.0
-    if code == _QS:
+    if _COST == _QS or (_COST == _ANY and code == _QS):
         for k in range(m):
             out[k, k] = quadratic_scalar.hess(p[i, 1])
-    elif code == _T2:
+    elif _COST == _T2 or (_COST == _ANY and code == _T2):
         for k in range(m):
             out[k, k] = table2.hess(x[i, k], p[i, 1], p[i, 2 + k])
-    elif code == _QUAD:
+    elif _COST == _QUAD or (_COST == _ANY and code == _QUAD):
         for k in range(m):
             for l in range(m):
                 out[k, l] = quadratic.hess_row(p, i, k, l, m)
@@ -146,3 +154,29 @@ def cost_hess_row(x, i, p, out):  # pragma: no cover - compiled
         for k in range(m):
             for l in range(m):
                 out[k, l] = np.nan
+
+
+_PLANT_HOOKS = ("plant_f", "plant_g")
+_COST_HOOKS = ("cost_values", "cost_grad", "cost_hess_row")
+
+
+@functools.lru_cache(maxsize=None)
+def for_families(plant: str | None, costs: str | None) -> dict:
+    """Copies of the hooks that run built-in families ``plant`` and ``costs`` alone (names
+    of :data:`PLANT_CODES`, :data:`COST_CODES`; None: that side keeps the run-time
+    dispatch), keyed by the hooks they replace: composed into a loop
+    (:mod:`sidt.engine.compose`), they leave the other families' formulas out of its
+    compile.  Each copy is cached on disk under its own name (and memoised: do not modify
+    the mapping)."""
+    from .engine.members import compiled_variant
+
+    out = {}
+    for names, family, codes, const in ((_PLANT_HOOKS, plant, PLANT_CODES, "_PLANT"),
+                                         (_COST_HOOKS, costs, COST_CODES, "_COST")):
+        if family is None:
+            continue
+        for name in names:
+            hook = globals()[name]
+            out[hook] = compiled_variant(hook, f"{name}__{family.replace('-', '_')}",
+                                         **{const: codes[family]})
+    return out

@@ -145,7 +145,7 @@ class Costs:
         """``Phi`` at consensus: ``sum_i phi_i(z)`` for a common point ``z`` (shape (m,))."""
         z = np.asarray(z, dtype=float)
         if self.builtin:
-            return float(_sum_value(z, self.params))
+            return float(_for_family(_sum_value, self.name)(z, self.params))
         return float(sum(self.node_value(i, z) for i in range(self.n)))
 
     def total_gradient(self, z: np.ndarray) -> np.ndarray:
@@ -153,19 +153,30 @@ class Costs:
         z = np.asarray(z, dtype=float)
         out = np.zeros(self.dim)
         if self.builtin:
-            _sum_grad(z, self.params, out)
+            _for_family(_sum_grad, self.name)(z, self.params, out)
             return out
         for i in range(self.n):
             out += self.node_gradient(i, z)
         return out
 
 
+def _for_family(fn: Any, name: str) -> Any:
+    """``fn`` composed with the cost hooks of built-in family ``name`` alone (it compiles
+    that family's formulas only; memoised, cached on disk)."""
+    from ._model_hooks import for_families
+    from .engine.compose import compose
+
+    return compose(fn, for_families(None, name), name.replace("-", "_"))
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _sum_value(z, params):  # pragma: no cover - compiled
     n = params.shape[0]
-    x = np.empty((n, z.shape[0]))
-    for i in range(n):
-        x[i] = z
+    m = z.shape[0]
+    x = np.empty((n, m))
+    for i in range(n):  # (element by element: a row assignment compiles numba's shape-error path)
+        for k in range(m):
+            x[i, k] = z[k]
     vals = np.empty(n)
     cost_values(x, params, vals)
     s = 0.0
@@ -177,10 +188,12 @@ def _sum_value(z, params):  # pragma: no cover - compiled
 @nb.njit(cache=True, error_model="numpy")
 def _sum_grad(z, params, out):  # pragma: no cover - compiled
     n = params.shape[0]
-    x = np.empty((n, z.shape[0]))
-    for i in range(n):
-        x[i] = z
-    tmp = np.empty((n, z.shape[0]))
+    m = z.shape[0]
+    x = np.empty((n, m))
+    for i in range(n):  # (element by element: a row assignment compiles numba's shape-error path)
+        for k in range(m):
+            x[i, k] = z[k]
+    tmp = np.empty((n, m))
     cost_grad(x, params, tmp)
     for i in range(n):
         for k in range(out.shape[0]):

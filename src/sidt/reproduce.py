@@ -82,9 +82,9 @@ def reproduce(out: str | Path = "results", *, dt: float | None = None, check_dt:
 
     Every run uses the :data:`KERNEL` kernel (``simulate(..., kernel=KERNEL)``): the runs
     with d = 0 need the general kernel, and the fused one would give the same numbers, so
-    a fresh install compiles one kernel loop (about 70 s on a 2-core Zen 3 VM,
-    ``benchmarks/bench_compile.py``; a cold ``make reproduce`` there took 78 s, 8.5 s
-    once cached).
+    a fresh install compiles one kernel loop per example (composed with the SIDT law and
+    the example's families: about 12 s each on a 2-core Zen 3 VM,
+    ``benchmarks/bench_compile.py``).
 
     ``progress(line)`` is called after each run and ``wrote(path)`` after each file written
     (figures in PNG and SVG).  Returns the JSON-able summary (one entry per run).

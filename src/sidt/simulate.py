@@ -388,8 +388,8 @@ def simulate_batch(
 
     if not use_fast:
         loop = K.kernel_for(first.plant, first.costs, K.member_loop_name(
-            "nodes" if mode == "nodes" else "members", opts.kinks == "locate"),
-            law=first.controller.law)
+            "nodes" if mode == "nodes" else "members", opts.kinks == "locate",
+            K.needs_full_loop(problems)), law=first.controller.law)
     # the kernels compile (or load from numba's cache) their loop before the members run and
     # return the seconds that took: wall_time is the run alone, compile_time that
     t0 = time.perf_counter()

@@ -73,6 +73,41 @@ def test_cost_scalar_dispatch_is_the_array_hook(y, a, b, c):
             assert D.cost_hess(*args) == hess[0, 0], name
 
 
+@pytest.mark.parametrize("m", [1, 2])
+def test_one_family_hook_copies_are_the_dispatching_hooks(m):
+    """The hooks copied for one family (what the general kernel's loops are composed with)
+    give the dispatching hooks' bits for that family."""
+    rng = np.random.default_rng(7 + m)
+    x = rng.normal(0.0, 3.0, (4, m))
+    for name in PLANTS:
+        rows = _plant_rows(name, 0.7, -1.3, 4)
+        copies = hooks.for_families(name, None)
+        assert set(copies) == {hooks.plant_f, hooks.plant_g}
+        for hook, shape in ((hooks.plant_f, x.shape), (hooks.plant_g, (4,))):
+            want, got = np.empty(shape), np.empty(shape)
+            hook(x, rows, want)
+            copies[hook](x, rows, got)
+            assert np.array_equal(want, got), (name, hook)
+    made = {"quadratic-scalar": lambda: sidt.costs.quadratic_scalar(4, 1.5, 0.4, -2.0, dim=m),
+            "table2": lambda: sidt.costs.table2(4, 0.4, [0.1, 0.2, 0.3, 0.4], dim=m),
+            "quadratic": lambda: sidt.costs.quadratic(4, np.eye(m) * 1.5, 0.4, -2.0)}
+    assert set(made) == set(COSTS)
+    for name, make in made.items():
+        rows = make().params
+        copies = hooks.for_families(None, name)
+        assert set(copies) == {hooks.cost_values, hooks.cost_grad, hooks.cost_hess_row}
+        for hook, shape in ((hooks.cost_values, (4,)), (hooks.cost_grad, x.shape)):
+            want, got = np.empty(shape), np.empty(shape)
+            hook(x, rows, want)
+            copies[hook](x, rows, got)
+            assert np.array_equal(want, got), (name, hook)
+        want, got = np.empty((m, m)), np.empty((m, m))
+        hooks.cost_hess_row(x, 2, rows, want)
+        copies[hooks.cost_hess_row](x, 2, rows, got)
+        assert np.array_equal(want, got), name
+    assert hooks.for_families("paper", "table2") is hooks.for_families("paper", "table2")
+
+
 def test_an_unknown_code_gives_nan_not_another_family():
     x = np.ones((2, 1))
     rows = np.full((2, 4), 9.0)

@@ -278,7 +278,8 @@ def test_member_loops_compile_once_per_variant_without_literals():
     p0, q0 = p.with_(delay=0.0), q.with_(delay=0.0)
     assert sidt.simulate(p0).success
     assert all(r.success for r in sidt.simulate_batch([p0, q0, p0]))
-    assert len(K._run_member_plain.signatures) == 1, K._run_member_plain.signatures
+    loop = K.kernel_for(p0.plant, p0.costs, "_run_member_plain", law=p0.controller.law)
+    assert len(loop.signatures) == 1, loop.signatures
 
 
 @pytest.mark.parametrize("method", ["euler", "rk4"])

@@ -95,13 +95,39 @@ def test_the_loop_is_compiled_and_timed_before_the_members_run():
 def test_member_loop_names():
     assert K.member_loop_name("members", False) == "_run_member_plain"
     assert K.member_loop_name("members", True) == "_run_member_kinks"
+    assert K.member_loop_name("members", False, True) == "_run_member_full"
+    assert K.member_loop_name("members", True, True) == "_run_member_full"  # (no kinks there)
     assert K.member_loop_name("nodes", False) == "_run_member_nodes"
     assert K.member_loop_name("nodes", True) == "_run_member_nodes_kinks"
+    assert K.member_loop_name("nodes", False, True) == "_run_member_nodes_full"
     for mode in ("members", "nodes"):
-        for kinks in (False, True):
-            loop = getattr(K, K.member_loop_name(mode, kinks))
-            assert loop.py_func.__globals__["_KINKS"] is kinks
+        for kinks, full in ((False, False), (True, False), (False, True)):
+            loop = getattr(K, K.member_loop_name(mode, kinks, full))
+            glb = loop.py_func.__globals__
+            assert (glb["_KINKS"], glb["_HETERO"], glb["_PRED"]) == (kinks, full, full)
             assert loop.targetoptions.get("parallel", False) is (mode == "nodes")
+
+
+def test_full_loops_for_node_delays_and_the_predictor():
+    """Per-node delays and the predictor law take the full loops, the others the plain
+    ones, which do not compile those paths (and refuse them if handed them anyway)."""
+    import sidt
+
+    p = sidt.scenarios.load("paper-convex", delay=0.02)
+    assert not K.needs_full_loop([p])
+    assert K.needs_full_loop([p, p.with_(delay=0.0, actuator_delays=[0.02] * 5)])
+    assert K.needs_full_loop([p.with_(controller=sidt.controllers.make("sidt-predictor"))])
+
+
+def test_a_plain_loop_refuses_node_delays(monkeypatch):
+    """Handed a problem it does not compile the path for, a plain loop raises instead of
+    running it as a uniform delay."""
+    import sidt
+
+    p = sidt.scenarios.load("paper-convex", t_end=0.05, final_window=0.01)
+    monkeypatch.setattr(K, "needs_full_loop", lambda problems: False)
+    with pytest.raises(ValueError, match="does not run per-node delays"):
+        sidt.simulate(p.with_(delay=0.0, actuator_delays=[0.02] * 5), kernel="general")
 
 
 def test_a_slow_compile_says_so_on_a_terminal_only(monkeypatch, capsys):
@@ -132,3 +158,21 @@ def test_a_slow_compile_says_so_on_a_terminal_only(monkeypatch, capsys):
     Slow.overloads = {}
     compile_for(Slow(), (2.0,))
     assert capsys.readouterr().err == ""
+
+
+def test_general_loops_compile_one_law_and_the_problems_families():
+    """kernel_for composes a general loop with one law's hooks and with hooks copied for
+    the problem's families (nothing compiles here: the copies are lazy)."""
+    import sidt
+    from sidt.controllers._dispatch import LAW_HOOKS, LAWS
+
+    p = sidt.scenarios.load("paper-nonconvex")
+    for law in LAWS:
+        loop = K.kernel_for(p.plant, p.costs, "_run_member_plain", law=law)
+        glb = loop.py_func.__globals__
+        want = LAW_HOOKS[law.name][0].py_func.__name__
+        assert glb["feedback"].py_func.__name__.startswith(want + "__"), law
+        assert glb["plant_f"].py_func.__name__ == "plant_f__paper"
+        assert glb["_accumulate"].py_func.__globals__["cost_values"].py_func.__name__ == (
+            "cost_values__table2")
+        assert K.kernel_for(p.plant, p.costs, "_run_member_plain", law=law) is loop

@@ -17,8 +17,13 @@ evaluated at the current time from the current states::
 
     controller_state_rhs(x, z, indptr, indices, weights, ctrl_p, out)   # out = z'
 
-A new law adds a module with its compiled law and one branch here; a controller that runs
-an existing law (gradient-consensus runs the SIDT law with eps = 0) adds none.
+The member loops of the general kernel are composed with one law's pair of these hooks
+(:data:`LAW_HOOKS`, :func:`hooks_for`), so each compiles that law alone; :func:`feedback`
+itself, which runs every law by its code, serves the loops for Python callables.
+
+A new law adds a module with its compiled law, its pair in :data:`LAW_HOOKS` and a branch
+in :func:`feedback`; a controller that runs an existing law (gradient-consensus runs the
+SIDT law with eps = 0) adds none.
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from .sidt import SIDT_LAW, sidt_feedback
 from .sidt_predictor import PREDICTOR_LAW
 from .zero_gradient_sum import ZGS_LAW, zgs_feedback
 
-__all__ = ["feedback", "controller_state_rhs", "LAWS"]
+__all__ = ["feedback", "controller_state_rhs", "LAWS", "LAW_HOOKS", "hooks_for"]
 
 # the laws' codes (compile-time constants of the dispatch)
 _PI = PI_LAW.code
@@ -59,3 +64,46 @@ def controller_state_rhs(x, z, indptr, indices, weights, ctrl_p, out):  # pragma
     """Derivative of the controller states ``z`` (n, nz) from the current states ``x``."""
     if ctrl_p[0] == _PI:
         pi_state_rhs(x, z, indptr, indices, weights, ctrl_p, out)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def sidt_hook(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+              work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
+    """:func:`feedback` for the SIDT law alone (also the predictor's, on its prediction)."""
+    return sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+                         work_nm, work_nm2, work_n, work_n2, out)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def zgs_hook(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+             work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
+    """:func:`feedback` for the zero-gradient-sum law alone."""
+    return zgs_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+                        work_nm, work_nm2, work_n, work_n2, out)
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def no_state_rhs(x, z, indptr, indices, weights, ctrl_p, out):  # pragma: no cover - compiled
+    """:func:`controller_state_rhs` of a law without controller states (never called)."""
+
+
+#: each law's (feedback, controller_state_rhs) pair, by law name
+LAW_HOOKS = {
+    SIDT_LAW.name: (sidt_hook, no_state_rhs),
+    PREDICTOR_LAW.name: (sidt_hook, no_state_rhs),
+    ZGS_LAW.name: (zgs_hook, no_state_rhs),
+    PI_LAW.name: (pi_feedback, pi_state_rhs),
+}
+
+
+def hooks_for(law) -> dict:
+    """The replacements that compose a general-kernel loop for ``law`` (a variant of a law
+    runs its base law's hooks): ``{feedback: law's feedback, controller_state_rhs: ...}``.
+
+    Raises
+    ------
+    KeyError
+        For a law none of :data:`LAWS` is the root of (``supports`` refuses it first).
+    """
+    fb, rhs = LAW_HOOKS[law.root.name]
+    return {feedback: fb, controller_state_rhs: rhs}

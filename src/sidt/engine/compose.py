@@ -160,23 +160,41 @@ def kernel_rows(model: Any, composed: bool) -> Any:
     return rows
 
 
-def for_models(loop: Any, plant: Any, costs: Any, law: Any = None) -> Any:
+def for_models(loop: Any, plant: Any, costs: Any, law: Any = None,
+               hooks: Mapping[Any, Any] | None = None, hooks_tag: str = "",
+               leaves: Mapping[Any, Any] | None = None) -> Any:
     """``loop`` composed with the formulas of ``plant``'s and ``costs``' own families
-    (:class:`sidt.families.scalar.ScalarFamily`, where :func:`composed_models`) and with
-    the terms of a law variant (:meth:`sidt.controllers.base.Law.variant`); ``loop`` itself
-    for built-in families and laws."""
+    (:class:`sidt.families.scalar.ScalarFamily`, where :func:`composed_models`), the terms
+    of a law variant (:meth:`sidt.controllers.base.Law.variant`), and two more layers of
+    replacements (compiled function -> the one to call instead), both named by
+    ``hooks_tag`` in the copies' names:
+
+    * ``leaves``, called as they are (the general kernel's hooks for one built-in family,
+      :func:`sidt._model_hooks.for_families`);
+    * ``hooks``, themselves composed with everything above (the general kernel's law
+      hooks, :func:`sidt.controllers._dispatch.hooks_for`).
+
+    Returns ``loop`` itself when there is nothing to replace."""
     composed = composed_models(plant, costs)
     pf = plant.family if composed else None
     cf = costs.family if composed else None
     terms = dict(law.terms) if law is not None and law.base is not None else {}
-    if pf is None and cf is None and not terms:
+    if pf is None and cf is None and not terms and not hooks and not leaves:
         return loop
-    from ..families.scalar import composition_tag, replacements
+    parts = [hooks_tag] if (hooks or leaves) else []
+    replace = dict(terms)
+    if pf is not None or cf is not None:
+        from ..families.scalar import composition_tag, replacements
 
-    parts = [composition_tag(pf, cf)] if (pf is not None or cf is not None) else []
+        parts.append(composition_tag(pf, cf))
+        replace.update(replacements(pf, cf))
     if terms:
         parts.append(f"l{law.tag}")
-    return compose(loop, {**replacements(pf, cf), **terms}, "_".join(parts))
+    tag = "_".join(parts)
+    replace.update(leaves or {})
+    for old, new in (hooks or {}).items():
+        replace[old] = compose(new, replace, tag) if replace else new
+    return compose(loop, replace, tag)
 
 
 def scalar_models_reason(plant: Any, costs: Any) -> str | None:

@@ -87,8 +87,12 @@ def _interp(ring_x, ring_dx, R, ka, tau, hermite, dx_hist_end, kspec, dx_spec, h
             for k in range(m):
                 out[i, k] = (1.0 - tau) * ring_x[sa, i, k] + tau * ring_x[sb, i, k]
 
-# the member loop's variants with kinks = "locate" see True (_run_member_kinks, ...)
+# Build-time constants of the member loop's variants (sidt.engine.members.compiled_variant):
+# the kinks = "locate" machinery, per-node / per-edge delays and the predictor law are
+# compiled only into the variants that run them (each is a large share of the compile).
 _KINKS = True
+_HETERO = True
+_PRED = True
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _stop_singular(stats, t_steps, node, state, last_x, ptr):  # pragma: no cover
@@ -185,6 +189,9 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     zs = np.empty((n, nz))
     zd = np.empty((n, nz))
     # predictor feedback: the applied inputs by half-step index over the last d (+ margin)
+    if (hetero and not _HETERO) or (ctrl_p[0] == PREDICTOR_CODE and not _PRED):
+        raise ValueError("sidt: this member loop variant does not run per-node delays or "
+                         "the predictor law (member_loop_name chooses the one that does)")
     pred = ctrl_p[0] == PREDICTOR_CODE and delayed
     RU = 2 * K + 4 if pred else 1
     ring_u = np.zeros((RU, n, m))
@@ -216,7 +223,7 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
     # the same per node for per-node delays: x_i' jumps at t = d_i (when d_i is on the grid)
     kspec_n = np.full(n, -(K + 5), dtype=np.int64)
     spec_any = False
-    if hetero and zero_hist and hermite:
+    if _HETERO and hetero and zero_hist and hermite:
         for i in range(n):
             di = node_d[i]
             if di > 0.0 and di == np.floor(di):
@@ -299,7 +306,7 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 yfb = ysj
                 zfb = zsj
                 tfb = 0.0
-                if hetero:  # per-node actuator / per-edge communication delays
+                if _HETERO and hetero:  # per-node actuator / per-edge communication delays
                     bad = hetero_feedback(ring_x, ring_dx, R, hermite, dx_hist_end, kspec_n,
                                           dx_spec_n, h, step + cs[j], cs[j] > 0.0, ysj, ring_z,
                                           ring_dz, zsj, dz_zero, kspec_none, node_d, edge_d,
@@ -358,7 +365,7 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                                     _interp(ring_z, ring_dz, R, ka, tau, hermite, dz_zero, -(K + 5),
                                             dz_zero, h, zd)
                                 zdj = zd
-                            if pred:  # t < d: the law sees the prediction from the history
+                            if _PRED and pred:  # t < d: the law sees the prediction from the history
                                 predict_state(ydj, ring_u, RU, int(round(2.0 * (step + cs[j]))), K,
                                               h, plant_p, work_nm, work_n, yp)
                                 ydj = yp
@@ -481,20 +488,43 @@ def eval_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min
 
 # The compiled member loops (see sidt.engine.members): ``members`` loops run serially over their
 # nodes, members on threads; ``nodes`` loops run one member at a time with their node loops
-# (``prange``) on numba's threads.  The kinks = "locate" machinery (``_find_kinks``, about a
-# third of the loop's compile time) is compiled only into the variants that use it.
-_run_member_plain = compiled_variant(_run_member, "_run_member_plain", _KINKS=False)
-_run_member_kinks = compiled_variant(_run_member, "_run_member_kinks")
+# (``prange``) on numba's threads.  ``plain`` loops run a uniform delay and a law without
+# prediction; ``kinks`` loops add the kinks = "locate" machinery (``_find_kinks``), ``full``
+# loops per-node / per-edge delays and the predictor law (kinks are located only for a
+# uniform delay and the SIDT law).  Each loop is composed with its law's feedback
+# (:func:`kernel_for`), so it compiles that law alone.
+_run_member_plain = compiled_variant(_run_member, "_run_member_plain", _KINKS=False,
+                                     _HETERO=False, _PRED=False)
+_run_member_kinks = compiled_variant(_run_member, "_run_member_kinks", _HETERO=False,
+                                     _PRED=False)
+_run_member_full = compiled_variant(_run_member, "_run_member_full", _KINKS=False)
 _run_member_nodes = compiled_variant(_run_member, "_run_member_nodes", parallel=True,
-                                     _KINKS=False)
+                                     _KINKS=False, _HETERO=False, _PRED=False)
 _run_member_nodes_kinks = compiled_variant(_run_member, "_run_member_nodes_kinks",
-                                           parallel=True)
+                                           parallel=True, _HETERO=False, _PRED=False)
+_run_member_nodes_full = compiled_variant(_run_member, "_run_member_nodes_full", parallel=True,
+                                          _KINKS=False)
+
+#: the variants by (kinks, full): see member_loop_name
+_VARIANT_SUFFIX = {(False, False): "_plain", (True, False): "_kinks", (False, True): "_full",
+                   (True, True): "_full"}
 
 
-def member_loop_name(mode: str, kinks: bool) -> str:
-    """The member loop for ``mode`` (``"members"`` or ``"nodes"``) and located kinks."""
-    base = "_run_member_nodes" if mode == "nodes" else "_run_member"
-    return base + ("_kinks" if kinks else ("" if mode == "nodes" else "_plain"))
+def member_loop_name(mode: str, kinks: bool, full: bool = False) -> str:
+    """The member loop for ``mode`` (``"members"`` or ``"nodes"``), located kinks, and
+    ``full``: per-node or per-edge delays or the predictor law (whose loops never locate
+    kinks)."""
+    suffix = _VARIANT_SUFFIX[bool(kinks), bool(full)]
+    if mode == "nodes":
+        return "_run_member_nodes" + ("" if suffix == "_plain" else suffix)
+    return "_run_member" + suffix
+
+
+def needs_full_loop(problems) -> bool:
+    """Whether a batch needs the ``full`` member loops (:func:`member_loop_name`)."""
+    from ..controllers.sidt_predictor import PREDICTOR_LAW
+
+    return any(p.hetero or p.controller.law.root is PREDICTOR_LAW for p in problems)
 
 
 def run_batch(loop, threads, x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
@@ -548,22 +578,32 @@ def supports(problems) -> str | None:
 
 
 _KERNEL_FUNCTIONS = ("_accumulate", "_kink_fn", "_find_kinks", "eval_feedback",
-                     *(member_loop_name(mode, kinks) for mode in ("members", "nodes")
-                       for kinks in (False, True)))
+                     *(member_loop_name(mode, kinks, full) for mode in ("members", "nodes")
+                       for kinks, full in ((False, False), (True, False), (False, True))))
 
 
 def kernel_for(plant, costs, entry="_run_member_plain", law=None):
     """The compiled ``entry`` (a member loop, :func:`member_loop_name`, or
-    ``"eval_feedback"``) for ``plant``, ``costs`` and ``law``: the cached built-in one; a
-    copy composed with the formulas of families of your own and the terms of a law variant
-    (:func:`sidt.engine.compose.for_models`, cached); or a copy whose hooks are the user's
-    compiled callables (compiled once per process; member loops of the ``members`` mode
-    only)."""
+    ``"eval_feedback"``) for ``plant``, ``costs`` and ``law`` (default: the SIDT law).
+
+    For built-in families and families of scalar formulas it is the loop composed with the
+    law's feedback (:func:`sidt.controllers._dispatch.hooks_for`: it compiles that law
+    alone), the formulas of those families and the terms of a law variant
+    (:func:`sidt.engine.compose.for_models`, cached on disk).  For Python callables it is a
+    copy whose hooks are the user's compiled callables (compiled once per process; member
+    loops of the ``members`` mode only), running every law by its code."""
     variant = law is not None and law.base is not None
-    if plant.builtin and costs.builtin:
-        return for_models(globals()[entry], plant, costs, law) if variant else globals()[entry]
-    if composed_models(plant, costs):  # families of scalar formulas (and built-ins)
-        return for_models(globals()[entry], plant, costs, law)
+    if (plant.builtin and costs.builtin) or composed_models(plant, costs):
+        # built-in families, families of scalar formulas: the loop composed with the law's
+        # hooks and the families' formulas (it compiles that law and those families alone)
+        from .._model_hooks import for_families
+        from ..controllers._dispatch import hooks_for
+
+        root = (law or SIDT_LAW).root
+        fams = (plant.name if plant.builtin else None, costs.name if costs.builtin else None)
+        tag = "_".join([f"l{root.name}", *(f for f in fams if f is not None)])
+        return for_models(globals()[entry], plant, costs, law, hooks=hooks_for(root),
+                          hooks_tag=tag.replace("-", "_"), leaves=for_families(*fams))
     for what, model in (("plant", plant), ("costs", costs)):
         if model.family is not None and model.expression is None:
             raise ConfigError(f"the {what} are a family of scalar formulas and the other "
@@ -573,7 +613,7 @@ def kernel_for(plant, costs, entry="_run_member_plain", law=None):
                           "built-in families or families of scalar formulas, not with Python "
                           "callables")
     if entry.startswith("_run_member_nodes"):  # user callables: the members loops only
-        entry = member_loop_name("members", entry.endswith("_kinks"))
+        entry = member_loop_name("members", entry.endswith("_kinks"), entry.endswith("_full"))
     from .specialize import specialize
     from ..controllers import _dispatch, sidt as sidt_mod
 

@@ -72,7 +72,8 @@ def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
     fn.__module__ = py.__module__
     opts = dispatcher.targetoptions
     return nb.njit(fn, cache=True, nogil=True, parallel=parallel,
-                   error_model=opts.get("error_model", "python"))
+                   error_model=opts.get("error_model", "python"),
+                   inline=opts.get("inline", "never"))
 
 
 def _arg_key(a: Any) -> Any:
