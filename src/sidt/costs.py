@@ -22,6 +22,7 @@ Built-in families (all vectorised over the state dimension ``m``):
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -160,6 +161,7 @@ class Costs:
         return out
 
 
+@functools.lru_cache(maxsize=None)
 def _for_family(fn: Any, name: str) -> Any:
     """``fn`` composed with the cost hooks of built-in family ``name`` alone (it compiles
     that family's formulas only; memoised, cached on disk)."""
