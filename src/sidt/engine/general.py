@@ -22,8 +22,11 @@ third ring (see :mod:`sidt.controllers.sidt_predictor`).
   such as the chattering spread are measured on the integration grid.
 
 Nothing in this module allocates per step.  The model and controller are reached through
-the hooks ``plant_f, plant_g, cost_values, cost_grad, feedback`` (globals, so the built-in
-kernel is cached on disk); :func:`kernel_for` returns a copy bound to user callables.
+the hooks ``plant_f, plant_g, cost_values, cost_grad, feedback`` (globals, so the loops are
+cached on disk).  :func:`kernel_for` returns the loop composed with the problem's law and
+its two families alone (:func:`sidt.controllers._dispatch.hooks_for`,
+:func:`sidt._model_hooks.for_families`: a loop compiles only what it runs), or a copy
+bound to user callables.
 """
 
 from __future__ import annotations
