@@ -172,13 +172,21 @@ def _for_family(fn: Any, name: str) -> Any:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _sum_value(z, params):  # pragma: no cover - compiled
-    n = params.shape[0]
+def _rows_of(z, n):  # pragma: no cover - compiled
+    """``n`` rows equal to ``z``, filled element by element (a row assignment compiles
+    numba's shape-error formatting, ~2 s of a cold run)."""
     m = z.shape[0]
     x = np.empty((n, m))
-    for i in range(n):  # (element by element: a row assignment compiles numba's shape-error path)
+    for i in range(n):
         for k in range(m):
             x[i, k] = z[k]
+    return x
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _sum_value(z, params):  # pragma: no cover - compiled
+    n = params.shape[0]
+    x = _rows_of(z, n)
     vals = np.empty(n)
     cost_values(x, params, vals)
     s = 0.0
@@ -190,12 +198,8 @@ def _sum_value(z, params):  # pragma: no cover - compiled
 @nb.njit(cache=True, error_model="numpy")
 def _sum_grad(z, params, out):  # pragma: no cover - compiled
     n = params.shape[0]
-    m = z.shape[0]
-    x = np.empty((n, m))
-    for i in range(n):  # (element by element: a row assignment compiles numba's shape-error path)
-        for k in range(m):
-            x[i, k] = z[k]
-    tmp = np.empty((n, m))
+    x = _rows_of(z, n)
+    tmp = np.empty((n, z.shape[0]))
     cost_grad(x, params, tmp)
     for i in range(n):
         for k in range(out.shape[0]):
