@@ -71,7 +71,8 @@ def test_sigkill_at_random_points_and_resume(sweep_file, ref_store, tmp_path):
     store = tmp_path / "killed.sqlite"
     base = [sys.executable, "-m", "sidt.sweep.cli", "sweep", str(sweep_file), "--store",
             str(store), "--workers", "1", "--no-progress"]
-    # kill 1 at a random time (usually during start-up, before or while the store is created),
+    # kill 1 at a random time during start-up (before or while the store is created, and at
+    # the latest once the first runs are stored: a warm sweep finishes in a few seconds),
     # kills 2 and 3 once a random number of runs is stored; each restart uses another chunk size
     triggers = [("time", rng.uniform(0.3, 4.0)),
                 ("rows", rng.randint(1, N_RUNS // 3)),
@@ -85,13 +86,16 @@ def test_sigkill_at_random_points_and_resume(sweep_file, ref_store, tmp_path):
                                     start_new_session=True)
         t0 = time.monotonic()
         while proc.poll() is None and time.monotonic() - t0 < 120:
-            if kind == "time" and time.monotonic() - t0 >= value:
+            if kind == "time" and (time.monotonic() - t0 >= value or _count(store) > 0):
                 break
             if kind == "rows" and _count(store) >= max(value, log[-1][2] + 1 if log else 1):
                 break
             time.sleep(0.01)
         finished = proc.poll() is not None
-        os.killpg(proc.pid, signal.SIGKILL)
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:      # the sweep ended, and its whole group with it
+            pass
         proc.wait()
         t1 = time.monotonic()
         while _group_alive(proc.pid) and time.monotonic() - t1 < 20:
