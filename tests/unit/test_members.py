@@ -164,15 +164,24 @@ def test_general_loops_compile_one_law_and_the_problems_families():
     """kernel_for composes a general loop with one law's hooks and with hooks copied for
     the problem's families (nothing compiles here: the copies are lazy)."""
     import sidt
-    from sidt.controllers._dispatch import LAW_HOOKS, LAWS
+    from sidt.controllers._dispatch import CALLED_LAW_HOOKS, LAW_HOOKS, LAWS
 
     p = sidt.scenarios.load("paper-nonconvex")
     for law in LAWS:
-        loop = K.kernel_for(p.plant, p.costs, "_run_member_plain", law=law)
-        glb = loop.py_func.__globals__
-        want = LAW_HOOKS[law.name][0].py_func.__name__
-        assert glb["feedback"].py_func.__name__.startswith(want + "__"), law
-        assert glb["plant_f"].py_func.__name__ == "plant_f__paper"
-        assert glb["_accumulate"].py_func.__globals__["cost_values"].py_func.__name__ == (
-            "cost_values__table2")
-        assert K.kernel_for(p.plant, p.costs, "_run_member_plain", law=law) is loop
+        # members loops (serial node loops) call the law's hooks; nodes loops inline them
+        for entry, hooks in (("_run_member_plain", CALLED_LAW_HOOKS),
+                             ("_run_member_nodes", LAW_HOOKS)):
+            loop = K.kernel_for(p.plant, p.costs, entry, law=law)
+            glb = loop.py_func.__globals__
+            want = hooks[law.name][0].py_func.__name__
+            assert glb["feedback"].py_func.__name__.startswith(want + "__"), law
+            assert glb["plant_f"].py_func.__name__ == "plant_f__paper"
+            assert glb["_accumulate"].py_func.__globals__["cost_values"].py_func.__name__ == (
+                "cost_values__table2")
+            assert K.kernel_for(p.plant, p.costs, entry, law=law) is loop
+    assert CALLED_LAW_HOOKS.keys() == LAW_HOOKS.keys()
+    # the parallel loops inline the law and the reads of the past: their node loops run on
+    # numba's threads; the serial loops call them
+    for name, inlined in (("_run_member_plain", "never"), ("_run_member_nodes", "always")):
+        loop = getattr(K, name)
+        assert loop.py_func.__globals__["_interp"].targetoptions["inline"] == inlined

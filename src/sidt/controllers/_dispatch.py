@@ -18,11 +18,12 @@ evaluated at the current time from the current states::
     controller_state_rhs(x, z, indptr, indices, weights, ctrl_p, out)   # out = z'
 
 The member loops of the general kernel are composed with one law's pair of these hooks
-(:data:`LAW_HOOKS`, :func:`hooks_for`), so each compiles that law alone; :func:`feedback`
+(:data:`LAW_HOOKS` for loops that inline them, :data:`CALLED_LAW_HOOKS` for those that call
+them; :func:`hooks_for`), so each compiles that law alone; :func:`feedback`
 itself, which runs every law by its code, serves the loops for Python callables.
 
-A new law adds a module with its compiled law, its pair in :data:`LAW_HOOKS` and a branch
-in :func:`feedback`; a controller that runs an existing law (gradient-consensus runs the
+A new law adds a module with its compiled law, its pair in :data:`LAW_HOOKS` and
+:data:`CALLED_LAW_HOOKS` (the same pair will do) and a branch in :func:`feedback`; a controller that runs an existing law (gradient-consensus runs the
 SIDT law with eps = 0) adds none.
 """
 
@@ -35,7 +36,8 @@ from .sidt import SIDT_LAW, sidt_feedback
 from .sidt_predictor import PREDICTOR_LAW
 from .zero_gradient_sum import ZGS_LAW, zgs_feedback
 
-__all__ = ["feedback", "controller_state_rhs", "LAWS", "LAW_HOOKS", "hooks_for"]
+__all__ = ["feedback", "controller_state_rhs", "LAWS", "LAW_HOOKS", "CALLED_LAW_HOOKS",
+           "hooks_for"]
 
 # the laws' codes (compile-time constants of the dispatch)
 _PI = PI_LAW.code
@@ -87,7 +89,35 @@ def no_state_rhs(x, z, indptr, indices, weights, ctrl_p, out):  # pragma: no cov
     """:func:`controller_state_rhs` of a law without controller states (never called)."""
 
 
-#: each law's (feedback, controller_state_rhs) pair, by law name
+# The same hooks as functions of their own, for the loops that call them instead of
+# inlining them (the general kernel's ``members`` loops: their node loops are serial).
+# Measured (docs/kernels.md): a loop that calls the SIDT or PI feedback compiles in less
+# time and runs the paper's examples faster than one that inlines it, with the same bits;
+# the zero-gradient-sum feedback runs faster inlined, so it stays so.
+
+@nb.njit(cache=True, error_model="numpy")
+def sidt_call(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+              work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
+    """:func:`sidt_hook`, called."""
+    return sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+                         work_nm, work_nm2, work_n, work_n2, out)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def pi_call(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+            work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
+    """The PI-consensus feedback, called."""
+    return pi_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
+                       work_nm, work_nm2, work_n, work_n2, out)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def pi_rhs_call(x, z, indptr, indices, weights, ctrl_p, out):  # pragma: no cover - compiled
+    """The PI-consensus controller-state derivative, called."""
+    pi_state_rhs(x, z, indptr, indices, weights, ctrl_p, out)
+
+
+#: each law's (feedback, controller_state_rhs) pair, by law name: inlined into the loop
 LAW_HOOKS = {
     SIDT_LAW.name: (sidt_hook, no_state_rhs),
     PREDICTOR_LAW.name: (sidt_hook, no_state_rhs),
@@ -95,15 +125,27 @@ LAW_HOOKS = {
     PI_LAW.name: (pi_feedback, pi_state_rhs),
 }
 
+#: the same for loops with serial node loops (the functions they call, or inline)
+CALLED_LAW_HOOKS = {
+    SIDT_LAW.name: (sidt_call, no_state_rhs),
+    PREDICTOR_LAW.name: (sidt_call, no_state_rhs),
+    ZGS_LAW.name: (zgs_hook, no_state_rhs),
+    PI_LAW.name: (pi_call, pi_rhs_call),
+}
 
-def hooks_for(law) -> dict:
+
+def hooks_for(law, called: bool = False) -> dict:
     """The replacements that compose a general-kernel loop for ``law`` (a variant of a law
     runs its base law's hooks): ``{feedback: law's feedback, controller_state_rhs: ...}``.
+
+    ``called``: the hooks of :data:`CALLED_LAW_HOOKS`, for a loop whose node loops are
+    serial (a parallel loop must inline the law: its ``prange`` loops are the loop's to
+    run on the threads).
 
     Raises
     ------
     KeyError
         For a law none of :data:`LAWS` is the root of (``supports`` refuses it first).
     """
-    fb, rhs = LAW_HOOKS[law.root.name]
+    fb, rhs = (CALLED_LAW_HOOKS if called else LAW_HOOKS)[law.root.name]
     return {feedback: fb, controller_state_rhs: rhs}

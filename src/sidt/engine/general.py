@@ -95,7 +95,7 @@ _KINKS = True
 _HETERO = True
 _PRED = True
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _stop_singular(stats, t_steps, node, state, last_x, ptr):  # pragma: no cover
     """Record a singular input gain at node ``node``, time ``t_steps`` (in steps)."""
     stats[S_STATUS] = STATUS_SINGULAR
@@ -120,7 +120,7 @@ def _g_sign_change(g_vals, gsign):  # pragma: no cover
     return bad
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
+@nb.njit(cache=True, error_model="numpy")
 def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf,
                 cost_buf):  # pragma: no cover
     n, m = x.shape
@@ -487,6 +487,15 @@ def eval_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min
                     np.empty((n, m)), np.empty((n, m)), np.empty(n), np.empty(n), out)
 
 
+# Reads of the past called, not inlined, by the ``members`` loops (the ``nodes`` loops inline
+# _interp: its node loops are theirs to run on the threads).  What a member loop inlines is
+# chosen by measurement: the members loops that call _interp, _accumulate, _stop_singular
+# and the SIDT and PI laws' feedback (:func:`sidt.controllers._dispatch.hooks_for`) compile
+# in about two thirds of the time and run the paper's examples faster than the loops with
+# all of them inlined (the same bits; benchmarks/bench_compile.py, docs/kernels.md).
+_interp_called = compiled_variant(_interp, "_interp_called", inline="never")
+_hetero_called = compiled_variant(hetero_feedback, "hetero_feedback_called", inline="never")
+
 # The compiled member loops (see sidt.engine.members): ``members`` loops run serially over their
 # nodes, members on threads; ``nodes`` loops run one member at a time with their node loops
 # (``prange``) on numba's threads.  ``plain`` loops run a uniform delay and a law without
@@ -495,10 +504,11 @@ def eval_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min
 # uniform delay and the SIDT law).  Each loop is composed with its law's feedback
 # (:func:`kernel_for`), so it compiles that law alone.
 _run_member_plain = compiled_variant(_run_member, "_run_member_plain", _KINKS=False,
-                                     _HETERO=False, _PRED=False)
+                                     _HETERO=False, _PRED=False, _interp=_interp_called)
 _run_member_kinks = compiled_variant(_run_member, "_run_member_kinks", _HETERO=False,
-                                     _PRED=False)
-_run_member_full = compiled_variant(_run_member, "_run_member_full", _KINKS=False)
+                                     _PRED=False, _interp=_interp_called)
+_run_member_full = compiled_variant(_run_member, "_run_member_full", _KINKS=False,
+                                    _interp=_interp_called, hetero_feedback=_hetero_called)
 _run_member_nodes = compiled_variant(_run_member, "_run_member_nodes", parallel=True,
                                      _KINKS=False, _HETERO=False, _PRED=False)
 _run_member_nodes_kinks = compiled_variant(_run_member, "_run_member_nodes_kinks",

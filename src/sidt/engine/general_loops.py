@@ -90,7 +90,9 @@ def kernel_for(plant, costs, entry="_run_member_plain", law=None):
         root = (law or SIDT_LAW).root
         fams = (plant.name if plant.builtin else None, costs.name if costs.builtin else None)
         tag = "_".join([f"l{root.name}", *(f for f in fams if f is not None)])
-        return for_models(getattr(general, entry), plant, costs, law, hooks=hooks_for(root),
+        called = not entry.startswith("_run_member_nodes")  # (serial node loops)
+        return for_models(getattr(general, entry), plant, costs, law,
+                          hooks=hooks_for(root, called),
                           hooks_tag=tag.replace("-", "_"), leaves=for_families(*fams))
     for what, model in (("plant", plant), ("costs", costs)):
         if model.family is not None and model.expression is None:

@@ -39,7 +39,7 @@ __all__ = ["compile_for", "compiled_variant", "run_members"]
 
 
 def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
-                     **constants: Any) -> Any:
+                     inline: str | None = None, **constants: Any) -> Any:
     """A cached ``nogil`` compilation of ``dispatcher``'s Python function under ``name``.
 
     Parameters
@@ -50,6 +50,8 @@ def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
         The variant's name (its numba cache entry).
     parallel : bool
         Compile with ``parallel=True`` (the loop's ``prange`` node loops on numba's threads).
+    inline : {"always", "never"}, optional
+        numba's ``inline`` option of the variant (default: the template's).
     **constants
         Module-level names the variant sees with other values (compile-time constants).
         The variant then sees a copy of the module's globals taken now: build variants
@@ -73,7 +75,7 @@ def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
     opts = dispatcher.targetoptions
     return nb.njit(fn, cache=True, nogil=True, parallel=parallel,
                    error_model=opts.get("error_model", "python"),
-                   inline=opts.get("inline", "never"))
+                   inline=inline or opts.get("inline", "never"))
 
 
 def _arg_key(a: Any) -> Any:
