@@ -3,8 +3,9 @@
 The first process meets a model nobody ran before (its expressions carry a fresh constant,
 so its generated module and kernel copy are new); sidt's built-in kernels are already in
 the cache, as after any earlier run.  It generates the module, compiles it and the kernel
-loop composed with it (m = 1: the fused kernel's, sidt.engine.compose), and runs the
-paper's convex example with it.  The second process runs the same model: it imports the
+loop composed with it (sidt.engine.compose; a run this small takes the general kernel's
+copy, which compiles fastest, as long as the fused kernel's is not compiled:
+sidt.engine.select.choose), and runs the paper's convex example with it.  The second process runs the same model: it imports the
 generated module from sidt's cache and numba loads the composed loop from disk.  Each figure is printed with the load average, since
 the machine may be shared.
 

@@ -337,8 +337,19 @@ def simulate_batch(
         mode = "members"
     import numba
 
+    entry = "nodes" if mode == "nodes" else "members"
+    models = (first.plant, first.costs, first.controller.law)
+
+    def ready(which: str) -> bool:  # (the loop that kernel would run: compiled already?)
+        from .engine import fused as KF, lockstep as KL
+        from .engine.compose import is_compiled
+
+        loop = (KL.chunk_loop(models) if which == "lockstep" else
+                KF.member_loop(entry, opts.kinks == "locate", rk, models))
+        return is_compiled(loop)
+
     chosen = select.choose(problems, rk, splits, use_tab, hetero, ctrl_p, kernel,
-                           opts.kinks == "locate")
+                           opts.kinks == "locate", work=float(B) * n * nsteps, ready=ready)
     use_lock, use_fast = chosen == "lockstep", chosen in ("fast", "lockstep")
     select.check_memory(B, n, m, kmax, rk.hermite(), H, save.size, chosen,
                         1 if mode == "serial" else numba.get_num_threads(),

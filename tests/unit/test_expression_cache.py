@@ -50,11 +50,13 @@ def test_a_second_process_loads_the_kernel_without_compiling():
     assert second["compile"] < 1.0, second
     assert not second["sympy"]        # the model came from the cache's index: nothing derived
     assert second["spread"] == first["spread"]
-    # m = 1, at most three parameters: the model is a family of scalar formulas, and the
-    # fused kernel's loop composed with it is in numba's disk cache under their tag
+    # m = 1, at most three parameters: the model is a family of scalar formulas.  A run this
+    # small takes the general kernel's loop composed with it (kernel="auto" compiles the
+    # fused kernel's copy only for a larger run: sidt.engine.select.OWN_MODEL_FAST_FROM),
+    # which is in numba's disk cache under their tag
     _, expr = expression_copy("paper-convex")
     tag = composition_tag(expr.plant.family, expr.costs.family)
-    index = list(Path(numba.config.CACHE_DIR).rglob(f"driver._member_fast*__{tag}-*.nbi"))
+    index = list(Path(numba.config.CACHE_DIR).rglob(f"general._run_member_plain__*{tag}-*.nbi"))
     assert len(index) >= 1, index
 
 
@@ -88,3 +90,65 @@ def test_generated_hooks_have_a_key_that_depends_on_the_model():
     ka, kb = hook_key({"cost_values": a.value}), hook_key({"cost_values": b.value})
     assert ka and kb and ka != kb
     assert hook_key({"cost_values": a.with_params({"k": np.array([1.0, 2.0])}).value}) == ka
+
+
+_READY = """
+import sys
+sys.path.insert(0, sys.argv[1])
+import numba
+import ready_mod
+from sidt.engine.compose import is_compiled
+print(is_compiled(ready_mod.f))
+ready_mod.f(1.0)
+print(is_compiled(ready_mod.f))
+"""
+
+
+def test_is_compiled_sees_this_process_and_the_disk_cache(tmp_path):
+    """A function compiled in an earlier process is ready from numba's cache index (nothing
+    loaded); a new one is not until it compiles."""
+    (tmp_path / "ready_mod.py").write_text("import numba\n\n@numba.njit(cache=True)\n"
+                                           "def f(x):\n    return 2.0 * x\n")
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"),
+           "PYTHONPATH": str(ROOT / "src")}
+
+    def run() -> list[str]:
+        out = subprocess.run([sys.executable, "-c", _READY, str(tmp_path)], env=env,
+                             capture_output=True, text=True, timeout=300)
+        assert out.returncode == 0, out.stderr[-2000:]
+        return out.stdout.split()
+
+    assert run() == ["False", "True"]
+    assert run() == ["True", "True"]
+
+
+def test_auto_runs_a_new_own_model_on_the_kernel_that_compiles_fastest(monkeypatch):
+    """kernel="auto" takes the fused (or lock-step) kernel's copy for a model of your own
+    only once it is compiled, or for a run large enough to repay its compile; a built-in
+    model, and a kernel asked for by name, are not affected."""
+    from sidt.engine import fused, select
+    from sidt.integrators import RK4
+
+    base, expr = expression_copy("paper-convex")
+
+    def pick(problem, ready, work=1e6, kernel="auto", locate=False):
+        ctrl_p = problem.controller.params()[None]
+        asked = []
+
+        def probe(which):
+            asked.append(which)
+            return ready
+
+        got = select.choose([problem], RK4, [(10, 0.0)], np.array([False]), np.array([False]),
+                            ctrl_p, kernel, locate, work=work, ready=probe)
+        return got, asked
+
+    assert pick(expr, ready=False) == ("general", ["fast"])
+    assert pick(expr, ready=True) == ("fast", ["fast"])
+    assert pick(expr, ready=False, work=select.OWN_MODEL_FAST_FROM) == ("fast", [])
+    assert pick(expr, ready=False, kernel="fast") == ("fast", [])
+    assert pick(base, ready=False) == ("fast", [])          # built-in families: compiled once
+    # where the kernels' results differ (located kinks; several blocks), never by the cache
+    assert pick(expr, ready=False, locate=True) == ("fast", [])
+    monkeypatch.setattr(fused, "ONE_BLOCK_MAX", expr.n - 1)   # as if of several blocks
+    assert pick(expr, ready=False) == ("fast", [])

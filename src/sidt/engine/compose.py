@@ -32,7 +32,7 @@ import numba as nb
 from numba.core.registry import CPUDispatcher
 
 __all__ = ["compose", "code_tag", "reaches", "for_models", "composed_models", "kernel_rows",
-           "scalar_models_reason"]
+           "scalar_models_reason", "own_families", "is_compiled"]
 
 _MEMO: dict[tuple[int, str], Any] = {}
 
@@ -210,3 +210,25 @@ def scalar_models_reason(plant: Any, costs: Any) -> str | None:
         return ("the plant's input gain depends on the state (the scalar kernels take gains "
                 "that do not)")
     return None
+
+
+def own_families(plant: Any, costs: Any) -> bool:
+    """Whether ``plant`` or ``costs`` is a family of scalar formulas of your own (an
+    expression model, :mod:`sidt.families.scalar`) that the kernels' loops are composed
+    with: copies compiled for that model, not once per install."""
+    return composed_models(plant, costs) and any(
+        not m.builtin and getattr(m, "family", None) is not None for m in (plant, costs))
+
+
+def is_compiled(disp: Any) -> bool:
+    """Whether compiled function ``disp`` is ready without compiling: it has a signature
+    in this process, or numba's disk cache holds one for this machine (its cache index,
+    read without loading anything)."""
+    if disp.overloads:
+        return True
+    try:  # (numba's cache internals: where they differ, the answer is "not ready")
+        index = disp._cache._cache_file._load_index()
+        magic = disp.targetctx.codegen().magic_tuple()
+        return any(key[1] == magic for key in index)
+    except Exception:  # noqa: BLE001
+        return False

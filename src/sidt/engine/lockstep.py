@@ -54,7 +54,7 @@ from .fused import (ONE_BLOCK_MAX, _CARRY, _GRID, _HEND, _HSPEC, _LIN, _ZERO,
                           _fam_codes, _rk4_classic, _rk_combine, _stage_coeffs, classic_rk4,
                           method_points, point_kind)
 
-__all__ = ["CHUNK", "MIN_BATCH", "supports", "run"]
+__all__ = ["CHUNK", "MIN_BATCH", "supports", "run", "chunk_loop"]
 
 #: members advanced together by one thread (the SIMD and cache unit)
 CHUNK = 64
@@ -533,4 +533,10 @@ def run(hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray, network: An
                         bool(method.hermite()), float(h), int(nsteps), int(K), float(frac),
                         bool(zero_hist), save_steps, int(win_start), float(blowup), xstar,
                         out_x[..., 0], last_x[..., 0], win_min, win_max, win_mean_sum, stats,
-                        int(chunk), nb.get_num_threads(), for_models(_chunk, *models))
+                        int(chunk), nb.get_num_threads(), chunk_loop(models))
+
+
+def chunk_loop(models: tuple) -> Any:
+    """The chunk loop :func:`run` calls for ``models`` (plant, costs, law), composed, not
+    compiled yet."""
+    return for_models(_chunk, *models)

@@ -9,7 +9,7 @@ available now.  :func:`sidt.simulate_batch` is the front end that calls them.
 from __future__ import annotations
 
 import os
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from ..errors import ConfigError
 
@@ -19,14 +19,45 @@ __all__ = ["KERNELS", "choose", "memory_estimate", "check_memory", "members_aliv
 #: the ``kernel=`` choices of :func:`sidt.simulate`
 KERNELS = ("auto", "fast", "lockstep", "general")
 
+#: node-steps (members x nodes x steps) from which ``kernel="auto"`` compiles the fused or
+#: lock-step kernel's copy for a model of your own when it is not compiled yet.  Below, the
+#: general kernel's copy runs it: it compiles in ~10 s where those take ~1-2 min on a
+#: 2-core machine, and the general kernel runs 10^8 node-steps in ~10-20 s.
+OWN_MODEL_FAST_FROM = 3e8
+
 
 def choose(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, float]],
-           use_tab: Any, hetero: Any, ctrl_p: Any, kernel: str, locate: bool) -> str:
+           use_tab: Any, hetero: Any, ctrl_p: Any, kernel: str, locate: bool,
+           work: float = 0.0, ready: Callable[[str], bool] | None = None) -> str:
     """The kernel that runs this batch: ``"lockstep"``, ``"fast"`` or ``"general"``.
 
     ``kernel="auto"`` takes the first that applies; a kernel asked for by name that cannot
     run the batch, and a batch no kernel can run, raise :class:`ConfigError` saying why.
+
+    For a model of your own (:func:`sidt.engine.compose.own_families`: an expression
+    model), ``auto`` takes the fused or lock-step kernel only when its loop for that model
+    is compiled already (``ready(kernel)``: in this process or in the disk cache) or the
+    batch's ``work`` (node-steps) reaches :data:`OWN_MODEL_FAST_FROM`; else the general
+    kernel, whose loop compiles in a fraction of the time.  Only where the kernels give the
+    same bits (networks of one block, ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes, without
+    located kinks: docs/kernels.md), so the result never depends on what was compiled.
     """
+    fast = _choose(problems, method, splits, use_tab, hetero, ctrl_p, kernel, locate)
+    if (kernel != "auto" or fast == "general" or work >= OWN_MODEL_FAST_FROM or ready is None
+            or locate):
+        return fast
+    from .compose import own_families
+    from .fused import ONE_BLOCK_MAX
+
+    first = problems[0]
+    if first.n <= ONE_BLOCK_MAX and own_families(first.plant, first.costs) and not ready(fast):
+        return "general"
+    return fast
+
+
+def _choose(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, float]],
+            use_tab: Any, hetero: Any, ctrl_p: Any, kernel: str, locate: bool) -> str:
+    """:func:`choose` without the compile-time rule for models of your own."""
     from . import fused, general, lockstep  # (where needed: importing sidt stays cheap)
 
     if kernel not in KERNELS:

@@ -145,9 +145,9 @@ from .locate_blocks import (_block_locate, _block_locate_hg)  # noqa: F401
 from .steps import (_window_pass, _yd_all, _tile_slots)  # noqa: F401
 from .driver import (_LOCATE, _GRID_BLOCKS, _EULER_RUNS, _HEUN_RUNS, _HG_BLOCKS, _member_fast,
                      _member_loop, MEMBER_LOOPS, run_batch_fast)  # noqa: F401
-from .api import (ring_slots, supports, method_points, run)  # noqa: F401
+from .api import (ring_slots, supports, method_points, member_loop, run)  # noqa: F401
 
 __all__ = ["BIG_BLOCK", "BIG_BLOCK_MIN", "BLOCK", "ONE_BLOCK_MAX", "block_size", "classic_rk4",
            "FAST_METHODS", "STENCIL_DEGREES", "STENCIL_MIN_RUN", "supports",
-           "method_points", "point_kind", "run", "run_batch_fast", "MEMBER_LOOPS",
+           "method_points", "point_kind", "member_loop", "run", "run_batch_fast", "MEMBER_LOOPS",
            "stencil_runs", "ring_slots", "TILE_STEPS"]

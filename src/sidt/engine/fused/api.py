@@ -104,6 +104,13 @@ def method_points(method: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]
     return np.array(pts), np.array(first, np.int64), stage_pt, carry
 
 
+def member_loop(entry: str, locate: bool, method: Any, models: tuple) -> Any:
+    """The member loop :func:`run` calls (``entry``, ``locate`` and ``models`` as there),
+    composed, not compiled yet."""
+    return for_models(MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate),
+                                   method.name], *models)
+
+
 def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray, network: Any,
         plant_p: np.ndarray, cost_p: np.ndarray, ctrl_p: np.ndarray, g_min: float, method: Any,
         h: float, nsteps: int, K: np.ndarray, frac: np.ndarray, zero_hist: bool,
@@ -137,8 +144,7 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
         pdet = int(np.flatnonzero(pt_c == 1.0)[0])
     if len(pt_c) > 3 or np.asarray(method.c).size > 4:
         raise ValueError("the fused step has at most 4 stages and 3 distinct delayed times")
-    loop = for_models(MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate),
-                                   method.name], *models)
+    loop = member_loop(entry, locate, method, models)
     # members on threads, or one member at a time with its node blocks on numba's threads
     threads, nthr = (1, nb.get_num_threads()) if entry == "nodes" else (nb.get_num_threads(), 1)
     st_off, st_ptr, st_lo, st_hi = stencil_runs(network.indptr, network.indices,
