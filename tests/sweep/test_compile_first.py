@@ -4,6 +4,8 @@ them from numba's disk cache."""
 
 from __future__ import annotations
 
+import importlib
+
 import pytest
 
 from sidt.sweep import runner
@@ -43,3 +45,23 @@ def test_a_local_sweep_compiles_before_it_starts_the_workers(plan, monkeypatch, 
         runner.run_sweep(plan, tmp_path / "t.sqlite", scheduler="tcp://127.0.0.1:1",
                          progress=False, echo=lambda s: None)
     assert order == [("start",)]
+
+
+def test_compile_first_compiles_the_kernel_of_the_whole_task(plan, monkeypatch):
+    """The two-step copy runs on the kernel the full-length task takes (for a model of your
+    own kernel="auto" weighs the run's length), so the workers find it compiled."""
+    seen = {}
+    monkeypatch.setattr("sidt.sweep.tasks.warm_up", lambda: {})
+
+    def kernel_of(problems, **kw):
+        seen["t_end"] = [p.t_end for p in problems]
+        return "general"
+
+    # (the module: the package's attribute sidt.simulate is the function)
+    monkeypatch.setattr(importlib.import_module("sidt.simulate"), "batch_kernel", kernel_of)
+    monkeypatch.setattr("sidt.sweep.tasks.run_chunk",
+                        lambda spec, runs, kernel="auto": seen.setdefault("kernel", kernel))
+    chunk = make_chunks(plan.runs, 4)[0]
+    compile_first(plan, chunk)
+    assert seen["kernel"] == "general"
+    assert seen["t_end"] == [r.params["t_end"] for r in chunk]

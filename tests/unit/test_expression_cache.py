@@ -152,3 +152,22 @@ def test_auto_runs_a_new_own_model_on_the_kernel_that_compiles_fastest(monkeypat
     assert pick(expr, ready=False, locate=True) == ("fast", [])
     monkeypatch.setattr(fused, "ONE_BLOCK_MAX", expr.n - 1)   # as if of several blocks
     assert pick(expr, ready=False) == ("fast", [])
+
+
+def test_batch_kernel_names_the_kernel_a_run_of_that_length_takes():
+    """sidt.simulate.batch_kernel: a new model of your own takes the general kernel for a
+    short run and the fused one for a run that repays its compile (nothing runs here)."""
+    import time
+
+    from sidt.engine.select import OWN_MODEL_FAST_FROM
+    from sidt.simulate import batch_kernel
+
+    base = sidt.scenarios.load("paper-convex", delay=0.03)   # (d = 0 runs on the general kernel)
+    tag = 1e-12 * (time.time_ns() % 10**6)           # a model nobody compiled
+    p = base.with_(plant=sidt.plants.expression(5, f=f"x**2 + {tag!r}*x"))
+    dt = p.solver.dt
+    assert batch_kernel([p]) == "general"
+    long = p.with_(t_end=OWN_MODEL_FAST_FROM / 5 * dt, final_window=1.0)
+    assert batch_kernel([long]) == "fast"
+    assert batch_kernel([long], kernel="general") == "general"
+    assert batch_kernel([base]) == "fast"

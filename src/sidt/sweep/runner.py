@@ -176,18 +176,23 @@ def _warm_up_status(enabled: bool, text: str = "starting the Dask cluster"):
 
 def compile_first(plan: SweepPlan, chunk: list) -> dict:
     """Run what the workers will run, briefly, in this process: their warm-up and a copy of
-    ``chunk`` (a task) shortened to two steps.  The kernels those compile are then in
-    numba's disk cache for the workers to load.  Returns the shortened task's output."""
-    from .tasks import run_chunk, warm_up
+    ``chunk`` (a task) shortened to two steps, on the kernel the whole task runs on
+    (:func:`sidt.simulate.batch_kernel`: for a model of your own ``kernel="auto"`` weighs
+    the run's length).  The kernels those compile are then in numba's disk cache for the
+    workers to load.  Returns the shortened task's output."""
+    from ..simulate import batch_kernel
+    from .tasks import build_problem, run_chunk, warm_up
 
     warm_up()
+    spec = plan.spec()
+    kernel = batch_kernel([build_problem(spec, r.params)[0] for r in chunk], parallel="serial")
     short = []
     for r in chunk:
         params = dict(r.params)
         params["t_end"] = 2 * params["dt"]
         params["final_window"] = params["dt"]
         short.append((r.idx, r.key, params))
-    return run_chunk(plan.spec(), short)
+    return run_chunk(spec, short, kernel)
 
 
 def _start_client(scheduler: str | None, workers: int, threads_per_worker: int):

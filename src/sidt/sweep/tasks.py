@@ -94,8 +94,9 @@ def _scalar_or_list(v: Any) -> Any:
     return v
 
 
-def run_chunk(spec: dict, runs: list) -> dict:
-    """Simulate ``runs`` (a list of ``(idx, key, params)``) in one batched call."""
+def run_chunk(spec: dict, runs: list, kernel: str = "auto") -> dict:
+    """Simulate ``runs`` (a list of ``(idx, key, params)``) in one batched call, on
+    ``kernel`` (:func:`sidt.simulate_batch`)."""
     from ..analysis import Tolerances, verdict
     from ..simulate import simulate_batch
 
@@ -108,7 +109,8 @@ def run_chunk(spec: dict, runs: list) -> dict:
     nsteps = int(round(first.t_end / h))
     every = spec.get("trajectory_every")
     save_every = max(1, int(round(every / h))) if every else max(1, nsteps)
-    results = simulate_batch(problems, save_every=save_every, throw=False, **_serial(simulate_batch))
+    results = simulate_batch(problems, save_every=save_every, throw=False, kernel=kernel,
+                             **_serial(simulate_batch))
     tol = Tolerances()
     rows = []
     for (idx, key, _params), (_prob, label, seed), res in zip(runs, built, results):
