@@ -226,17 +226,9 @@ def _reordered_uncontracted():
     """The contracted copy's operations (the edge terms' sum reordered) compiled without
     the contract flag: what :func:`sidt.engine.fused._block_hg_st_fma` computes on a CPU
     without FMA instructions."""
-    import numba
+    from sidt.engine.members import compiled_variant
 
-    @numba.njit(error_model="numpy")
-    def block(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
-              spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs,
-              scr):  # pragma: no cover - compiled
-        return KF._block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt,
-                                   ns, A, bw, stp, spec_now, indptr, weights, tw, cf, cb,
-                                   use_sat, es, lanes, offs, scr, True)
-
-    return block
+    return compiled_variant(KF._block_hg_st_ops, "_block_hg_st_reordered", _REASSOC=True)
 
 
 def _random_rk4_step(n: int, seed: int):

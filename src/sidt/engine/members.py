@@ -39,7 +39,8 @@ __all__ = ["compile_for", "compiled_variant", "run_members"]
 
 
 def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
-                     inline: str | None = None, **constants: Any) -> Any:
+                     inline: str | None = None, fastmath: Any = None,
+                     **constants: Any) -> Any:
     """A cached ``nogil`` compilation of ``dispatcher``'s Python function under ``name``.
 
     Parameters
@@ -52,6 +53,8 @@ def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
         Compile with ``parallel=True`` (the loop's ``prange`` node loops on numba's threads).
     inline : {"always", "never"}, optional
         numba's ``inline`` option of the variant (default: the template's).
+    fastmath : bool or set of str, optional
+        numba's ``fastmath`` option of the variant (default: the template's).
     **constants
         Module-level names the variant sees with other values (compile-time constants).
         The variant then sees a copy of the module's globals taken now: build variants
@@ -73,9 +76,10 @@ def compiled_variant(dispatcher: Any, name: str, *, parallel: bool = False,
     fn.__qualname__ = name
     fn.__module__ = py.__module__
     opts = dispatcher.targetoptions
+    fast = opts.get("fastmath", False) if fastmath is None else fastmath
     return nb.njit(fn, cache=True, nogil=True, parallel=parallel,
                    error_model=opts.get("error_model", "python"),
-                   inline=inline or opts.get("inline", "never"))
+                   inline=inline or opts.get("inline", "never"), fastmath=fast)
 
 
 def _arg_key(a: Any) -> Any:

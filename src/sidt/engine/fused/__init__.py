@@ -68,8 +68,9 @@ scalar). For D = 4 the block's Hermite states and gradient terms are computed on
 ring's RK4 copy (``offs = (-1, 1)``) computes each edge term once, node i carrying its edge
 to i + 1 in the vector loop, and takes point 0's effort from the previous step's point-2 sum
 of the block (:func:`_carry_effort`, same bits); other two-slot patterns (``i +- o``, o > 1)
-take the CSR block in RK4 (:func:`_rk4_runs_csr`). :func:`_block_hg_st_pc` inlines it twice,
-once with the plant coefficient the constant 1.0 (multiplications by it drop out, exactly).
+take the CSR block in RK4 (:func:`_rk4_runs_csr`). Its source (:func:`_block_hg_st_ops`) has
+four compiled copies, none inlined: with and without contraction (below), each also with
+the plant coefficient the constant 1.0 (multiplications by it drop out, exactly).
 Tested against the CSR blocks in tests/unit/test_kernel_stencil.py.
 
 **Step tiles.**  Step k reads other nodes at most at the derivative stored at step
@@ -96,7 +97,7 @@ kinks, below.
 (rings, or any CSR with those rows) take :func:`_block_hg_st_fma`, the same source
 (:func:`_block_hg_st_ops`) compiled with ``fastmath={"contract"}`` (contraction only: no
 reassociation, no NaN or infinity assumptions) and adding node i's edge terms as ``(v_i +
-g_{i,i+1}) - g_{i-1,i}`` (``reassoc``). States, saves, effort and metrics then agree to
+g_{i,i+1}) - g_{i-1,i}`` (``_REASSOC``). States, saves, effort and metrics then agree to
 rounding (~1e-15 relative in the tests' short runs, asserted 1e-12; a run at the blow-up
 threshold may end a step apart), the bits depend on whether the CPU has FMA, and with the
 sign switch a flipped sign decision between neighbours within rounding of each other makes
@@ -136,7 +137,8 @@ from .csr import (_block, _block_grid, _block_hg, _hg_point, _hg_points)  # noqa
 from .stencil import (STENCIL_DEGREES, STENCIL_MIN_RUN, _ST_PW, _ST_CW, _SR_YV, _SR_VG, _SR_EV,
                       _SR_UV, ST_ROWS, EFFORT_LANES, _lane_sum, _sum_efforts, _block_grid_st,
                       _mirror_term, _block_hg_st, _block_hg_st_fma,
-                      _block_hg_st_pc, _block_hg_st_ops, _block_hg_st4, _hg_scratch)  # noqa: F401
+                      _block_hg_st_1, _block_hg_st_fma_1, _block_hg_st_ops, _block_hg_st4,
+                      _hg_scratch)  # noqa: F401
 from .stencil_runs import (_grid_runs, _rk4_runs_csr, _carry_effort, _hg_runs,
                            stencil_runs)  # noqa: F401
 from .locate import (MAX_NODE_KINKS, _TH, _KS, _US, _PEND, SCRATCH, _reader, _dweights,

@@ -211,55 +211,17 @@ def _mirror_term(g, use_sat):  # pragma: no cover - compiled
     return g if g == 0.0 else -g
 
 
+# Build-time constants of the variants of _block_hg_st_ops (sidt.engine.members.compiled_variant;
+# False in the template): the plant coefficient is 1.0; the law's edge terms are summed in the
+# contracted copy's order
+_PC1 = False
+_REASSOC = False
+
+
 @nb.njit(cache=True, error_model="numpy")
-def _block_hg_st(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
-                 spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs,
-                 scr):  # pragma: no cover - compiled
-    """:func:`_block_hg_st_ops` as written: the CSR blocks' operations in their order, the
-    general kernel's bits (networks of one block), through :func:`_block_hg_st_pc`."""
-    return _block_hg_st_pc(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
-                           bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
-                           offs, scr, False)
-
-
-@nb.njit(cache=True, error_model="numpy", fastmath={"contract"})
-def _block_hg_st_fma(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw,
-                     stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs,
-                     scr):  # pragma: no cover - compiled
-    """:func:`_block_hg_st_ops` with LLVM free to contract each multiply and the add that
-    takes its product into one fused multiply-add (``fastmath={"contract"}``, nothing
-    else), and its law's edge terms summed in another order (``reassoc``): each contracted
-    pair rounds once instead of twice, so the states differ from :func:`_block_hg_st`'s in
-    the last bits.  Networks of several blocks only (see "Fused multiply-adds" in the
-    module docstring): 1.10-1.15x on the 10^4 ring (RK4, both switches, one and two
-    threads), the reassociation 1.13-1.20x more with the exact changes; through :func:`_block_hg_st_pc`, as :func:`_block_hg_st`."""
-    return _block_hg_st_pc(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
-                           bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
-                           offs, scr, True)
-
-
-@nb.njit(**_J)
-def _block_hg_st_pc(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
-                    spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs, scr,
-                    reassoc):  # pragma: no cover - compiled
-    """:func:`_block_hg_st_ops` inlined twice: with the plant coefficient ``cf[0]`` the
-    constant 1.0 where it is 1 (the paper's ``x^2``), so that LLVM drops the
-    multiplications by it (exact: ``1 * y`` is ``y``; "Fused multiply-adds" in the module
-    docstring), else as given."""
-    if cf[0] == 1.0:
-        return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns,
-                                A, bw, stp, spec_now, indptr, weights, tw,
-                                (1.0, cf[1], cf[2], cf[3], cf[4], cf[5]), cb, use_sat, es, lanes,
-                                offs, scr, reassoc)
-    return _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A,
-                            bw, stp, spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes,
-                            offs, scr, reassoc)
-
-
-@nb.njit(**_J)
 def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw, stp,
-                     spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs, scr,
-                     reassoc):  # pragma: no cover - compiled
+                     spec_now, indptr, weights, tw, cf, cb, use_sat, es, lanes, offs,
+                     scr):  # pragma: no cover - compiled
     """:func:`_block_hg` for a run of stencil nodes with two edge slots ``offs = (-1, 1)``
     (rings), arranged as :func:`_block_grid_st` (bitwise the same results, a zero's sign
     aside: :func:`_mirror_term`, when compiled as written, :func:`_block_hg_st`; to
@@ -268,9 +230,10 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
     ``tw`` theta times each node's CSR slot-1 weight (n,: the member loop's compact copy;
     node ``lo``'s slot-0 weight is read from ``weights``), ``es`` the running effort sums
     (``e0`` is passed through: see :func:`_hg_runs`), ``scr`` the thread's scratch
-    (:data:`ST_ROWS` rows, as in :func:`_hg_runs`), ``reassoc`` (a constant) whether the
-    law's edge terms are summed as the CSR block does or in the shorter order of the
-    contracted copy.
+    (:data:`ST_ROWS` rows, as in :func:`_hg_runs`).  The template of the four copies the
+    runs call (below): ``_REASSOC`` whether the law's edge terms are summed as the CSR
+    block does or in the shorter order of the contracted copy, ``_PC1`` whether the plant
+    coefficient ``pc`` is the constant 1.0.
 
     Each edge's consensus term is computed once: node i computes its edge to i + 1 and
     takes its edge to i - 1 from node i - 1's iteration (:func:`_mirror_term` of it; the
@@ -293,6 +256,8 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
     w0, w1, w2, w3 = hw
     h, blowup = stp
     pc, ca, theta, eps, k0, sigma = cf
+    if _PC1:  # (a build-time constant: LLVM drops the multiplications by it, exactly)
+        pc = 1.0
     e0, e1, e2 = es
     m = hi - lo
     ev = scr[_SR_EV + 1:_SR_EV + 3]  # (points 1 and 2; point 0's sum: see _hg_runs)
@@ -333,7 +298,7 @@ def _block_hg_st_ops(lo, hi, ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, 
         ta = tw[i]  # (theta a_{i, i+1}: weights[eb + 2 (ii - lo) + 1] times theta)
         n1 = edge_share(abs(va), ya, yb, vb, ta, eps, sigma, use_sat)
         n2 = edge_share(abs(ua), ga, gb, ub, ta, eps, sigma, use_sat)
-        if reassoc:
+        if _REASSOC:
             # (the edge terms' sum in another order, equal to rounding and for a zero's
             # sign: ~4 % of the block)
             o1 = (va + n1) - t1
@@ -467,3 +432,27 @@ def _hg_scratch(base, nv, ring_x, ring_dx, ha, hb, w0, w1, w2, w3, sg, ca, cb, k
         y = ring_x[sg, k]
         vg[1, nb.uint64(kk)] = gradient_term(k0, _grad_val(ccode, y, ca, 0.0, cb[k]))
 
+
+# The copies of _block_hg_st_ops that the runs call (sidt.engine.fused.stencil_runs._hg_runs),
+# each compiled once, none inlined (inlined into one caller, the four made the fused RK4
+# loop compile ~1.6x longer, and ran at the same speed):
+#
+# * _block_hg_st: as written, the CSR blocks' operations in their order, the general
+#   kernel's bits (networks of one block);
+# * _block_hg_st_fma: LLVM free to contract each multiply and the add that takes its
+#   product into one fused multiply-add (``fastmath={"contract"}``, nothing else), and the
+#   law's edge terms summed in another order: each contracted pair rounds once instead of
+#   twice, so the states differ from _block_hg_st's in the last bits.  Networks of several
+#   blocks only (see "Fused multiply-adds" in the module docstring): 1.10-1.15x on the
+#   10^4 ring (RK4, both switches, one and two threads), the reassociation 1.13-1.20x more
+#   with the exact changes;
+# * _block_hg_st_1, _block_hg_st_fma_1: the same with the plant coefficient the constant
+#   1.0 (the paper's x^2).
+from ..members import compiled_variant  # noqa: E402  (after the functions it copies)
+
+_block_hg_st = compiled_variant(_block_hg_st_ops, "_block_hg_st")
+_block_hg_st_1 = compiled_variant(_block_hg_st_ops, "_block_hg_st_1", _PC1=True)
+_block_hg_st_fma = compiled_variant(_block_hg_st_ops, "_block_hg_st_fma",
+                                    fastmath={"contract"}, _REASSOC=True)
+_block_hg_st_fma_1 = compiled_variant(_block_hg_st_ops, "_block_hg_st_fma_1",
+                                      fastmath={"contract"}, _REASSOC=True, _PC1=True)

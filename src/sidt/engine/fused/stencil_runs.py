@@ -10,8 +10,8 @@ import scipy.sparse as sp
 from .common import _J
 from .csr import _block_grid, _block_hg
 from .stencil import (STENCIL_DEGREES, STENCIL_MIN_RUN, _SR_EV, _SR_UV, _SR_VG, _SR_YV,
-                      _block_grid_st, _block_hg_st, _block_hg_st4, _block_hg_st_fma, _hg_scratch,
-                      _sum_efforts)
+                      _block_grid_st, _block_hg_st, _block_hg_st_1, _block_hg_st4,
+                      _block_hg_st_fma, _block_hg_st_fma_1, _hg_scratch, _sum_efforts)
 
 @nb.njit(cache=True, error_model="numpy")
 def _grid_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring_dx, carry, dx_spec, s0,
@@ -163,18 +163,34 @@ def _hg_runs(blk, bsz, n, st_off, st_ptr, st_lo, st_hi, pc, ca, cb, ring_x, ring
                                        pcode, cp, ccode, (theta, eps, k0, sigma, use_sat), fam,
                                        (0.0, e1, e2), ring_x[:0], False)
             nbad += nb_
-        if D == 2 and lanes:  # several blocks: the contracted copy (see "Fused multiply-adds")
-            _, e1, e2, nb_ = _block_hg_st_fma(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
-                                              (s0, s1, ha, hb, sg), (w0, w1, w2, w3), stage_pt,
-                                              ns, A, bw, (h, blowup), spec_now, indptr, weights, tw,
-                                              (pc, ca, theta, eps, k0, sigma), cb, use_sat,
-                                              (0.0, e1, e2), lanes, (st_off[0], st_off[1]), scr)
-        elif D == 2:
-            _, e1, e2, nb_ = _block_hg_st(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec,
-                                          (s0, s1, ha, hb, sg), (w0, w1, w2, w3), stage_pt,
-                                          ns, A, bw, (h, blowup), spec_now, indptr, weights, tw,
-                                          (pc, ca, theta, eps, k0, sigma), cb, use_sat,
-                                          (0.0, e1, e2), lanes, (st_off[0], st_off[1]), scr)
+        if D == 2:  # (one call site per copy: see sidt.engine.fused.stencil)
+            sl = (s0, s1, ha, hb, sg)
+            hw = (w0, w1, w2, w3)
+            stp = (h, blowup)
+            cf = (pc, ca, theta, eps, k0, sigma)
+            offs = (st_off[0], st_off[1])
+            # several blocks: the contracted copies ("Fused multiply-adds")
+            if lanes and pc == 1.0:
+                blk_out = _block_hg_st_fma_1(
+                    ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw,
+                    stp, spec_now, indptr, weights, tw, cf, cb, use_sat, (0.0, e1, e2), lanes,
+                    offs, scr)
+            elif lanes:
+                blk_out = _block_hg_st_fma(
+                    ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw,
+                    stp, spec_now, indptr, weights, tw, cf, cb, use_sat, (0.0, e1, e2), lanes,
+                    offs, scr)
+            elif pc == 1.0:
+                blk_out = _block_hg_st_1(
+                    ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw,
+                    stp, spec_now, indptr, weights, tw, cf, cb, use_sat, (0.0, e1, e2), lanes,
+                    offs, scr)
+            else:
+                blk_out = _block_hg_st(
+                    ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, sl, hw, stage_pt, ns, A, bw,
+                    stp, spec_now, indptr, weights, tw, cf, cb, use_sat, (0.0, e1, e2), lanes,
+                    offs, scr)
+            _, e1, e2, nb_ = blk_out
         else:
             _, e1, e2, nb_ = _block_hg_st4(ra, st_hi[r], ring_x, ring_dx, carry, dx_spec, s0,
                                            s1, sg, stage_pt, ns, A, bw, h, blowup, spec_now,
