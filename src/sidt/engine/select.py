@@ -21,7 +21,7 @@ KERNELS = ("auto", "fast", "lockstep", "general")
 
 #: node-steps (members x nodes x steps) from which ``kernel="auto"`` compiles the fused or
 #: lock-step kernel's copy for a model of your own when it is not compiled yet.  Below, the
-#: general kernel's copy runs it: it compiles in ~10 s where those take ~1-2 min on a
+#: general kernel's copy runs it: it compiles in ~5-10 s where those take 30-60 s on a
 #: 2-core machine, and the general kernel runs 10^8 node-steps in ~10-20 s.
 OWN_MODEL_FAST_FROM = 3e8
 
