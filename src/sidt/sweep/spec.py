@@ -505,7 +505,7 @@ def problem_from_text(text: str, stem: str):
 def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -> SweepPlan:
     """Validate a parsed sweep file and expand it into runs."""
     import sidt
-    from ..simulate import _steps, delay_steps
+    from ..batch_setup import _steps, delay_steps
 
     _check_keys(data, _TOP, "the sweep file (top level)")
     if "sweep" not in data:
