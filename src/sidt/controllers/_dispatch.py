@@ -23,7 +23,8 @@ them; :func:`hooks_for`), so each compiles that law alone; :func:`feedback`
 itself, which runs every law by its code, serves the loops for Python callables.
 
 A new law adds a module with its compiled law, its pair in :data:`LAW_HOOKS` and
-:data:`CALLED_LAW_HOOKS` (the same pair will do) and a branch in :func:`feedback`; a controller that runs an existing law (gradient-consensus runs the
+:data:`CALLED_LAW_HOOKS` (the same pair will do) and a branch in :func:`feedback`; a
+controller that runs an existing law (gradient-consensus runs the
 SIDT law with eps = 0) adds none.
 """
 
@@ -31,6 +32,7 @@ from __future__ import annotations
 
 import numba as nb
 
+from ..engine.members import compiled_variant
 from .pi_consensus import PI_LAW, pi_feedback, pi_state_rhs
 from .sidt import SIDT_LAW, sidt_feedback
 from .sidt_predictor import PREDICTOR_LAW
@@ -95,26 +97,9 @@ def no_state_rhs(x, z, indptr, indices, weights, ctrl_p, out):  # pragma: no cov
 # time and runs the paper's examples faster than one that inlines it, with the same bits;
 # the zero-gradient-sum feedback runs faster inlined, so it stays so.
 
-@nb.njit(cache=True, error_model="numpy")
-def sidt_call(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
-              work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
-    """:func:`sidt_hook`, called."""
-    return sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
-                         work_nm, work_nm2, work_n, work_n2, out)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def pi_call(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
-            work_nm, work_nm2, work_n, work_n2, out):  # pragma: no cover - compiled
-    """The PI-consensus feedback, called."""
-    return pi_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
-                       work_nm, work_nm2, work_n, work_n2, out)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def pi_rhs_call(x, z, indptr, indices, weights, ctrl_p, out):  # pragma: no cover - compiled
-    """The PI-consensus controller-state derivative, called."""
-    pi_state_rhs(x, z, indptr, indices, weights, ctrl_p, out)
+sidt_call = compiled_variant(sidt_hook, "sidt_call", inline="never")
+pi_call = compiled_variant(pi_feedback, "pi_call", inline="never")
+pi_rhs_call = compiled_variant(pi_state_rhs, "pi_rhs_call", inline="never")
 
 
 #: each law's (feedback, controller_state_rhs) pair, by law name: inlined into the loop

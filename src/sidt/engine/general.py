@@ -487,12 +487,13 @@ def eval_feedback(y, z, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min
                     np.empty((n, m)), np.empty((n, m)), np.empty(n), np.empty(n), out)
 
 
-# Reads of the past called, not inlined, by the ``members`` loops (the ``nodes`` loops inline
-# _interp: its node loops are theirs to run on the threads).  What a member loop inlines is
-# chosen by measurement: the members loops that call _interp, _accumulate, _stop_singular
-# and the SIDT and PI laws' feedback (:func:`sidt.controllers._dispatch.hooks_for`) compile
-# in about two thirds of the time and run the paper's examples faster than the loops with
-# all of them inlined (the same bits; benchmarks/bench_compile.py, docs/kernels.md).
+# The reads of the past and the per-node-delay law as the ``members`` loops call them, not
+# inlined (the ``nodes`` loops inline them: their node loops are theirs to run on the
+# threads).  What a member loop inlines is chosen by measurement: the members loops that
+# call these, _accumulate, _stop_singular and the SIDT and PI laws' feedback
+# (:func:`sidt.controllers._dispatch.hooks_for`) compile in about two thirds of the time and
+# run the paper's examples faster than the loops with all of them inlined (the same bits;
+# benchmarks/bench_compile.py, docs/kernels.md).
 _interp_called = compiled_variant(_interp, "_interp_called", inline="never")
 _hetero_called = compiled_variant(hetero_feedback, "hetero_feedback_called", inline="never")
 
