@@ -46,331 +46,19 @@ from typing import Any
 
 import numpy as np
 
-from ..controllers import declared_gains, gain_names
 from ..errors import ConfigError
+from .axes import (BATCH_FIELDS, MAX_RUNS, Axis, axis_names, batch_group, check_keys,
+                   choice_fields, float_fields, gain_fields, integer, is_model_param,
+                   model_keys, number, overrides, parse_axis, scalar_value)
 
 __all__ = ["Axis", "Run", "SweepPlan", "load_sweep", "parse_sweep", "run_key", "overrides",
            "float_fields", "choice_fields", "axis_names", "gain_fields", "BATCH_FIELDS",
            "batch_group", "is_model_param"]
 
-# The fields are read from the controller registry when a sweep is parsed, so that a
-# controller registered at run time has its gains as fields and axes at once.
-def gain_fields() -> tuple[str, ...]:
-    """Controller gains: every registered controller's declared gains (a run resolves those
-    its scenario's controller has)."""
-    return tuple(gain_names())
-
-
-def float_fields() -> tuple[str, ...]:
-    """The numeric fields a sweep may fix or sweep."""
-    return ("delay", "t_end", "final_window",
-            *(k for k, g in declared_gains().items() if g.numeric), "dt", "save_dt", "blowup")
-
-
-def choice_fields() -> dict[str, tuple[str, ...]]:
-    """The choice fields and their choices."""
-    return {"history_input": ("feedback", "zero"),
-            **{k: g.choices for k, g in declared_gains().items() if not g.numeric},
-            "method": ("euler", "heun", "rk4")}
-
-
-def overrides() -> tuple[str, ...]:
-    """Every field a sweep may fix in [base] or sweep as an axis (plus ``radius``)."""
-    return (*float_fields(), *choice_fields(), "history")
-
-
-def axis_names() -> tuple[str, ...]:
-    """Every name an axis may have."""
-    return (*overrides(), "radius")
-
-
-#: runs in one batched call must agree on these (simulate_batch shares them)
-BATCH_FIELDS = ("t_end", "final_window", "history_input", "method", "dt", "blowup")
-
-def is_model_param(name: Any) -> bool:
-    """Whether ``name`` is an expression model's parameter (``plant.NAME``, ``costs.NAME``)."""
-    return isinstance(name, str) and name.startswith(("plant.", "costs.")) and \
-        name.split(".", 1)[1].isidentifier()
-
-
-def batch_group(params: dict) -> tuple:
-    """What the runs of one batched call share: :data:`BATCH_FIELDS` and the plant's
-    parameters (a batch shares one plant; cost parameters may differ)."""
-    plant = tuple(sorted((k, json.dumps(v)) for k, v in params.items() if k.startswith("plant.")))
-    return (*(params[k] for k in BATCH_FIELDS), *plant)
-
-
 _TOP = ("sweep", "base", "axes", "zip")
 _SWEEP_KEYS = ("name", "scenario", "seed", "combine", "trajectory_every")
-_RANGE_KEYS = ("start", "stop", "num", "step", "scale")
-_RANDOM_KEYS = ("random", "low", "high", "mean", "std", "count", "seed")
-_RANDOM_KINDS = ("uniform", "loguniform", "normal")
-_BALL_KEYS = ("count", "indices", "seed", "n_random")
 
 
-#: most runs one sweep (and one store) may hold; also the most values of one axis (checked
-#: before any value is generated)
-MAX_RUNS = 10 ** 6
-
-
-def _count(v: Any, where: str) -> int:
-    """A count of values (>= 0, at most :data:`MAX_RUNS`)."""
-    n = _integer(v, where, minimum=0)
-    if n > MAX_RUNS:
-        raise ConfigError(f"{where} = {n:.3g} values; an axis holds at most {MAX_RUNS:.0e}")
-    return n
-
-
-def _valid(keys) -> str:
-    return ", ".join(sorted(keys))
-
-
-def _check_keys(table: Any, allowed, where: str) -> None:
-    if not isinstance(table, dict):
-        raise ConfigError(f"{where} must be a table, got {type(table).__name__}")
-    unknown = sorted(set(table) - set(allowed))
-    if unknown:
-        raise ConfigError(f"unknown key '{unknown[0]}' in {where}; valid keys: {_valid(allowed)}")
-
-
-def _model_keys(table: Any, allowed, where: str) -> Any:
-    """``table`` with ``plant = {a = ..}`` / ``costs = {c = ..}`` (what TOML makes of an
-    unquoted ``costs.c = ..``) flattened to ``"costs.c"`` keys, its keys checked against
-    ``allowed`` and the expression-model parameter names."""
-    if not isinstance(table, dict):
-        return _check_keys(table, allowed, where)
-    flat: dict[str, Any] = {}
-    for k, v in table.items():
-        if k in ("plant", "costs") and isinstance(v, dict):
-            for name, value in v.items():
-                flat[f"{k}.{name}"] = value
-        else:
-            flat[k] = v
-    _check_keys({k: v for k, v in flat.items() if not is_model_param(k)}, allowed, where)
-    return flat
-
-
-def _nice(v: float) -> float:
-    """Round a generated range value to 12 significant digits (0.1 * 3 -> 0.3)."""
-    return float(f"{float(v):.12g}")
-
-
-def _number(v: Any, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ConfigError(f"{where} must be a number, got {v!r}")
-    f = float(v)
-    if not math.isfinite(f):
-        raise ConfigError(f"{where} must be finite, got {v!r}")
-    return f
-
-
-def _integer(v: Any, where: str, minimum: int = 0) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
-        raise ConfigError(f"{where} must be an integer >= {minimum}, got {v!r}")
-    return int(v)
-
-
-# ---------------------------------------------------------------------------- axes
-@dataclass(frozen=True)
-class Axis:
-    """One axis: a name and its values (floats, strings, history indices or arrays).
-
-    ``kind`` is ``list``, ``range``, ``random`` or ``ball`` (history indices into
-    :func:`sidt.analysis.ball_histories`, with ``ball = {"n_random", "seed"}``).
-    """
-
-    name: str
-    values: tuple
-    kind: str = "list"
-    ball: dict | None = None
-
-    def __len__(self) -> int:
-        return len(self.values)
-
-    def describe(self) -> str:
-        """A one-line preview of the values."""
-        if self.kind == "ball":
-            idx = self.values
-            span = f"{idx[0]}..{idx[-1]}" if list(idx) == list(range(idx[0], idx[-1] + 1)) else \
-                ", ".join(map(str, idx[:6])) + (", ..." if len(idx) > 6 else "")
-            return (f"ball_histories indices {span} (n_random = {self.ball['n_random']}, "
-                    f"seed = {self.ball['seed']})")
-        if self.name == "history":
-            return f"{len(self.values)} explicit histories"
-        vals = [f"{v:g}" if isinstance(v, float) else str(v) for v in self.values]
-        if len(vals) > 8:
-            vals = vals[:4] + ["..."] + vals[-3:]
-        return f"[{', '.join(vals)}] ({self.kind})"
-
-
-def _range_values(name: str, spec: dict, where: str) -> list[float]:
-    _check_keys(spec, _RANGE_KEYS, where)
-    for k in ("start", "stop"):
-        if k not in spec:
-            raise ConfigError(f"{where} needs {k} (a range is {{start, stop, num}} or "
-                              "{start, stop, step}, optionally scale = \"log\")")
-    a, b = _number(spec["start"], f"{where}.start"), _number(spec["stop"], f"{where}.stop")
-    scale = spec.get("scale", "linear")
-    if scale not in ("linear", "log"):
-        raise ConfigError(f"{where}.scale must be \"linear\" or \"log\", got {scale!r}")
-    if ("num" in spec) == ("step" in spec):
-        raise ConfigError(f"{where} needs exactly one of num (number of points) or step")
-    if "num" in spec:
-        num = _count(spec["num"], f"{where}.num")
-        if num == 0:
-            raise ConfigError(f"axis '{name}' is empty ({where}.num = 0); give num >= 1")
-        if scale == "log":
-            if a <= 0 or b <= 0:
-                raise ConfigError(f"{where}: a log range needs start > 0 and stop > 0")
-            vals = np.geomspace(a, b, num)
-        else:
-            vals = np.linspace(a, b, num)
-    else:
-        if scale == "log":
-            raise ConfigError(f"{where}: a log range is given by num, not step")
-        step = _number(spec["step"], f"{where}.step")
-        if step <= 0:
-            raise ConfigError(f"{where}.step must be > 0, got {step:g}")
-        if b < a:
-            raise ConfigError(f"axis '{name}' is empty: {where} has stop = {b:g} < start = {a:g}")
-        count = _count(math.floor((b - a) / step + 1e-9) + 1, f"{where}: (stop - start) / step")
-        vals = a + step * np.arange(count)
-    return [_nice(v) for v in vals]
-
-
-def _random_values(name: str, spec: dict, where: str, default_seed: int) -> list[float]:
-    _check_keys(spec, _RANDOM_KEYS, where)
-    kind = spec["random"]
-    if kind not in _RANDOM_KINDS:
-        raise ConfigError(f"{where}.random must be one of {', '.join(_RANDOM_KINDS)}, got {kind!r}")
-    if "count" not in spec:
-        raise ConfigError(f"{where} needs count (how many samples)")
-    count = _count(spec["count"], f"{where}.count")
-    if count == 0:
-        raise ConfigError(f"axis '{name}' is empty ({where}.count = 0); give count >= 1")
-    seed = _integer(spec.get("seed", default_seed), f"{where}.seed")
-    rng = np.random.default_rng(seed)
-    if kind == "normal":
-        extra = sorted(set(spec) & {"low", "high"})
-        if extra:
-            raise ConfigError(f"{where}: random = \"normal\" takes mean and std, not {extra[0]}")
-        mean = _number(spec.get("mean", 0.0), f"{where}.mean")
-        std = _number(spec.get("std", 1.0), f"{where}.std")
-        if std <= 0:
-            raise ConfigError(f"{where}.std must be > 0")
-        vals = rng.normal(mean, std, count)
-    else:
-        extra = sorted(set(spec) & {"mean", "std"})
-        if extra:
-            raise ConfigError(f"{where}: random = \"{kind}\" takes low and high, not {extra[0]}")
-        for k in ("low", "high"):
-            if k not in spec:
-                raise ConfigError(f"{where} needs {k}")
-        lo, hi = _number(spec["low"], f"{where}.low"), _number(spec["high"], f"{where}.high")
-        if not lo < hi:
-            raise ConfigError(f"{where}: low = {lo:g} must be < high = {hi:g}")
-        if kind == "loguniform":
-            if lo <= 0:
-                raise ConfigError(f"{where}: loguniform needs low > 0")
-            vals = np.exp(rng.uniform(math.log(lo), math.log(hi), count))
-        else:
-            vals = rng.uniform(lo, hi, count)
-    return [float(v) for v in vals]
-
-
-def _ball_axis(spec: dict, where: str, default_seed: int) -> Axis:
-    _check_keys(spec, _BALL_KEYS, where)
-    if ("count" in spec) == ("indices" in spec):
-        raise ConfigError(f"{where} needs exactly one of count (histories 0..count-1) or indices "
-                          "(a list of history indices)")
-    if "count" in spec:
-        count = _count(spec["count"], f"{where}.count")
-        if count == 0:
-            raise ConfigError(f"axis 'history' is empty ({where}.count = 0); give count >= 1")
-        idx = list(range(count))
-    else:
-        raw = spec["indices"]
-        if not isinstance(raw, list):
-            raise ConfigError(f"{where}.indices must be a list of integers")
-        if not raw:
-            raise ConfigError("axis 'history' is empty (indices = []); give at least one index")
-        idx = [_integer(i, f"{where}.indices[{k}]") for k, i in enumerate(raw)]
-    need = max(0, max(idx) + 1 - 4)   # the first 4 are the extreme patterns
-    n_random = _count(spec.get("n_random", need), f"{where}.n_random")
-    if n_random < need:
-        raise ConfigError(f"{where}: index {max(idx)} needs n_random >= {need} (ball_histories "
-                          f"lists 4 extreme patterns, then n_random random ones); got {n_random}")
-    seed = _integer(spec.get("seed", default_seed), f"{where}.seed")
-    return Axis("history", tuple(idx), "ball", {"n_random": n_random, "seed": seed})
-
-
-def _history_value(v: Any, where: str) -> list:
-    from ..checks import real_array
-
-    return real_array(v, f"{where} (one state per node)", finite=True).tolist()
-
-
-def _scalar_value(name: str, v: Any, where: str) -> Any:
-    if is_model_param(name):
-        from ..checks import real_array
-
-        arr = real_array(v, f"{where} (a number, or one per node)", finite=True)
-        if arr.ndim > 1:
-            raise ConfigError(f"{where} must be a number or a list of numbers (one per node)")
-        return float(arr) if arr.ndim == 0 else arr.tolist()
-    choices = choice_fields()
-    if name in choices:
-        if v not in choices[name]:
-            raise ConfigError(f"{where} must be one of {', '.join(choices[name])}, got {v!r}")
-        return v
-    if name == "history":
-        return _history_value(v, where)
-    return _number(v, where)
-
-
-def _axis(name: str, spec: Any, where: str, default_seed: int) -> Axis:
-    names = axis_names()
-    if name not in names and not is_model_param(name):
-        raise ConfigError(f"unknown axis '{name}' in {where.rsplit(' ', 1)[0]}; valid axes: "
-                          f"{_valid(names)}, or an expression model's parameter as "
-                          "\"costs.NAME\" / \"plant.NAME\"")
-    if isinstance(spec, list):
-        if not spec:
-            raise ConfigError(f"axis '{name}' is empty ({where} = []); give at least one value")
-        vals = [_scalar_value(name, v, f"{where}[{k}]") for k, v in enumerate(spec)]
-        axis = Axis(name, tuple(vals), "list")
-    elif isinstance(spec, dict):
-        if name == "history":
-            if "random" in spec or "start" in spec:
-                raise ConfigError(f"{where}: the history axis is a list of histories or a ball "
-                                  "ensemble {count = N, seed = S} (with a radius)")
-            return _ball_axis(spec, where, default_seed)
-        if name in choice_fields():
-            raise ConfigError(f"{where} must be a list of values from "
-                              f"{', '.join(choice_fields()[name])}")
-        if "random" in spec:
-            axis = Axis(name, tuple(_random_values(name, spec, where, default_seed)), "random")
-        elif "start" in spec or "stop" in spec:
-            axis = Axis(name, tuple(_range_values(name, spec, where)), "range")
-        else:
-            raise ConfigError(
-                f"{where}: an axis table is a range {{start, stop, num | step, scale}} or a "
-                f"random sample {{random, low, high, count, seed}}; got keys {_valid(spec)}")
-    else:
-        raise ConfigError(f"{where} must be a list of values or a table (range / random"
-                          f"{' / ball ensemble' if name == 'history' else ''}), got {spec!r}")
-    # duplicates would be the same run twice
-    seen: dict[str, int] = {}
-    for k, v in enumerate(axis.values):
-        c = json.dumps(v)
-        if c in seen:
-            raise ConfigError(f"axis '{name}' has the value {v!r} twice (positions {seen[c]} and "
-                              f"{k}); each value once")
-        seen[c] = k
-    return axis
-
-
-# ---------------------------------------------------------------------------- runs
 @dataclass(frozen=True)
 class Run:
     """One run of a sweep: position in the plan, swept values, resolved parameters, key."""
@@ -502,51 +190,56 @@ def problem_from_text(text: str, stem: str):
     return problem_from_dict(data)
 
 
-def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -> SweepPlan:
-    """Validate a parsed sweep file and expand it into runs."""
-    import sidt
-    from ..batch_setup import _steps, delay_steps
-
-    _check_keys(data, _TOP, "the sweep file (top level)")
+def _sweep_table(data: dict, path: str | Path | None) -> dict:
+    """The [sweep] table checked: scenario, seed, combine, trajectory_every and name."""
+    check_keys(data, _TOP, "the sweep file (top level)")
     if "sweep" not in data:
         raise ConfigError("the sweep file needs a [sweep] table with scenario = \"NAME or PATH\"")
     sw = data["sweep"]
-    _check_keys(sw, _SWEEP_KEYS, "[sweep]")
+    check_keys(sw, _SWEEP_KEYS, "[sweep]")
     if "scenario" not in sw:
         raise ConfigError("[sweep] needs scenario = \"NAME or PATH\" (the base scenario)")
     if not isinstance(sw["scenario"], str):
         raise ConfigError("[sweep] scenario must be a string (built-in name or path)")
-    sweep_dir = Path(path).resolve().parent if path is not None else None
-    seed = _integer(sw.get("seed", 0), "[sweep] seed")
     combine = sw.get("combine", "cross")
     if combine not in ("cross", "zip"):
         raise ConfigError(f"[sweep] combine must be \"cross\" or \"zip\", got {combine!r}")
     traj = sw.get("trajectory_every")
     if traj is not None:
-        traj = _number(traj, "[sweep] trajectory_every")
+        traj = number(traj, "[sweep] trajectory_every")
         if traj < 0:
             raise ConfigError("[sweep] trajectory_every must be >= 0 (0: no trajectories)")
         traj = traj or None
     name = sw.get("name", Path(path).stem if path is not None else "sweep")
     if not isinstance(name, str) or not name:
         raise ConfigError("[sweep] name must be a non-empty string")
+    return {"scenario": sw["scenario"], "seed": integer(sw.get("seed", 0), "[sweep] seed"),
+            "combine": combine, "trajectory_every": traj, "name": name}
 
-    scenario, scen_text, stem = _load_scenario(sw["scenario"], sweep_dir)
 
-    # ---- [base]
-    base_raw = data.get("base", {})
-    base_raw = _model_keys(base_raw, axis_names(), "[base]")
+def _base_table(data: dict) -> dict[str, Any]:
+    """The [base] overrides, each value checked."""
     base: dict[str, Any] = {}
-    for k, v in base_raw.items():
+    for k, v in model_keys(data.get("base", {}), axis_names(), "[base]").items():
         if k == "history" and isinstance(v, dict):
             raise ConfigError("[base] history must be an explicit history (array); a ball ensemble "
                               "{count = N, seed = S} is an axis: put it under [axes]")
-        base[k] = _scalar_value(k, v, f"[base] {k}")
+        base[k] = scalar_value(k, v, f"[base] {k}")
+    return base
 
-    # ---- axes and zip groups
-    axes_raw = data.get("axes", {})
-    axes_raw = _model_keys(axes_raw, axis_names(), "[axes]")
-    axes = [_axis(k, v, f"[axes] {k}", seed) for k, v in axes_raw.items()]
+
+def _equal_lengths(axes: list[Axis], where: str) -> None:
+    lens = {a.name: len(a) for a in axes}
+    if len(set(lens.values())) > 1:
+        desc = ", ".join(f"{k}: {v}" for k, v in lens.items())
+        raise ConfigError(f"{where} need equal lengths, got {desc}")
+
+
+def _factors(data: dict, combine: str, seed: int) -> tuple[list, list[str]]:
+    """The [axes] and [[zip]] groups as factors (lists of axes that vary together, crossed
+    with each other) and where each factor was written."""
+    axes_raw = model_keys(data.get("axes", {}), axis_names(), "[axes]")
+    axes = [parse_axis(k, v, f"[axes] {k}", seed) for k, v in axes_raw.items()]
     zips_raw = data.get("zip", [])
     if isinstance(zips_raw, dict):
         zips_raw = [zips_raw]
@@ -554,25 +247,18 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
         raise ConfigError("zip groups are written [[zip]] (an array of tables)")
     groups = []
     for g, table in enumerate(zips_raw, start=1):
-        table = _model_keys(table, axis_names(), f"[[zip]] #{g}")
+        table = model_keys(table, axis_names(), f"[[zip]] #{g}")
         if not table:
             raise ConfigError(f"[[zip]] #{g} is empty; give two or more axes of equal length")
-        grp = [_axis(k, v, f"[[zip]] #{g} {k}", seed) for k, v in table.items()]
-        lens = {a.name: len(a) for a in grp}
-        if len(set(lens.values())) > 1:
-            desc = ", ".join(f"{k}: {v}" for k, v in lens.items())
-            raise ConfigError(f"[[zip]] #{g}: zipped axes need equal lengths, got {desc}")
+        grp = [parse_axis(k, v, f"[[zip]] #{g} {k}", seed) for k, v in table.items()]
+        _equal_lengths(grp, f"[[zip]] #{g}: zipped axes")
         groups.append(grp)
+    zip_labels = [f"[[zip]] #{g}" for g in range(1, len(groups) + 1)]
     if combine == "zip" and axes:
-        lens = {a.name: len(a) for a in axes}
-        if len(set(lens.values())) > 1:
-            desc = ", ".join(f"{k}: {v}" for k, v in lens.items())
-            raise ConfigError(f"[sweep] combine = \"zip\": the [axes] need equal lengths, got {desc}")
-        factors = [axes] + groups
-        labels = ["[axes]"] + [f"[[zip]] #{g}" for g in range(1, len(groups) + 1)]
+        _equal_lengths(axes, "[sweep] combine = \"zip\": the [axes]")
+        factors, labels = [axes] + groups, ["[axes]"] + zip_labels
     else:
-        factors = [[a] for a in axes] + groups
-        labels = ["[axes]"] * len(axes) + [f"[[zip]] #{g}" for g in range(1, len(groups) + 1)]
+        factors, labels = [[a] for a in axes] + groups, ["[axes]"] * len(axes) + zip_labels
     if not factors:
         raise ConfigError("the sweep has no axes; add at least one under [axes] "
                           "(e.g. delay = [0.01, 0.02])")
@@ -581,8 +267,12 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
         shape = " x ".join(str(len(f[0])) for f in factors)
         raise ConfigError(f"the sweep has {total:.3g} runs ({shape}); one sweep holds at most "
                           f"{MAX_RUNS:.0e}: split it into several sweep files or use fewer values")
+    return factors, labels
 
-    # ---- contradictions
+
+def _history_axis(factors: list, labels: list[str], base: dict) -> Axis | None:
+    """Check that no axis is given twice or also fixed in [base], and that ball histories
+    and a radius come together; the history axis (or None)."""
     where: dict[str, str] = {}
     for f, place in zip(factors, labels):
         for a in f:
@@ -593,23 +283,25 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
             if a.name in base:
                 raise ConfigError(f"'{a.name}' is both fixed in [base] and swept in {place}; "
                                   "remove one of them")
-    hist_axis = next((a for a in axes + [a for g in groups for a in g] if a.name == "history"), None)
+    named = {a.name: a for f in factors for a in f}
+    hist_axis = named.get("history")
     is_ball = hist_axis is not None and hist_axis.kind == "ball"
-    has_radius = "radius" in where or "radius" in base
+    has_radius = "radius" in named or "radius" in base
     if is_ball and not has_radius:
         raise ConfigError("history = {count/indices, seed} picks histories of the ball B_r(x*): "
                           "give radius too (an axis, e.g. radius = [0.5, 1, 2], or in [base])")
     if has_radius and not is_ball:
         raise ConfigError("radius only applies to ball histories: add the axis history = "
                           "{count = N, seed = S} (or remove radius)")
-    radii = ([base["radius"]] if "radius" in base else
-             list(next(a for a in axes + [a for g in groups for a in g] if a.name == "radius").values)
-             if has_radius else [])
+    radii = [base["radius"]] if "radius" in base else list(named["radius"].values) if has_radius else []
     for r in radii:
         if not r > 0:
             raise ConfigError(f"radius must be > 0, got {r:g}")
+    return hist_axis
 
-    # ---- validate every value against the scenario
+
+def _checked_base(scenario, base: dict, factors: list):
+    """The scenario with the [base] overrides, each axis value tried on it."""
     fixed = {k: (np.asarray(v) if k == "history" else v) for k, v in base.items() if k != "radius"}
     try:
         p0 = scenario.with_(**fixed) if fixed else scenario
@@ -623,13 +315,31 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
                 p0.with_(**{a.name: np.asarray(v) if a.name == "history" else v})
             except ConfigError as exc:
                 raise ConfigError(f"axis '{a.name}' value #{k} ({v!r}): {exc}") from None
-    resolved0 = _resolved_base(p0)
-    resolved0.update({k: v for k, v in base.items() if is_model_param(k)})
-    version = sidt.__version__
-    digest = scenario_digest(scen_text, stem)
+    return p0
+
+
+def _check_grid(idx: int, params: dict) -> None:
+    """Whether t_end, final_window and the delay of run ``idx`` lie on its step grid."""
+    from ..batch_setup import _steps, delay_steps
+
+    try:
+        _steps(params["t_end"], params["dt"], "t_end")
+        _steps(params["final_window"], params["dt"], "final_window")
+        if not params["final_window"] <= params["t_end"]:
+            raise ConfigError(f"final_window = {params['final_window']:g} exceeds t_end = "
+                              f"{params['t_end']:g}")
+        delay_steps(params["delay"], params["dt"])
+    except ConfigError as exc:
+        desc = ", ".join(f"{k} = {params[k]:g}" for k in ("delay", "dt", "t_end", "final_window"))
+        raise ConfigError(f"run #{idx} ({desc}): {exc}") from None
+
+
+def _expand_runs(factors: list, base: dict, resolved0: dict, hist_axis: Axis | None,
+                 digest: str, version: str) -> list[Run]:
+    """Every combination of the factors as a Run with its resolved parameters and key."""
+    is_ball = hist_axis is not None and hist_axis.kind == "ball"
     hist0 = ({"kind": "values", "values": base["history"]} if "history" in base
              else {"kind": "scenario"})
-
     runs: list[Run] = []
     seen: dict[str, int] = {}
     checked: set = set()
@@ -642,10 +352,7 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
                 record[a.name] = j if (a.name == "history" and a.kind != "ball") else a.values[j]
         params = dict(resolved0)
         params["history"] = hist0
-        for k, v in swept.items():
-            if k in ("radius", "history"):
-                continue
-            params[k] = v
+        params.update({k: v for k, v in swept.items() if k not in ("radius", "history")})
         if is_ball:
             params["history"] = {"kind": "ball", "radius": float(swept.get("radius", base.get("radius"))),
                                  "index": int(swept["history"]), **hist_axis.ball}
@@ -654,33 +361,42 @@ def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -
         combo_key = (params["delay"], params["dt"], params["t_end"], params["final_window"])
         if combo_key not in checked:
             checked.add(combo_key)
-            try:
-                _steps(params["t_end"], params["dt"], "t_end")
-                _steps(params["final_window"], params["dt"], "final_window")
-                if not params["final_window"] <= params["t_end"]:
-                    raise ConfigError(f"final_window = {params['final_window']:g} exceeds t_end = "
-                                      f"{params['t_end']:g}")
-                delay_steps(params["delay"], params["dt"])
-            except ConfigError as exc:
-                desc = ", ".join(f"{k} = {v:g}" for k, v in zip(
-                    ("delay", "dt", "t_end", "final_window"), combo_key))
-                raise ConfigError(f"run #{idx} ({desc}): {exc}") from None
+            _check_grid(idx, params)
         key = run_key(digest, params, version)
         if key in seen:
             raise ConfigError(f"runs #{seen[key]} and #{idx} have identical parameters; "
                               "remove the duplicate values")
         seen[key] = idx
         runs.append(Run(idx, record, params, key))
+    return runs
 
-    if ("sigma" in where or "sigma" in base) and not any(
+
+def parse_sweep(data: dict, *, text: str = "", path: str | Path | None = None) -> SweepPlan:
+    """Validate a parsed sweep file and expand it into runs."""
+    import sidt
+
+    sw = _sweep_table(data, path)
+    sweep_dir = Path(path).resolve().parent if path is not None else None
+    scenario, scen_text, stem = _load_scenario(sw["scenario"], sweep_dir)
+    base = _base_table(data)
+    factors, labels = _factors(data, sw["combine"], sw["seed"])
+    hist_axis = _history_axis(factors, labels, base)
+    resolved0 = _resolved_base(_checked_base(scenario, base, factors))
+    resolved0.update({k: v for k, v in base.items() if is_model_param(k)})
+    version = sidt.__version__
+    digest = scenario_digest(scen_text, stem)
+    runs = _expand_runs(factors, base, resolved0, hist_axis, digest, version)
+    swept = {a.name for f in factors for a in f}
+    if ("sigma" in swept or "sigma" in base) and not any(
             r.params.get("switch") == "sat" for r in runs):
         raise ConfigError("sigma is the boundary layer of the sat law, but every run uses "
                           f"switch = {runs[0].params.get('switch')!r}: add switch = \"sat\" to "
                           "[base] (or sweep switch), or drop sigma")
-    return SweepPlan(name=name, path=str(path) if path is not None else None, text=text,
+    return SweepPlan(name=sw["name"], path=str(path) if path is not None else None, text=text,
                      scenario_ref=sw["scenario"], scenario_name=scenario.name,
-                     scenario_text=scen_text, scenario_digest=digest, seed=seed, base=base,
-                     factors=factors, trajectory_every=traj, runs=runs, sidt_version=version,
+                     scenario_text=scen_text, scenario_digest=digest, seed=sw["seed"], base=base,
+                     factors=factors, trajectory_every=sw["trajectory_every"], runs=runs,
+                     sidt_version=version,
                      x_star=np.asarray(scenario.optimum.x_star, float).reshape(-1).tolist(),
                      n=scenario.n, dim=scenario.dim)
 
