@@ -155,25 +155,21 @@ def simulate_batch(
     :mod:`sidt.engine.members`), node loops on numba's own threads.  All modes give identical
     results.
 
-    ``kernel`` picks the compiled loop: ``fast`` is the fused one-pass-per-step kernel of
-    :mod:`sidt.engine.fused` (built-in plant and cost families, the SIDT law or
-    gradient-consensus, a constant delay ``d >= dt`` (``>= 2 dt`` for rk4), no per-node /
-    per-edge delays, state dimension 1); it raises :class:`sidt.ConfigError` saying why
-    when the batch is outside that scope.  ``lockstep`` (:mod:`sidt.engine.lockstep`)
-    runs the members of such a batch together, the member axis innermost (vectorised),
-    when there are at least ``sidt.engine.lockstep.MIN_BATCH`` members of at most
-    ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes sharing the delay and the switch, with ``kinks="step"``;
-    bitwise the fused kernel's results.  ``general`` is the kernel for everything.
-    ``auto`` (default) takes ``lockstep``, else ``fast``, else ``general``, as they apply.  With
-    ``kinks="step"`` both give the same results, bit for bit, except on networks larger than
-    ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes: the control effort, which the fast kernel sums
-    block by block, and RK4 on rings (node i linked to i +- 1), whose stencil copy the fast
-    kernel compiles with fused multiply-adds and one sum reordered there
-    (``sidt.engine.fused``, "Fused multiply-adds"): rounding differences only, which with the
-    sign switch can grow to the
-    chattering's size.  With ``kinks="locate"`` the fast kernel splits
-    each node's step at its own corners and the general kernel the whole network's step
-    (equal to truncation error; see ``docs/accuracy.md``).
+    ``kernel`` picks the compiled loop (``docs/kernels.md``): ``fast``, the fused
+    one-pass-per-step kernel of :mod:`sidt.engine.fused` (the SIDT law or
+    gradient-consensus, a constant delay ``d >= dt`` (``>= 2 dt`` for rk4), state dimension
+    1); ``lockstep`` (:mod:`sidt.engine.lockstep`), the members of such a batch together,
+    the member axis innermost, for at least ``sidt.engine.lockstep.MIN_BATCH`` members of
+    at most ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes with ``kinks="step"``; ``general``,
+    the kernel for everything; ``auto`` (default) the first of these that applies.  A
+    named kernel that cannot run the batch raises :class:`sidt.ConfigError` saying why.
+    With ``kinks="step"`` all give the same bits, except on networks larger than
+    ``ONE_BLOCK_MAX`` nodes: the fused kernel sums the control effort block by block, and
+    its RK4 ring copy uses fused multiply-adds (``sidt.engine.fused``, "Fused
+    multiply-adds"), rounding differences that the sign switch can grow to the
+    chattering's size.  With ``kinks="locate"`` the fused kernel splits each node's step
+    at its own corners and the general kernel the whole network's step (equal to
+    truncation error; ``docs/accuracy.md``).
     """
     problems, opts = _batch_options(problems, method, dt, blowup, kinks)
     first = problems[0]
@@ -209,13 +205,7 @@ def simulate_batch(
     # (save, member, node, dim) with each member's block contiguous: the general and fused
     # kernels take one member at a time (one compiled signature for every B); the lock-step
     # kernel writes the whole array, in its own layout
-    out_x = (np.full((save.size, B, n, m), np.nan) if use_lock
-             else np.full((B, save.size, n, m), np.nan).transpose(1, 0, 2, 3))
-    last_x = np.empty((B, n, m))
-    win_min = np.full((B, n, m), np.inf)
-    win_max = np.full((B, n, m), -np.inf)
-    win_mean = np.zeros((B, m))
-    stats = np.zeros((B, abi.N_STATS))
+    out_x, last_x, win_min, win_max, win_mean, stats = _outputs(B, save.size, n, m, use_lock)
     # (the rows the kernels read: kernel_rows adds the code column that the composed loops
     # of an expression model read)
     composed = composed_models(first.plant, first.costs)
@@ -284,6 +274,15 @@ def simulate_batch(
                                win_min[b], win_max[b], win_mean[b], nwin, h, wall / B,
                                compile_s / B, throw))
     return results
+
+
+def _outputs(B: int, S: int, n: int, m: int, lockstep: bool) -> tuple:
+    """What the kernels write: the saved states (NaN until written), the last state, the
+    final window's per-node min / max and mean sums, and each member's status row."""
+    out_x = (np.full((S, B, n, m), np.nan) if lockstep
+             else np.full((B, S, n, m), np.nan).transpose(1, 0, 2, 3))
+    return (out_x, np.empty((B, n, m)), np.full((B, n, m), np.inf), np.full((B, n, m), -np.inf),
+            np.zeros((B, m)), np.zeros((B, abi.N_STATS)))
 
 
 def _controller_states(problem: Problem) -> int:
