@@ -31,7 +31,9 @@ consensus term only; the switching term is unweighted (as in ``sidt.controllers.
   1e-3 ... 1e-6), the right-hand side vectorised with numpy over the CSR edge list (both
   directions of each edge, ``np.bincount`` per row), each run spawned in its own process
   with its address space capped (``--peer-mem-gb``, default 80 % of the available memory;
-  a run that needs more is reported as not finished).
+  a run that needs more is reported as not finished), given ``--peer-timeout`` seconds
+  (default 1800; a run past it is reported as not finished, and the tighter tolerances
+  are then not run).
 * **jitcdde** (optional; skipped with the reason when it does not import): each family at
   ``--jit-n`` nodes (default 100; same seeds and mean degrees, capped at n / 3), each
   switch (``sat`` as ``s / Max(sigma, Abs(s))``, ``sign`` as ``sign(s)``), the C backend
@@ -59,8 +61,8 @@ consensus term only; the switching term is unweighted (as in ``sidt.controllers.
   reference check (the reference cannot tell it from a more accurate run: with the sign
   law the located reference moves by 0.02-0.09 between dt and 2 dt at n = 1000).  When
   the reference check itself is at or above half the floor (the sign law: no solver
-  converges pointwise), every error is on the plateau: the problem is reported and
-  nothing is matched.
+  converges pointwise), every error is on the plateau: the problem is reported, nothing
+  is matched, and the peers are not run.
 * **Cost per node-step and per edge slot** of every sidt row: seconds / (n steps) and
   seconds / (nnz steps), nnz = 2 |E| the CSR edge slots (a node-step costs mean-degree
   edge slots plus the node's own work).
@@ -538,12 +540,30 @@ def compare(family: str, switch: str, net, desc: str, t_end: float, ts: np.ndarr
     peers: list[dict] = []
     extra: dict[str, Any] = {}
     arrays = (net.indptr, net.indices, net.weights, c, x0, switch)
+    floor = plateau_floor(side["plateau"])
+    if floor is not None and side["reference_check"] >= 0.5 * floor:
+        # nothing can be matched (match(): every error is the chattering's phase), so the
+        # peers, whose tight tolerances take longest on a chattering problem, are not run
+        why = (f"not run: the reference check ({side['reference_check']:.2g}) is itself on "
+               f"the plateau (floor {floor:.2g}), so no run can be matched")
+        peers = [{"solver": peer, "setting": f"tol {tol:g}", "finished": False, "reason": why}
+                 for tol in tols]
+        tols = []
     if peer == "solve-dde":
+        late = None
         for tol in tols:
-            got = spawned(solve_dde_run, arrays + (t_end, ts, tol), limit)
+            if late is not None:  # a tighter tolerance takes longer still
+                peers.append({"solver": "solve-dde", "setting": f"RK23 tol {tol:g}",
+                              "finished": False, "reason": f"not run: tol {late:g} did not "
+                              f"finish in {args.peer_timeout:g} s"})
+                continue
+            got = spawned(solve_dde_run, arrays + (t_end, ts, tol), limit, args.peer_timeout)
+            if got[0] != "ok" and "did not finish" in str(got[1]):
+                late = tol
             if got[0] == "ok" and got[1][1] < REPEAT_BELOW_S:
                 for _ in range(args.repeats - 1):
-                    again = spawned(solve_dde_run, arrays + (t_end, ts, tol), limit)
+                    again = spawned(solve_dde_run, arrays + (t_end, ts, tol), limit,
+                                    args.peer_timeout)
                     if again[0] == "ok" and again[1][1] < got[1][1]:
                         got = again
             if got[0] != "ok":
@@ -554,7 +574,7 @@ def compare(family: str, switch: str, net, desc: str, t_end: float, ts: np.ndarr
             peers.append({"solver": "solve-dde", "setting": f"RK23 tol {tol:g}", "tol": tol,
                           "finished": True, "error": float(np.abs(states - ref_states).max()),
                           "seconds": wall, "steps": steps})
-    else:
+    elif tols:
         got = spawned(jitcdde_runs, arrays + (ts, tols, args.repeats), limit, args.jit_timeout)
         if got[0] != "ok":
             extra["jitcdde"] = {"finished": False, "reason": got[1]}
@@ -566,7 +586,6 @@ def compare(family: str, switch: str, net, desc: str, t_end: float, ts: np.ndarr
                 peers.append({"solver": "jitcdde", "setting": f"BS tol {tol:g}", "tol": tol,
                               "finished": True, "error": float(np.abs(states - ref_states).max()),
                               "seconds": wall})
-    floor = plateau_floor(side["plateau"])
     matches = match(side["rows"], peers, floor, side["reference_check"])
     judged = [m["peer_error"] for m in matches if m["ratio"] is not None] + \
              [m["sidt_error"] for m in matches if m["ratio"] is not None]
@@ -695,6 +714,8 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--jit-families", default=None, help="families for jitcdde (default all)")
     ap.add_argument("--jit-switches", default=None, help="switches for jitcdde (default sat,sign)")
     ap.add_argument("--jit-tols", default=None, help="jitcdde atol = rtol values (default 1e-3,1e-4,1e-5,1e-6)")
+    ap.add_argument("--peer-timeout", type=float, default=1800.0,
+                    help="seconds a solve-dde run may take (tighter tolerances are then not run)")
     ap.add_argument("--jit-timeout", type=float, default=900.0,
                     help="seconds for one jitcdde problem: compile and every run (default 900)")
     ap.add_argument("--stream-mb", type=int, default=None, help="machine-figure arrays, MB (default 256)")
