@@ -10,23 +10,27 @@ isqrt(n), 4-neighbour, not periodic) with random symmetric edge weights U[0.5, 1
 104).  The paper's plant x' = x^2 + u(t - d), costs x^2 + c_i x with c_i ~ U[1, 5] (seed
 0), the SIDT law with theta = 0.1, k0 = 0.1 and eps = 1 (the paper's eps = 11, tuned on 5
 nodes, makes the degree-10 ... 23 graphs diverge: a probe at n = 1000 blew up on the
-random geometric, Barabasi-Albert and Erdos-Renyi graphs at d = 0.05; eps = 1 keeps every
-family bounded), d = 0.05, constant history repeating [-5, -2.5, 0, 2.5, 5], t in [0,
-``--t-end``] (default 10).  Two switches: ``sat`` with the smooth boundary layer sigma =
-0.5 and the ``sign`` law.  Edge weights a_ij enter the
-consensus term only; the switching term is unweighted (as in ``sidt.controllers.sidt``).
+random geometric, Barabasi-Albert and Erdos-Renyi graphs at d = 0.05), and on the
+Barabasi-Albert graph theta = eps = 0.05 (its hubs, ~390 edges at 10^4 nodes, sum hundreds
+of delayed terms: with theta = 0.1 and eps = 1 both switches blew up there), d = 0.05,
+constant history repeating [-5, -2.5, 0, 2.5, 5], t in [0, ``--t-end``] (default 10).  Two
+switches: ``sat`` with the smooth boundary layer sigma = 0.5 and the ``sign`` law.  Edge
+weights a_ij enter the consensus term only; the switching term is unweighted (as in
+``sidt.controllers.sidt``).  A problem whose reference diverges is reported as such, and
+neither matched nor run by the peers.
 
 * **Error**: max over t = 0, 0.5, ..., t_end and the nodes of |x - x_ref|.
 * **Reference**: sidt RK4 with ``kinks="locate"`` at dt = ``--ref-dt`` (default 1e-4),
   checked against the same at twice the step; that difference must be below 1/4 of every
   error that decides a match (a target per problem).
-* **sidt**: plain RK4 at dt = 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4 and RK4 + locate at
-  dt = 5e-3, 2.5e-3, 2e-3, 1.25e-3, 1e-3, 5e-4 (the coarse rows because solve-dde's loose
-  tolerances give errors of 1e-3 ... 1 here), after warm-up (``perf_counter`` around
-  ``simulate``), with ``parallel=--parallel`` (default ``auto``: ``nodes``, numba's threads over the node
-  blocks, when the network has more than one block (n > 4096), else ``serial``: a
-  one-block network gains nothing from the threads, and on this shared machine the
-  per-step thread hand-off of ``nodes`` made a 1000-node run 20x slower).
+* **sidt**: plain RK4 at dt = 2.5e-2, 1.25e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4 and
+  RK4 + locate at dt = 1e-2, 6.25e-3, 5e-3, 2.5e-3, 2e-3, 1.25e-3, 1e-3, 5e-4 (the coarse
+  rows because solve-dde's errors here are 1e-5 ... 1 at every tolerance), after warm-up
+  (``perf_counter`` around ``simulate``), with ``parallel=--parallel`` (default ``auto``:
+  ``nodes``, numba's threads over the node blocks, when the network has more than one
+  block (n > 4096), else ``serial``: a one-block network gains nothing from the threads,
+  and on this shared machine the per-step thread hand-off of ``nodes`` made a 1000-node
+  run 20x slower).
 * **solve-dde** 1.0.1: RK23 (cubic Hermite past) at rtol = atol = ``--tols`` (default
   1e-3 ... 1e-6), the right-hand side vectorised with numpy over the CSR edge list (both
   directions of each edge, ``np.bincount`` per row), each run spawned in its own process
@@ -115,7 +119,13 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_JSON = HERE / "out" / "bench_peers_graphs.json"
-D, THETA, EPS, K0, SIGMA = 0.05, 0.1, 1.0, 0.1, 0.5
+D = 0.05
+#: the law's gains; FAMILY_GAINS override them per graph family and ``--gains`` for all
+GAINS = {"theta": 0.1, "eps": 1.0, "k0": 0.1, "sigma": 0.5}
+#: Barabasi-Albert hubs (degree ~390 at 10^4 nodes) sum hundreds of consensus and switching
+#: terms: with theta = 0.1, eps = 1 the delayed loop diverges there (a probe at n = 10^4:
+#: sat and sign both blew up), with theta = eps = 0.05 it stays bounded
+FAMILY_GAINS = {"ba": {"theta": 0.05, "eps": 0.05}}
 FAMILIES = ("rgg", "ba", "er", "grid")
 FAMILY_NAMES = {"rgg": "random geometric", "ba": "Barabasi-Albert", "er": "Erdos-Renyi",
                 "grid": "weighted 2-D grid"}
@@ -123,10 +133,11 @@ SEEDS = {"rgg": 101, "ba": 102, "er": 103, "grid": 104}
 BIG_SEEDS = {"er": 105, "rgg": 106}
 MEAN_DEGREE = {"rgg": 23.0, "ba": 10.0, "er": 10.0, "grid": 4.0}
 # the sidt rows: (kinks, dt); every dt divides d = 0.05 and 0.5
-STEP_DTS = (1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4)
-LOCATE_DTS = (5e-3, 2.5e-3, 2e-3, 1.25e-3, 1e-3, 5e-4)
+STEP_DTS = (2.5e-2, 1.25e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4)
+LOCATE_DTS = (1e-2, 6.25e-3, 5e-3, 2.5e-3, 2e-3, 1.25e-3, 1e-3, 5e-4)
 PLATEAU_K = (20, 24, 30, 36, 42, 48)
 REPEAT_BELOW_S = 20.0
+CHILD_STACK_BYTES = 1 << 30
 TARGET_RATIO = 10.0
 BIG_TARGET = 2.0
 # the per-edge-slot model of one RK4 step of the CSR loop (see the docstring)
@@ -192,15 +203,34 @@ def _closed_form_optimum(c: np.ndarray):
                    minima=[np.array([xs])], stationary=[np.array([xs])], method="closed form")
 
 
-def make_problem(net, switch: str, t_end: float):
+def gains_for(family: str, override: dict | None = None) -> dict[str, float]:
+    """The law's gains on ``family``'s graphs: :data:`GAINS`, then :data:`FAMILY_GAINS`,
+    then ``override`` (``--gains``)."""
+    return {**GAINS, **FAMILY_GAINS.get(family, {}), **(override or {})}
+
+
+def parse_gains(text: str) -> dict[str, float]:
+    """``"theta=0.2,sigma=0.2"`` -> ``{"theta": 0.2, "sigma": 0.2}``."""
+    out = {}
+    for item in filter(None, text.split(",")):
+        key, _, value = item.partition("=")
+        if key.strip() not in GAINS:
+            raise SystemExit(f"--gains: unknown gain {key.strip()!r} ({', '.join(GAINS)})")
+        out[key.strip()] = float(value)
+    return out
+
+
+def make_problem(net, switch: str, t_end: float, gains: dict, cost_seed: int = 0):
     """The benchmark's problem on ``net``; returns ``(problem, c, x0)``."""
     import sidt
 
     n = net.n
-    c = np.random.default_rng(0).uniform(1.0, 5.0, n)
+    c = np.random.default_rng(cost_seed).uniform(1.0, 5.0, n)
     x0 = np.resize(np.array([-5.0, -2.5, 0.0, 2.5, 5.0]), n)
-    law = (sidt.SIDT(theta=THETA, eps=EPS, k0=K0, switch="sat", sigma=SIGMA) if switch == "sat"
-           else sidt.SIDT(theta=THETA, eps=EPS, k0=K0, switch="sign"))
+    g = gains
+    law = (sidt.SIDT(theta=g["theta"], eps=g["eps"], k0=g["k0"], switch="sat", sigma=g["sigma"])
+           if switch == "sat" else
+           sidt.SIDT(theta=g["theta"], eps=g["eps"], k0=g["k0"], switch="sign"))
     p = sidt.Problem(net, sidt.plants.paper(n), sidt.costs.quadratic_scalar(n, 1.0, c), law,
                      delay=D, history=x0, t_end=t_end, final_window=min(1.0, t_end / 2))
     p.__dict__["optimum"] = _closed_form_optimum(c)
@@ -209,22 +239,24 @@ def make_problem(net, switch: str, t_end: float):
 
 # ---------------------------------------------------------------- peers (child processes)
 def solve_dde_run(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, c: np.ndarray,
-                  x0: np.ndarray, switch: str, t_end: float, ts: np.ndarray, tol: float):
+                  x0: np.ndarray, switch: str, gains: dict, t_end: float, ts: np.ndarray,
+                  tol: float):
     """solve-dde RK23 on the CSR graph: ``(states (S, n), seconds, steps)``."""
     from solve_dde import solve_dde
 
     n = c.size
     rows = np.repeat(np.arange(n), np.diff(indptr))
     cols = np.asarray(indices)
-    tw = THETA * np.asarray(weights)
+    tw = gains["theta"] * np.asarray(weights)
+    k0, eps, sigma = gains["k0"], gains["eps"], gains["sigma"]
     sat = switch == "sat"
 
     def law(y):
-        ue = -K0 * (2.0 * y + c)
+        ue = -k0 * (2.0 * y + c)
         nu = np.abs(ue)
         s = y[cols] - y[rows]
-        sw = s / np.maximum(SIGMA, np.abs(s)) if sat else np.sign(s)
-        return np.bincount(rows, tw * s + EPS * (nu[rows] + nu[cols]) * sw, n) + ue
+        sw = s / np.maximum(sigma, np.abs(s)) if sat else np.sign(s)
+        return np.bincount(rows, tw * s + eps * (nu[rows] + nu[cols]) * sw, n) + ue
 
     def rhs(t, y, Z):
         yd = Z[:, 0]
@@ -241,7 +273,7 @@ def solve_dde_run(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, 
 
 
 def jitcdde_runs(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, c: np.ndarray,
-                 x0: np.ndarray, switch: str, ts: np.ndarray, tols: list[float],
+                 x0: np.ndarray, switch: str, gains: dict, ts: np.ndarray, tols: list[float],
                  repeats: int) -> dict:
     """Compile the symbolic DDE once, then integrate at each tolerance (best of ``repeats``
     below REPEAT_BELOW_S): ``{"compile_s", "runs": [(tol, states, seconds)]}``."""
@@ -253,7 +285,7 @@ def jitcdde_runs(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, c
 
     n = c.size
     yd = [y(i, t - D) for i in range(n)]
-    ue = [-K0 * (2 * yd[i] + float(c[i])) for i in range(n)]
+    ue = [-gains["k0"] * (2 * yd[i] + float(c[i])) for i in range(n)]
     nu = [se.Abs(u) for u in ue]
     f = []
     for i in range(n):
@@ -261,8 +293,8 @@ def jitcdde_runs(indptr: np.ndarray, indices: np.ndarray, weights: np.ndarray, c
         for e in range(indptr[i], indptr[i + 1]):
             j = int(indices[e])
             s = yd[j] - yd[i]
-            sw = s / se.Max(SIGMA, se.Abs(s)) if switch == "sat" else se.sign(s)
-            ubar += THETA * float(weights[e]) * s + EPS * (nu[i] + nu[j]) * sw
+            sw = s / se.Max(gains["sigma"], se.Abs(s)) if switch == "sat" else se.sign(s)
+            ubar += gains["theta"] * float(weights[e]) * s + gains["eps"] * (nu[i] + nu[j]) * sw
         f.append(y(i) ** 2 + ubar - yd[i] ** 2)
     t0 = time.perf_counter()
     dde = jitcdde(f, delays=[D], max_delay=D, verbose=False)
@@ -297,17 +329,29 @@ def _child(conn, limit_bytes: int | None, fn: Callable, args: tuple) -> None:
     """Run ``fn(*args)`` in this spawned process (address space capped at ``limit_bytes``)
     and send ``("ok", result)`` or ``("error", message)`` back."""
     import resource
+    import threading
 
     if limit_bytes:
         resource.setrlimit(resource.RLIMIT_AS, (limit_bytes, limit_bytes))
-    try:
-        conn.send(("ok", fn(*args)))
-    except MemoryError:
-        conn.send(("error", f"out of memory (address space capped at {limit_bytes / 2**30:.1f} GiB)"))
-    except Exception as exc:  # reported, not raised: one peer failing ends no benchmark
-        conn.send(("error", f"{type(exc).__name__}: {str(exc).strip()[:300]}"))
-    finally:
-        conn.close()
+
+    def work() -> None:
+        try:
+            conn.send(("ok", fn(*args)))
+        except MemoryError:
+            conn.send(("error", f"out of memory (address space capped at "
+                                f"{limit_bytes / 2**30:.1f} GiB)"))
+        except Exception as exc:  # reported, not raised: one peer failing ends no benchmark
+            conn.send(("error", f"{type(exc).__name__}: {str(exc).strip()[:300]}"))
+        finally:
+            conn.close()
+
+    # on a thread with a large stack: jitcdde's symbolic pass (symengine, recursive)
+    # overflowed the main thread's 8 MiB on the 100-node graphs of mean degree 10 ... 23
+    # (a segmentation fault, exit code -11), and compiled with an unlimited stack
+    threading.stack_size(CHILD_STACK_BYTES)
+    worker = threading.Thread(target=work)
+    worker.start()
+    worker.join()
 
 
 def spawned(fn: Callable, args: tuple, limit_bytes: int | None = None,
@@ -328,7 +372,7 @@ def spawned(fn: Callable, args: tuple, limit_bytes: int | None = None,
             return "error", f"did not finish in {timeout:g} s"
         got = recv.recv()
     except EOFError:
-        got = ("error", f"the process died (exit code {proc.exitcode}; killed for memory?)")
+        got = ("error", f"the process died (exit code {proc.exitcode}: killed for memory, or a crash)")
     proc.join()
     return got
 
@@ -524,7 +568,8 @@ def compare(family: str, switch: str, net, desc: str, t_end: float, ts: np.ndarr
             peer: str, tols: list[float], limit: int, bounds: dict | None) -> dict:
     """One (graph, switch) problem against one peer: the sidt side, the peer's runs, the
     matches and the verdicts."""
-    p, c, x0 = make_problem(net, switch, t_end)
+    gains = gains_for(family, args.gains)
+    p, c, x0 = make_problem(net, switch, t_end, gains, args.cost_seed)
     n, nnz = net.n, net.indices.size
     mode, threads = _parallel_for(n, args.parallel)
     label = f"{FAMILY_NAMES[family]} ({desc}), n {n}, mean degree {nnz / n:.1f}, max degree " \
@@ -539,9 +584,15 @@ def compare(family: str, switch: str, net, desc: str, t_end: float, ts: np.ndarr
                 r["ratio_to_strict_bound"] = r["ns_per_edge_slot"] / bnd["strict_bound_ns"]
     peers: list[dict] = []
     extra: dict[str, Any] = {}
-    arrays = (net.indptr, net.indices, net.weights, c, x0, switch)
+    arrays = (net.indptr, net.indices, net.weights, c, x0, switch, gains)
     floor = plateau_floor(side["plateau"])
-    if floor is not None and side["reference_check"] >= 0.5 * floor:
+    if side["reference_status"] != "SUCCESS":
+        why = (f"not run: the reference {side['reference_status'].lower()} (these gains do "
+               "not keep this graph bounded)")
+        peers = [{"solver": peer, "setting": f"tol {tol:g}", "finished": False, "reason": why}
+                 for tol in tols]
+        tols = []
+    elif floor is not None and side["reference_check"] >= 0.5 * floor:
         # nothing can be matched (match(): every error is the chattering's phase), so the
         # peers, whose tight tolerances take longest on a chattering problem, are not run
         why = (f"not run: the reference check ({side['reference_check']:.2g}) is itself on "
@@ -591,7 +642,7 @@ def compare(family: str, switch: str, net, desc: str, t_end: float, ts: np.ndarr
              [m["sidt_error"] for m in matches if m["ratio"] is not None]
     ratios = [m["ratio"] for m in matches if m["ratio"] is not None]
     res = {"family": family, "switch": switch, "graph": desc, "n": n, "edge_slots": nnz,
-           "mean_degree": nnz / n, "max_degree": int(np.diff(net.indptr).max()),
+           "mean_degree": nnz / n, "max_degree": int(np.diff(net.indptr).max()), "gains": gains,
            "parallel": mode, "threads": threads, "peer": peer, **extra, **side, "peers": peers,
            "plateau_order": plateau_order(side["plateau"]), "plateau_floor": floor, "matches": matches,
            "min_ratio": min(ratios) if ratios else None,
@@ -633,12 +684,12 @@ def print_problem(res: dict) -> None:
 
 
 # ---------------------------------------------------------------- 10^6 nodes
-def big_case(family: str, switch: str, n: int, args, bounds: dict) -> dict:
+def big_case(family: str, switch: str, n: int, seed: int, args, bounds: dict) -> dict:
     """Marginal ns per edge slot of plain RK4 steps past t = d on a large graph."""
     import sidt
 
     t0 = time.perf_counter()
-    net, desc = make_network(family, n, BIG_SEEDS[family], 10.0)
+    net, desc = make_network(family, n, seed, 10.0)
     build_s = time.perf_counter() - t0
     nnz = net.indices.size
     mode, threads = _parallel_for(n, "nodes")
@@ -648,7 +699,8 @@ def big_case(family: str, switch: str, n: int, args, bounds: dict) -> dict:
     def timed(par: str, repeats: int) -> dict[float, float]:
         walls = {}
         for t_end in (D, D + args.big_t):
-            p, _, _ = make_problem(net, switch, t_end)
+            p, _, _ = make_problem(net, switch, t_end, gains_for(family, args.gains),
+                                   args.cost_seed)
             best = math.inf
             for _ in range(repeats):
                 # (the kernel's own time: a first call's compile, or its cache load, is not
@@ -718,8 +770,16 @@ def main(argv: list[str] | None = None) -> dict:
                     help="seconds a solve-dde run may take (tighter tolerances are then not run)")
     ap.add_argument("--jit-timeout", type=float, default=900.0,
                     help="seconds for one jitcdde problem: compile and every run (default 900)")
+    ap.add_argument("--gains", default="",
+                    help="gains of the law for every family, e.g. theta=0.2,eps=0.5,k0=0.2,sigma=0.2")
+    ap.add_argument("--seed-offset", type=int, default=0,
+                    help="added to every graph seed and to the costs' seed (other instances)")
     ap.add_argument("--stream-mb", type=int, default=None, help="machine-figure arrays, MB (default 256)")
     args, _ = ap.parse_known_args(argv)
+    args.gains = parse_gains(args.gains)
+    args.cost_seed = args.seed_offset
+    seeds = {k: v + args.seed_offset for k, v in SEEDS.items()}
+    big_seeds = {k: v + args.seed_offset for k, v in BIG_SEEDS.items()}
     q = args.quick
     n = int(args.n) if args.n is not None else (1000 if q else 10_000)
     big_n = int(args.big_n) if args.big_n is not None else (100_000 if q else 1_000_000)
@@ -767,7 +827,7 @@ def main(argv: list[str] | None = None) -> dict:
     problems = []
     print(f"\n== n = {n}, t in [0, {t_end:g}], solve-dde at tol {', '.join(f'{v:g}' for v in tols)}")
     for fam in families:
-        net, desc = make_network(fam, n, SEEDS[fam], MEAN_DEGREE[fam])
+        net, desc = make_network(fam, n, seeds[fam], MEAN_DEGREE[fam])
         for sw in switches:
             problems.append(compare(fam, sw, net, desc, t_end, ts, args, "solve-dde",
                                     tols if have["solve_dde"] is None else [], limit, bounds))
@@ -775,7 +835,7 @@ def main(argv: list[str] | None = None) -> dict:
     if jit_n and have["jitcdde"] is None:
         print(f"\n== jitcdde at n = {jit_n}, tol {', '.join(f'{v:g}' for v in jit_tols)}")
         for fam in jit_families:
-            net, desc = make_network(fam, jit_n, SEEDS[fam], min(MEAN_DEGREE[fam], jit_n / 3))
+            net, desc = make_network(fam, jit_n, seeds[fam], min(MEAN_DEGREE[fam], jit_n / 3))
             for sw in jit_switches:
                 jit_problems.append(compare(fam, sw, net, desc, t_end, ts, args, "jitcdde", jit_tols,
                                             limit, None))
@@ -784,7 +844,7 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"\n== n = {big_n}, mean degree ~10, plain RK4 dt 1e-3")
         for fam in ("er", "rgg"):
             for sw in switches:
-                big.append(big_case(fam, sw, big_n, args, bounds))
+                big.append(big_case(fam, sw, big_n, big_seeds[fam], args, bounds))
     # the bounds from the better of the machine figures before and after; the ratios again
     mach.append(machine_figures(stream_mb))
     bounds = slot_bounds(mach)
@@ -845,8 +905,9 @@ def main(argv: list[str] | None = None) -> dict:
         "targets": target_rows,
         "config": {"n": n, "big_n": big_n, "t_end": t_end, "tols": tols, "jit_n": jit_n,
                    "jit_tols": jit_tols, "ref_dt": args.ref_dt, "repeats": args.repeats,
-                   "quick": q, "gains": {"theta": THETA, "eps": EPS, "k0": K0, "sigma": SIGMA, "d": D},
-                   "seeds": SEEDS, "big_seeds": BIG_SEEDS, "peer_mem_limit_bytes": limit},
+                   "quick": q, "gains": GAINS, "family_gains": FAMILY_GAINS,
+                   "gains_override": args.gains, "d": D, "seeds": seeds, "big_seeds": big_seeds,
+                   "cost_seed": args.cost_seed, "peer_mem_limit_bytes": limit},
         "skipped": {k: v for k, v in have.items() if v},
         "machine": mach, "bounds": bounds,
         "problems": problems, "jitcdde_problems": jit_problems, "big": big, "seconds": elapsed,
