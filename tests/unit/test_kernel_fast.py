@@ -225,10 +225,7 @@ def test_scope_and_dispatch():
     for q, method, why in [(paper(delay=0.0), "euler", "d >= 1 dt"),
                            (paper(delay=0.001), "rk4", "d >= 2 dt"),
                            (p.with_(controller=sidt.controllers.ZeroGradientSum()), "euler",
-                            "does not run the SIDT law"),
-                           (p.with_(costs=sidt.costs.quadratic_scalar(5, 1.0, [[1.0, -1.0]] * 5,
-                                                                      dim=2),
-                                    history=np.ones((5, 2))), "heun", "m = 2")]:
+                            "does not run the SIDT law")]:  # (m > 1: test_kernel_vector.py)
         with pytest.raises(sidt.ConfigError, match=why):
             sidt.simulate(q, method=method, kernel="fast")
         a = sidt.simulate(q, method=method, kernel="auto", throw=False)

@@ -497,6 +497,8 @@ def supports(problems: Sequence[Any], splits: Sequence[tuple[int, float]], ctrl_
     support), or None when it does."""
     if locate:
         return "kinks = 'locate' splits steps per node and member"
+    if problems[0].dim != 1:
+        return f"the state dimension is m = {problems[0].dim} (the lanes hold m = 1)"
     if len(problems) < MIN_BATCH:
         return f"fewer than {MIN_BATCH} members"
     if problems[0].n > ONE_BLOCK_MAX:

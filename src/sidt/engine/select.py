@@ -67,7 +67,7 @@ def _choose(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, fl
         raise ConfigError(f"sidt cannot run this problem: {why_general}")
     if kernel == "general":
         return "general"
-    why_fast = fused.supports(problems, method, splits, use_tab, hetero, ctrl_p)
+    why_fast = fused.supports(problems, method, splits, use_tab, hetero, ctrl_p, locate)
     if why_fast is not None:
         if kernel in ("fast", "lockstep"):
             raise ConfigError(f"kernel={kernel!r} cannot run this problem: {why_fast}; use "
@@ -119,7 +119,7 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
     """
     f = 8
     alive = members_alive(B, kernel, threads, mode)
-    slots = ring_slots(k_delay, hermite, kernel)
+    slots = ring_slots(k_delay, hermite, kernel, m)
     ring = slots * alive * n * m * f * (2 if hermite else 1)
     hist = 2 * n_hist * B * n * m * f + B * n * m * f
     saved = n_saved * B * n * m * f
@@ -129,7 +129,9 @@ def memory_estimate(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist:
     # magnitudes, the final window's extremes)
     # (fast: the carried feedback, the history's end and switch derivatives; with RK4 the
     # four numbers per node of the points 1 and 2 that the CSR blocks read)
-    per_member = {"general": 16, "fast": 7 if hermite else 3, "lockstep": 14}[kernel]
+    # (fast with m > 1, the vector loop: the general kernel's stage arrays, less its own)
+    per_member = {"general": 16, "fast": (7 if hermite else 3) if m == 1 else 14,
+                  "lockstep": 14}[kernel]
     work = alive * n * m * f * per_member + 3 * B * n * m * f  # + last state, window min/max
     return {"delay_buffer": ring, "history": hist, "saved": saved, "work": work,
             "total": ring + hist + saved + work}
@@ -160,9 +162,9 @@ def available_memory() -> int | None:
         return None
 
 
-def ring_slots(k_delay: int, hermite: bool, kernel: str) -> int:
-    """Slots of one member's ring in ``kernel``."""
-    if kernel != "fast":
+def ring_slots(k_delay: int, hermite: bool, kernel: str, m: int = 1) -> int:
+    """Slots of one member's ring in ``kernel`` (for states in R^m)."""
+    if kernel != "fast" or m > 1:
         return k_delay + 3
     from .fused import ring_slots as fused_ring_slots
 
@@ -177,7 +179,7 @@ def check_memory(B: int, n: int, m: int, k_delay: int, hermite: bool, n_hist: in
     if avail is not None and est["total"] > 0.9 * avail:
         raise ConfigError(
             f"this run needs about {fmt_bytes(est['total'])} (delay buffer "
-            f"{fmt_bytes(est['delay_buffer'])} = (d/dt + {ring_slots(k_delay, hermite, kernel) - k_delay}) x "
+            f"{fmt_bytes(est['delay_buffer'])} = (d/dt + {ring_slots(k_delay, hermite, kernel, m) - k_delay}) x "
             f"{alive} x {n} x {m} x 8 B"
             f"{' x 2 for rk4' if hermite else ''}; saved trajectory {fmt_bytes(est['saved'])}) but "
             f"only {fmt_bytes(avail)} are available; use a larger dt, fewer batch members, "

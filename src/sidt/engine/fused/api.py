@@ -30,7 +30,8 @@ def ring_slots(K: int, hermite: bool, tile: int | None = None) -> int:
     return K + 2 + (max(1, min(tile, K - 1)) if hermite else 1)
 
 def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, float]],
-             use_tab: np.ndarray, hetero: np.ndarray, ctrl_p: np.ndarray) -> str | None:
+             use_tab: np.ndarray, hetero: np.ndarray, ctrl_p: np.ndarray,
+             locate: bool = False) -> str | None:
     """Why the fused kernel cannot run this batch, or None when it can.
 
     Parameters
@@ -45,17 +46,22 @@ def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, f
         Per member: a delay model's table is used; per-node / per-edge delays are used.
     ctrl_p : numpy.ndarray, shape (B, C)
         Controller parameter vectors (``ctrl_p[:, 0]`` is the controller code).
+    locate : bool
+        ``kinks="locate"`` (the vector loop for m > 1, :mod:`sidt.engine.fused.vector`,
+        does not locate them).
 
     Returns
     -------
     str or None
     """
     first = problems[0]
+    if first.dim != 1:
+        from .vector import supports as vector_supports
+
+        return vector_supports(problems, method, splits, use_tab, hetero, locate)
     why = scalar_models_reason(first.plant, first.costs)
     if why is not None:
         return why
-    if first.dim != 1:
-        return f"the state dimension is m = {first.dim} (the fused step has m = 1 only)"
     if method.name not in FAST_METHODS:
         return f"method {method.name!r} is not one of {', '.join(FAST_METHODS)}"
     composed = composed_models(first.plant, first.costs)
@@ -106,7 +112,12 @@ def method_points(method: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]
 
 def member_loop(entry: str, locate: bool, method: Any, models: tuple) -> Any:
     """The member loop :func:`run` calls (``entry``, ``locate`` and ``models`` as there),
-    composed, not compiled yet."""
+    composed, not compiled yet (for m > 1 the vector loop's,
+    :func:`sidt.engine.fused.vector.member_loop`)."""
+    if models[1] is not None and models[1].dim > 1:
+        from .vector import member_loop as vector_loop
+
+        return vector_loop(entry, models)
     return for_models(MEMBER_LOOPS["nodes" if entry == "nodes" else "members", bool(locate),
                                    method.name], *models)
 
@@ -119,7 +130,8 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
         win_mean_sum: np.ndarray, stats: np.ndarray, locate: bool = False,
         models: tuple = (None, None, None)) -> float:
     """Run the fused kernel on arrays shaped as :func:`sidt.simulate.simulate_batch` builds
-    them for the general kernel (with ``m = 1``); outputs are written in place.  Returns the
+    them for the general kernel (``m > 1``: the vector loop, :mod:`sidt.engine.fused.vector`);
+    outputs are written in place.  Returns the
     seconds spent compiling (or loading) the member loop before the run.
 
     ``entry`` is ``"members"`` (members in parallel) or ``"nodes"`` (node blocks in parallel).
@@ -128,6 +140,13 @@ def run(entry: str, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
     where they are families of your own or a law variant,
     :func:`sidt.engine.compose.for_models`).
     """
+    if hist_x.shape[-1] > 1:  # states in R^m: the vector loop (sidt.engine.fused.vector)
+        from . import vector
+
+        return vector.run(entry, hist_x, hist_dx, dx_end, network, plant_p, cost_p, ctrl_p,
+                          g_min, method, h, nsteps, K, frac, zero_hist, save_steps, win_start,
+                          blowup, xstar, out_x, last_x, win_min, win_max, win_mean_sum, stats,
+                          models)
     pt_c, pt_first, stage_pt, carry_stage = method_points(method)
     pdet = -1
     if locate:
