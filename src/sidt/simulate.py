@@ -158,7 +158,8 @@ def simulate_batch(
     ``kernel`` picks the compiled loop (``docs/kernels.md``): ``fast``, the fused
     one-pass-per-step kernel of :mod:`sidt.engine.fused` (the SIDT law or
     gradient-consensus, a constant delay ``d >= dt`` (``>= 2 dt`` for rk4), state dimension
-    1); ``lockstep`` (:mod:`sidt.engine.lockstep`), the members of such a batch together,
+    1, or 2 to 4 on its vector loop, :mod:`sidt.engine.fused.vector`, which gives the
+    general kernel's bits); ``lockstep`` (:mod:`sidt.engine.lockstep`), the members of such a batch together,
     the member axis innermost, for at least ``sidt.engine.lockstep.MIN_BATCH`` members of
     at most ``sidt.engine.fused.ONE_BLOCK_MAX`` nodes with ``kinks="step"``; ``general``,
     the kernel for everything; ``auto`` (default) the first of these that applies.  A

@@ -8,7 +8,9 @@ A model's module defines, compiled by numba (``cache=True, error_model="numpy"``
 * row functions of one node, ``x`` (m,) and ``p`` (P,): ``f_row, g_row`` (plants) or
   ``phi_row, grad_row, hess_row`` (costs);
 * the array hooks the kernels call (:mod:`sidt._model_hooks`): ``plant_f, plant_g`` or
-  ``cost_values, cost_grad, cost_hess_row``;
+  ``cost_values, cost_grad, cost_hess_row`` (the first two of each inlined into the
+  kernels' loops, as the built-in hooks are, with ``prange`` node loops: they run on the
+  threads of a node-parallel loop and cost no call per evaluation);
 * for m = 1 and at most 3 parameters, scalar functions ``(y, q0, q1, q2) -> float``
   (``inline="always"``; unused parameters ignored): ``drift_s, gain_s`` or
   ``value_s, grad_s, hess_s``.
@@ -148,9 +150,9 @@ def plant_source(f: Sequence[Node], g: Node, dim: int, params: Sequence[str],
     lines += ["    return out", "", _JIT, "def g_row(x, p):",
               f"    return {_call('_g', dim, P, row_s, row_p)}", ""]
     hs, hp = "x[i, {}]", "p[i, {}]"
-    lines += [_JIT, "def plant_f(x, p, out):", "    for i in range(x.shape[0]):"]
+    lines += [_INLINE, "def plant_f(x, p, out):", "    for i in nb.prange(x.shape[0]):"]
     lines += [f"        out[i, {k}] = {_call(f'_f{k}', dim, P, hs, hp)}" for k in range(dim)]
-    lines += ["", _JIT, "def plant_g(x, p, out):", "    for i in range(x.shape[0]):",
+    lines += ["", _INLINE, "def plant_g(x, p, out):", "    for i in nb.prange(x.shape[0]):",
               f"        out[i] = {_call('_g', dim, P, hs, hp)}", ""]
     if dim == 1 and P <= 3:
         lines += _short_form("drift_s", f[0], params) + _short_form("gain_s", g, params)
@@ -178,9 +180,9 @@ def cost_source(phi: Node, grad: Sequence[Node | sp.Expr], hess: Sequence[Sequen
               for k in range(dim) for l in range(dim)]
     lines += ["    return out", ""]
     hs, hp = "x[i, {}]", "p[i, {}]"
-    lines += [_JIT, "def cost_values(x, p, out):", "    for i in range(x.shape[0]):",
+    lines += [_INLINE, "def cost_values(x, p, out):", "    for i in nb.prange(x.shape[0]):",
               f"        out[i] = {_call('_phi', dim, P, hs, hp)}", "",
-              _JIT, "def cost_grad(x, p, out):", "    for i in range(x.shape[0]):"]
+              _INLINE, "def cost_grad(x, p, out):", "    for i in nb.prange(x.shape[0]):"]
     lines += [f"        out[i, {k}] = {_call(f'_grad{k}', dim, P, hs, hp)}" for k in range(dim)]
     lines += ["", _JIT, "def cost_hess_row(x, i, p, out):"]
     lines += [f"    out[{k}, {l}] = {_call(f'_hess{k}_{l}', dim, P, hs, hp)}"

@@ -123,7 +123,8 @@ whole-network splits to truncation error.
 **Scope** (:func:`supports`): built-in plant and cost families, the SIDT law
 (``SIDT_LAW``: sidt and gradient-consensus), a constant delay ``d >= dt`` (``K >= 2`` for RK4), no
 delay model, no per-node / per-edge delays, ``m = 1``, Euler, Heun or RK4, either kink mode.
-Anything else runs on the general kernel.
+States in R^m for m = 2 .. 4 run on :mod:`sidt.engine.fused.vector` (its own scope, the
+general kernel's bits).  Anything else runs on the general kernel.
 """
 
 from __future__ import annotations

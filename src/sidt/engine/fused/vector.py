@@ -89,11 +89,11 @@ def _rows(y, cp, pp, k0, vg, fd, gd, vr, g_min, gsign):  # pragma: no cover - co
 
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _law(vr, vg, fd, gd, indptr, indices, weights, theta, eps, sigma, use_sat,
-         out):  # pragma: no cover - compiled
+         out, jo):  # pragma: no cover - compiled
     """The SIDT input of every node from the rows of :func:`_rows` into ``out`` (n, m):
     :func:`sidt.controllers.sidt.sidt_feedback`'s operations in its order, node i's state
     and sums in scalars (dimension ``_M``)."""
-    n = out.shape[0]
+    n = out.shape[1]
     for ii in nb.prange(n):
         i = nb.uint64(ii)
         y0 = vr[i, 0]
@@ -130,12 +130,12 @@ def _law(vr, vg, fd, gd, indptr, indices, weights, theta, eps, sigma, use_sat,
             if _M > 3:
                 a3 += switch_share(d3, ta, wp, c, use_sat)
         gi = gd[i]
-        out[i, 0] = law_input(a0, fd[i, 0], gi)
-        out[i, 1] = law_input(a1, fd[i, 1], gi)
+        out[jo, i, 0] = law_input(a0, fd[i, 0], gi)
+        out[jo, i, 1] = law_input(a1, fd[i, 1], gi)
         if _M > 2:
-            out[i, 2] = law_input(a2, fd[i, 2], gi)
+            out[jo, i, 2] = law_input(a2, fd[i, 2], gi)
         if _M > 3:
-            out[i, 3] = law_input(a3, fd[i, 3], gi)
+            out[jo, i, 3] = law_input(a3, fd[i, 3], gi)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -145,7 +145,8 @@ def _member_vec(hist_x, hist_dx, dx_hist_end, indptr, indices, weights, pp, cp, 
                 stats):  # pragma: no cover - compiled
     """One member, arrays as the general kernel's member loop takes them (``hist_x,
     hist_dx`` (H, n, m), ``dx_hist_end`` (n, m), ``out_x`` (S, n, m), ...), ``m == _M``."""
-    n, m = dx_hist_end.shape
+    n = dx_hist_end.shape[0]
+    m = _M  # (the variant's dimension, a constant: the component loops unroll)
     ns = cs.shape[0]
     theta = ctrl[1]
     eps = ctrl[2]
@@ -254,7 +255,7 @@ def _member_vec(hist_x, hist_dx, dx_hist_end, indptr, indices, weights, pp, cp, 
                         stats[S_SAVED] = ptr
                         return
                     _law(vr, vg, fd, gd, indptr, indices, weights, theta, eps, sigma, use_sat,
-                         xis[j])
+                         xis, j)
             xi = xis[src[j]]
             # control effort: the integral of sum_i ||u_i||^2 with the method's weights
             eff = 0.0
@@ -324,7 +325,7 @@ def _vector_loop(mode: str, dim: int) -> Any:
     # (the law's variant for the dimension: a callee reads the constant from its own globals)
     law = compiled_variant(_law, f"_law_m{dim}", _M=dim)
     return compiled_variant(_member_vec, f"_member_vec_{mode}_m{dim}", parallel=mode == "nodes",
-                            _law=law)
+                            _law=law, _M=dim)
 
 
 #: (mode, m) -> the member loop for states in R^m (compiled on first use)
