@@ -87,19 +87,18 @@ def test_batches_and_thread_modes(net, expr2):
 
 def test_singular_gain_and_divergence_reported_as_general(net):
     """A gain that reaches g_min at a delayed state, and a blow-up: the same status, time,
-    node and kept trajectory as the general kernel."""
+    node and kept trajectory as the general kernel (one plant for both, one compile)."""
     costs = sidt.costs.expression(N, phi="(x[0] + 1)**2 + x[1]**2", dim=2)
     # |g| <= g_min once x_0 < -0.2, on the way from 0 to the optimum at -1
-    singular = sidt.plants.expression(N, f=["0*x[0]", "0*x[1]"], g="1 + 0.5*sin(x[0])",
-                                      g_min=0.9)
-    p = _problem(net, singular, costs).with_(history=np.zeros((N, 2)))
+    plant = sidt.plants.expression(N, f=["x[0]**2", "x[1]**2"], g="1 + 0.5*sin(x[0])",
+                                   g_min=0.9)
+    p = _problem(net, plant, costs).with_(history=np.zeros((N, 2)))
     a = sidt.simulate(p, kernel="general", throw=False)
     b = sidt.simulate(p, kernel="fast", throw=False)
     assert a.status is sidt.Status.SINGULAR_GAIN
     assert_same(a, b)
-    blows = sidt.plants.expression(N, f=["x[0]**2", "x[1]**2"])
     # (x' = x^2 from 3 blows up at t = 1/3, before the input arrives at t = d)
-    p = _problem(net, blows, costs, delay=0.4).with_(history=np.full((N, 2), 3.0))
+    p = _problem(net, plant, costs, delay=0.4).with_(history=np.full((N, 2), 3.0))
     a = sidt.simulate(p, kernel="general", blowup=1e6)
     b = sidt.simulate(p, kernel="fast", blowup=1e6)
     assert a.status is sidt.Status.DIVERGED and a.t_fail is not None

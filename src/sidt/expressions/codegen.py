@@ -2,7 +2,8 @@
 
 A model's module defines, compiled by numba (``cache=True, error_model="numpy"``):
 
-* one scalar function per formula, ``_f0(s0, .., q0, ..)`` (states ``s``, parameters ``q``):
+* one scalar function per formula, ``_f0(s0, .., q0, ..)`` (states ``s``, parameters ``q``;
+  inlined where called):
   a formula the user wrote is compiled from its checked tree, in the order written; a
   derived one (gradient, Hessian) from sympy's expression;
 * row functions of one node, ``x`` (m,) and ``p`` (P,): ``f_row, g_row`` (plants) or
@@ -108,7 +109,7 @@ def _code(expr: sp.Expr | Node, dim: int, params: Sequence[str], state: str = "s
 def _scalar(name: str, expr: sp.Expr | Node, dim: int, params: Sequence[str]) -> list[str]:
     """A scalar function of the states ``s0, ..`` and parameters ``q0, ..``."""
     args = ", ".join([f"s{k}" for k in range(dim)] + [f"q{j}" for j in range(len(params))])
-    return [_JIT, f"def {name}({args}):", f"    return {_code(expr, dim, params)}", ""]
+    return [_INLINE, f"def {name}({args}):", f"    return {_code(expr, dim, params)}", ""]
 
 
 def _call(name: str, dim: int, nparams: int, state: str, param: str) -> str:
