@@ -75,10 +75,18 @@ def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, f
         cc = kernel_rows(p.costs, composed)[:, 0]
         if float(cc[0]) not in codes or np.any(cc != cc[0]):
             return f"cost family code {float(cc[0]):g} is not implemented by the fused step"
+    return law_and_delay_reason(problems, method, splits, use_tab, hetero, "the fused step")
+
+
+def law_and_delay_reason(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, float]],
+                         use_tab: np.ndarray, hetero: np.ndarray, what: str) -> str | None:
+    """The checks the fused step and the vector loop (``what``, for the message) share: the
+    SIDT law, a constant delay of at least one step (two for the Hermite reads of RK4), no
+    delay model, no per-node / per-edge delays.  None when they pass."""
     for p in problems:
         if p.controller.law.root is not SIDT_LAW:
-            return (f"the controller {p.controller.name!r} does not run the SIDT law (the fused "
-                    "step implements sidt and gradient-consensus)")
+            return (f"the controller {p.controller.name!r} does not run the SIDT law ({what} "
+                    "implements sidt and gradient-consensus)")
     if np.any(use_tab):
         return "a delay model (time-varying delay) is used"
     if np.any(hetero):
@@ -86,7 +94,7 @@ def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, f
     kmin = 2 if method.hermite() else 1
     for k, _ in splits:
         if k < kmin:
-            return (f"the delay is {k} step(s) of dt; the fused step needs d >= {kmin} dt"
+            return (f"the delay is {k} step(s) of dt; {what} needs d >= {kmin} dt"
                     + (" for rk4" if kmin == 2 else " (d = 0 runs on the general kernel)"))
     return None
 

@@ -41,7 +41,7 @@ import numpy as np
 
 from ... import _model_hooks as hooks
 from ..._model_hooks import cost_grad, plant_f, plant_g
-from ...controllers.sidt import SIDT_LAW, law_input, sat_scale, switch_share
+from ...controllers.sidt import law_input, sat_scale, switch_share
 from ..abi import (STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, S_EFFORT, S_FAIL_NODE,
                    S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS)
 from ..general import _accumulate, _g_sign_change, _interp
@@ -356,6 +356,7 @@ def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, f
     """Why the vector loop cannot run this batch (m > 1), or None when it can (arguments as
     :func:`sidt.engine.fused.supports`)."""
     from ..compose import composed_models
+    from .api import law_and_delay_reason
 
     first = problems[0]
     if first.dim > MAX_DIM:
@@ -365,22 +366,12 @@ def supports(problems: Sequence[Any], method: Any, splits: Sequence[tuple[int, f
             return (f"the {what} are Python callables (the fast kernel takes built-in "
                     "families and expression models for m > 1)")
     for p in problems:
-        if p.controller.law.root is not SIDT_LAW or p.controller.law.base is not None:
-            return (f"the controller {p.controller.name!r} does not run the SIDT law (the fast "
-                    "kernel implements sidt and gradient-consensus)")
-    if np.any(use_tab):
-        return "a delay model (time-varying delay) is used"
-    if np.any(hetero):
-        return "per-node / per-edge delays are used"
+        if p.controller.law.base is not None:
+            return (f"the controller {p.controller.name!r} runs a variant of the SIDT law (the "
+                    "vector loop implements sidt and gradient-consensus)")
     if locate:
         return "kinks = 'locate' with m > 1 runs on the general kernel"
-    kmin = 2 if method.hermite() else 1
-    for k, _ in splits:
-        if k < kmin:
-            return (f"the delay is {k} step(s) of dt; the fast kernel needs d >= {kmin} dt"
-                    + (" for the Hermite reads of rk4" if kmin == 2 else
-                       " (d = 0 runs on the general kernel)"))
-    return None
+    return law_and_delay_reason(problems, method, splits, use_tab, hetero, "the fast kernel")
 
 
 def member_loop(entry: str, models: tuple) -> Any:
