@@ -151,8 +151,9 @@ def _ubar(s):
 @pytest.mark.parametrize("kernel", ["fast", "general"])
 def test_a_pair_dipping_into_the_layer_within_one_step_is_located(kernel):
     """Both crossings of the boundary layer inside one step: the signs at the delayed
-    interval's ends agree, so only the midpoint sample sees them.  Single integrators on
-    [0, d] read only the history, so x(d) = x(0) + the integral of the law: exact by
+    interval's ends agree, so only the midpoint sample sees them.  Single integrators (the
+    paper's plant with c = 0, the same bits, and one loop copy fewer to compile) on [0, d]
+    read only the history, so x(d) = x(0) + the integral of the law: exact by
     quadrature with the crossings as breakpoints.  RK4 on x' = u(t - d) is Simpson's rule
     on each substep; with the corners located the substeps are the pieces, and the law is
     quadratic in s outside the layer (Simpson exact) and quartic inside, so the error is
@@ -164,7 +165,8 @@ def test_a_pair_dipping_into_the_layer_within_one_step_is_located(kernel):
         lambda s: np.array([[0.0], [_dip(s)]]),
         derivative=lambda s: np.array([[0.0], [800.0 * (s - _S)]]))
     net = sidt.Network.from_edges(2, [(0, 1)])
-    p = sidt.Problem(net, sidt.plants.single_integrator(2), sidt.costs.quadratic_scalar(2, 1.0, 1.0),
+    p = sidt.Problem(net, sidt.plants.paper(2, coefficient=0.0),
+                     sidt.costs.quadratic_scalar(2, 1.0, 1.0),
                      sidt.SIDT(theta=_TH_, eps=_EPS_, k0=_K0_, switch="sat", sigma=_SIG_),
                      delay=d, history=hist, t_end=d, final_window=d)
     w = np.sqrt(_R / 400.0)
