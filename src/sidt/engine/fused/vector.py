@@ -175,6 +175,7 @@ def _member_vec(hist_x, hist_dx, dx_hist_end, indptr, indices, weights, pp, cp, 
     fd = np.empty((n, m))
     gd = np.empty(n)
     gs = np.empty(n)
+    fs = np.empty((n, m))
     vr = np.empty((n, m + 1))
     cost_buf = np.empty(n)
     mean_buf = np.empty(m)
@@ -256,21 +257,21 @@ def _member_vec(hist_x, hist_dx, dx_hist_end, indptr, indices, weights, pp, cp, 
                         return
                     _law(vr, vg, fd, gd, indptr, indices, weights, theta, eps, sigma, use_sat,
                          xis, j)
-            xi = xis[src[j]]
+            sj = src[j]
             # control effort: the integral of sum_i ||u_i||^2 with the method's weights
             eff = 0.0
             for i in range(n):
                 for k in range(m):
-                    eff += xi[i, k] * xi[i, k]
+                    eff += xis[sj, i, k] * xis[sj, i, k]
             stats[S_EFFORT] += h * bw[j] * eff
-            # stage derivative
-            kj = ks[j]
-            plant_f(ysj, pp, kj)
+            # stage derivative f + g u (indexed in place: array views of ks and xis per
+            # stage cost reference counting, a fixed cost per step that small networks see)
+            plant_f(ysj, pp, fs)
             plant_g(ysj, pp, gs)
             for i in nb.prange(n):
                 gi = gs[i]
                 for k in range(m):
-                    kj[i, k] += gi * xi[i, k]
+                    ks[j, i, k] = fs[i, k] + gi * xis[sj, i, k]
             if j == 0 and hermite:
                 s0 = _slot(step, R)
                 for i in nb.prange(n):
