@@ -152,8 +152,8 @@ def _ubar(s):
 def test_a_pair_dipping_into_the_layer_within_one_step_is_located(kernel):
     """Both crossings of the boundary layer inside one step: the signs at the delayed
     interval's ends agree, so only the midpoint sample sees them.  Single integrators (the
-    paper's plant with c = 0, the same bits, and one loop copy fewer to compile) on [0, d]
-    read only the history, so x(d) = x(0) + the integral of the law: exact by
+    paper's plant with c = 0: f = 0, g = 1, and no loop copy of its own to compile) on
+    [0, d] read only the history, so x(d) = x(0) + the integral of the law: exact by
     quadrature with the crossings as breakpoints.  RK4 on x' = u(t - d) is Simpson's rule
     on each substep; with the corners located the substeps are the pieces, and the law is
     quadratic in s outside the layer (Simpson exact) and quartic inside, so the error is

@@ -47,7 +47,7 @@ def test_neighbour_values_are_read_with_the_edge_delay(base):
     ctrl = sidt.SIDT(theta=0.5, eps=2.0, k0=0.3)
     h = 1e-3
     tau = sp.csr_matrix(np.array([[0, 2 * h], [5 * h, 0]]))
-    # (single integrators: the paper's plant with c = 0, the same bits, one loop copy fewer)
+    # (single integrators: the paper's plant with c = 0, f = 0 and g = 1; no loop copy of its own)
     p = sidt.Problem(net, sidt.plants.paper(2, coefficient=0.0), costs, ctrl, edge_delays=tau,
                      history=[1.0, -0.5], t_end=0.05, final_window=0.01,
                      solver=sidt.SolverOptions(method="euler", dt=h))
