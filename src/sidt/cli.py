@@ -136,12 +136,20 @@ def _add_tolerances(p: argparse.ArgumentParser) -> None:
                    help="practical convergence: max final-window ultimate bound (default 1.0)")
 
 
+#: the ``--method`` choices (sidt.integrators.METHODS; written out: importing it costs start-up)
+METHOD_NAMES = ("euler", "heun", "rk4", "bs23")
+
+
 def _add_solver(p: argparse.ArgumentParser) -> None:
     p.add_argument("--t-end", type=_positive_float, help="horizon (default: the scenario's)")
     p.add_argument("--final-window", type=_positive_float,
                    help="metrics window (default: the scenario's)")
     p.add_argument("--dt", type=_positive_float, help="step size (default: the scenario's)")
-    p.add_argument("--method", choices=["euler", "heun", "rk4"], help="integrator")
+    p.add_argument("--method", choices=METHOD_NAMES,
+                   help="integrator: fixed-step euler, heun, rk4, or bs23 (error-controlled "
+                        "steps; dt is then the output grid)")
+    p.add_argument("--rtol", type=_positive_float, help="bs23's relative tolerance (default 1e-3)")
+    p.add_argument("--atol", type=_positive_float, help="bs23's absolute tolerance (default 1e-6)")
 
 
 def _add_scenario(p: argparse.ArgumentParser) -> None:
@@ -182,7 +190,8 @@ def _load(args: argparse.Namespace, **over):
 
 def _load_with_solver(args: argparse.Namespace):
     over = {k: v for k, v in {"t_end": args.t_end, "final_window": args.final_window,
-                              "dt": args.dt, "method": args.method}.items() if v is not None}
+                              "dt": args.dt, "method": args.method, "rtol": args.rtol,
+                              "atol": args.atol}.items() if v is not None}
     return _load(args, **over)
 
 
@@ -284,8 +293,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
     overrides = {k: v for k, v in {
         "delay": args.delay, "t_end": args.t_end, "final_window": args.final_window, "dt": args.dt,
-        "method": args.method, "switch": args.switch, "sigma": args.sigma,
-        "history_input": args.history_input,
+        "method": args.method, "rtol": args.rtol, "atol": args.atol, "switch": args.switch,
+        "sigma": args.sigma, "history_input": args.history_input,
     }.items() if v is not None}
     problem = _load(args, **overrides)
     if args.delay_model is not None:

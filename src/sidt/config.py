@@ -62,8 +62,10 @@ Format (every key optional unless marked; unknown keys are rejected with the val
     [simulation]
     t_end = 60.0
     final_window = 10.0
-    method = "rk4"
-    dt = 0.001
+    method = "rk4"            # euler, heun, rk4; or "bs23": error-controlled steps (dt is
+    dt = 0.001                #   then the output grid) within these tolerances:
+    rtol = 1e-3               #   (read by bs23 only)
+    atol = 1e-6
     save_dt = 0.01
     blowup = 1e6
     kinks = "step"            # or "locate": split steps at the law's kinks (accuracy, sat)
@@ -86,7 +88,7 @@ from .controllers import make as make_controller
 from .errors import ConfigError
 from .history import History
 from .network import Network
-from .problem import Problem, SolverOptions
+from .problem import SOLVER_FIELDS, Problem, SolverOptions
 
 __all__ = ["problem_from_dict", "load_toml", "read_text", "parse_toml"]
 
@@ -98,7 +100,8 @@ _SECTIONS = {
     "delay": {"value", "kind", "d0", "amplitude", "omega", "phase", "d_min", "d_max", "hold", "actuator", "edge",
               "seed", "period", "jitter"},
     "history": {"kind", "value", "times", "values", "input"},
-    "simulation": {"t_end", "final_window", "method", "dt", "save_dt", "blowup", "kinks"},
+    "simulation": {"t_end", "final_window", "method", "dt", "save_dt", "blowup", "kinks", "rtol",
+                   "atol"},
 }
 _COST_KEYS = {
     "quadratic-scalar": {"kind", "dim", "a", "b", "c"},
@@ -132,7 +135,7 @@ _TYPES: dict[str, dict[str, str]] = {
               "kind": _STR, "seed": _INT, "actuator": _ARR, "edge": "edge"},
     "history": {"kind": _STR, "value": _ARR, "times": _ARR, "values": _ARR, "input": _STR},
     "simulation": {"t_end": _NUM, "final_window": _NUM, "dt": _NUM, "save_dt": _NUM,
-                   "blowup": _NUM, "method": _STR, "kinks": _STR},
+                   "blowup": _NUM, "method": _STR, "kinks": _STR, "rtol": _NUM, "atol": _NUM},
     "controller": {"kind": _STR, "switch": _STR},
 }
 
@@ -321,8 +324,7 @@ def problem_from_dict(data: dict[str, Any]) -> Problem:
         raise ConfigError(f"[history] kind must be constant or samples; got {hkind!r}")
     ssec = data.get("simulation", {})
     _check_keys(ssec, _SECTIONS["simulation"], "simulation")
-    solver = SolverOptions(**{k: ssec[k] for k in ("method", "dt", "save_dt", "blowup", "kinks")
-                              if k in ssec})
+    solver = SolverOptions(**{k: ssec[k] for k in SOLVER_FIELDS if k in ssec})
     return Problem(
         network=net, plant=plant, costs=costs, controller=ctrl,
         delay=float(dsec.get("value", 0.0)) if delay_model is None else 0.0,

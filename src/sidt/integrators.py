@@ -1,8 +1,11 @@
-"""Fixed-step explicit Runge-Kutta methods, chosen by name.
+"""Explicit Runge-Kutta methods, chosen by name: fixed steps, and one embedded pair with
+step-size control.
 
 A method is a class with its Butcher tableau as class attributes (as in
-``scipy.integrate._ivp``); the compiled kernel executes any explicit tableau.  Adding a
-method is adding a class and one line in :data:`METHODS`.
+``scipy.integrate._ivp``); the compiled kernels execute any explicit fixed-step tableau.
+Adding a fixed-step method is adding a class and one line in :data:`METHODS`.  The
+error-controlled pair (:class:`BS23`, ``adaptive = True``) runs on its own loop,
+:mod:`sidt.engine.adaptive`.
 
 How the past is read
 --------------------
@@ -23,7 +26,7 @@ import numpy as np
 
 from .errors import ConfigError
 
-__all__ = ["RungeKutta", "Euler", "Heun", "RK4", "METHODS", "get_method"]
+__all__ = ["RungeKutta", "Euler", "Heun", "RK4", "BS23", "METHODS", "get_method"]
 
 
 class RungeKutta:
@@ -41,6 +44,8 @@ class RungeKutta:
 
     name: ClassVar[str]
     order: ClassVar[int]
+    #: whether the method controls its step size (an embedded pair: :class:`BS23`)
+    adaptive: ClassVar[bool] = False
     A: ClassVar[np.ndarray]
     b: ClassVar[np.ndarray]
     c: ClassVar[np.ndarray]
@@ -81,7 +86,28 @@ class RK4(RungeKutta):
     c = np.array([0.0, 0.5, 0.5, 1.0])
 
 
-METHODS: dict[str, type[RungeKutta]] = {m.name: m for m in (Euler, Heun, RK4)}
+class BS23(RungeKutta):
+    """Bogacki-Shampine 3(2) with step-size control (``scipy``'s ``RK23``, MATLAB's
+    ``ode23``/``dde23``): the third-order solution is kept, the embedded second-order one
+    estimates the local error, and the last stage is the next step's first (FSAL).
+
+    ``b_err = b - b_low`` weights the stage derivatives of the error estimate.  It runs
+    on :mod:`sidt.engine.adaptive` (the general kernel), where ``dt`` is the grid of saved
+    states and final-window metrics and the first trial step, and ``solver.rtol`` /
+    ``solver.atol`` bound the local error.
+    """
+
+    name = "bs23"
+    order = 3
+    adaptive = True
+    A = np.array([[0, 0, 0, 0], [0.5, 0, 0, 0], [0, 0.75, 0, 0], [2 / 9, 1 / 3, 4 / 9, 0]])
+    b = np.array([2 / 9, 1 / 3, 4 / 9, 0.0])
+    b_low = np.array([7 / 24, 1 / 4, 1 / 3, 1 / 8])
+    b_err = b - b_low
+    c = np.array([0.0, 0.5, 0.75, 1.0])
+
+
+METHODS: dict[str, type[RungeKutta]] = {m.name: m for m in (Euler, Heun, RK4, BS23)}
 
 
 def get_method(name: str) -> type[RungeKutta]:

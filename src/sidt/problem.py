@@ -34,6 +34,9 @@ HISTORY_INPUTS = ("feedback", "zero")
 
 
 KINK_MODES = ("step", "locate")
+#: the fields of :class:`SolverOptions` (a scenario's ``[simulation]`` besides t_end and
+#: final_window)
+SOLVER_FIELDS = ("method", "dt", "save_dt", "blowup", "kinks", "rtol", "atol")
 
 
 @dataclass(frozen=True)
@@ -57,6 +60,10 @@ class SolverOptions:
         ``||x_j - x_i|| = sigma`` of sat, sign switches, gradient zeros for m = 1) and splits
         the step there, which restores the method's order through them (SIDT law,
         constant delays; see ``docs/accuracy.md``).
+    rtol, atol : float
+        Relative and absolute tolerances of the local error, for ``method = "bs23"`` only
+        (defaults 1e-3 and 1e-6, as ``scipy.integrate.solve_ivp``); the fixed-step
+        methods ignore them.
     """
 
     method: str = "rk4"
@@ -64,11 +71,13 @@ class SolverOptions:
     save_dt: float = 0.01
     blowup: float = 1e6
     kinks: str = "step"
+    rtol: float = 1e-3
+    atol: float = 1e-6
 
     def __post_init__(self) -> None:
         get_method(checks.text(self.method, "solver.method"))
         checks.text(self.kinks, "solver.kinks", KINK_MODES)
-        for key in ("dt", "save_dt", "blowup"):
+        for key in ("dt", "save_dt", "blowup", "rtol", "atol"):
             checks.real(getattr(self, key), f"solver.{key}", positive=True)
 
 
@@ -242,7 +251,8 @@ class Problem:
         A controller's gains may be given by name (those its declaration lists, for
         example ``theta``, ``eps``, ``k0``, ``switch``, ``sigma`` for SIDT, ``alpha``,
         ``beta``, ``k0`` for pi-consensus: :func:`sidt.controllers.gain_names`), solver
-        fields likewise (``method``, ``dt``, ``save_dt``, ``blowup``, ``kinks``), and the
+        fields likewise (``method``, ``dt``, ``save_dt``, ``blowup``, ``kinks``, ``rtol``,
+        ``atol``), and the
         named parameters of expression plants and costs as ``"plant.NAME"`` and
         ``"costs.NAME"`` (``p.with_(**{"costs.c": 2.0})``; a number or one per node).
         """
@@ -257,8 +267,7 @@ class Problem:
             changes[section] = model.with_params({name: changes.pop(key)})
 
         ctrl = {k: changes.pop(k) for k in gain_names() if k in changes}
-        solv = {k: changes.pop(k) for k in ("method", "dt", "save_dt", "blowup", "kinks")
-                if k in changes}
+        solv = {k: changes.pop(k) for k in SOLVER_FIELDS if k in changes}
         if ctrl:
             changes["controller"] = changes.get("controller", self.controller).with_gains(**ctrl)
         if solv:

@@ -181,6 +181,13 @@ def simulate_batch(
     n, m = first.n, first.dim
     B = len(problems)
     splits, node_d, edge_d, hetero, use_tab, s_tab = _delays(problems, opts, rk, h, nsteps)
+    nz = _controller_states(first)
+    if rk.adaptive:
+        from .engine.adaptive import reason
+
+        why = reason(problems, opts, use_tab, hetero, nz)
+        if why is not None:
+            raise ConfigError(f"method 'bs23': {why}")
     kmax = max(k for k, _ in splits)
     # constant histories need one sample each (the kernel broadcasts it over the past)
     H = 1 if all(p.history.kind == "constant" for p in problems) else kmax + 2
@@ -200,7 +207,6 @@ def simulate_batch(
     dx_end = np.empty((B, n, m))
     for b, p in enumerate(problems):
         hist_x[b], hist_dx[b], dx_end[b] = p.history.on_grid(n, m, h, H)
-    nz = _controller_states(first)
     optima = [p.optimum for p in problems]
 
     # (save, member, node, dim) with each member's block contiguous: the general and fused
@@ -232,7 +238,10 @@ def simulate_batch(
             out_x, last_x, win_min, win_max, win_mean, stats,
         )
 
-    if not use_fast:
+    counts = None
+    if rk.adaptive:  # (its loop runs the members on threads, each member serially)
+        loop = K.kernel_for(first.plant, first.costs, K.ADAPTIVE_LOOP, law=first.controller.law)
+    elif not use_fast:
         loop = K.kernel_for(first.plant, first.costs, K.member_loop_name(
             "nodes" if mode == "nodes" else "members", opts.kinks == "locate",
             K.needs_full_loop(problems)), law=first.controller.law)
@@ -260,6 +269,18 @@ def simulate_batch(
                                save, nsteps - nwin, opts.blowup, xstar, out_x, last_x, win_min,
                                win_max, win_mean, stats, locate=opts.kinks == "locate",
                                models=(first.plant, first.costs, first.controller.law))
+    elif rk.adaptive:
+        from .engine import adaptive as KA
+
+        counts = np.zeros((B, len(KA.COUNTS)))
+        x0 = np.ascontiguousarray(hist_x[:, -1])
+        compile_s = KA.run_batch(
+            loop, 1 if mode == "serial" else numba.get_num_threads(), x0, hist_x, hist_dx,
+            dx_end, first.network.indptr, first.network.indices, first.network.weights,
+            plant_p, cost_p, ctrl_p, float(first.plant.g_min), h,
+            np.array([p.delay for p in problems], float), nsteps, float(opts.rtol), float(opts.atol), first.history_input == "zero", save,
+            nsteps - nwin, float(opts.blowup), xstar, out_x, last_x, win_min, win_max, win_mean,
+            stats, counts)
     else:
         with _threads(1 if mode == "serial" else None):
             # a node-parallel loop takes the members one at a time; user callables have
@@ -273,7 +294,7 @@ def simulate_batch(
         states = out_x[:, b] if B == 1 else out_x[:int(stats[b, abi.S_SAVED]), b].copy()
         results.append(_finish(problem, opts, optima[b], stats[b], save, states, last_x[b],
                                win_min[b], win_max[b], win_mean[b], nwin, h, wall / B,
-                               compile_s / B, throw))
+                               compile_s / B, throw, None if counts is None else counts[b]))
     return results
 
 
@@ -319,7 +340,7 @@ def _threads(count: int | None):
 def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, save: np.ndarray,
             out_x: np.ndarray, last_x: np.ndarray, wmin: np.ndarray, wmax: np.ndarray,
             wmean: np.ndarray, nwin: int, h: float, wall: float, compile_s: float,
-            throw: bool) -> Result:
+            throw: bool, counts: np.ndarray | None = None) -> Result:
     code = int(st[abi.S_STATUS])
     saved = int(st[abi.S_SAVED])
     times = save[:saved] * h
@@ -336,6 +357,13 @@ def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, sav
         status = Status.DIVERGED
         message = (f"diverged at t = {t_fail:.6g}: a state left |x| <= {opts.blowup:g} (or became "
                    f"non-finite); trajectory kept up to t = {last_time:.6g}")
+        from .engine.adaptive import FAIL_STEP_SIZE
+
+        if counts is not None and st[abi.S_FAIL_NODE] == FAIL_STEP_SIZE:
+            message = (f"diverged at t = {t_fail:.6g}: the step size fell below 1e-12 x "
+                       f"max(1, t_end) without meeting rtol = {opts.rtol:g}, atol = "
+                       f"{opts.atol:g} (the solution is not smooth enough there, or blows up); "
+                       f"trajectory kept up to t = {last_time:.6g}")
     else:
         t_fail = float(st[abi.S_FAIL_STEP] * h)
         node = int(st[abi.S_FAIL_NODE])
@@ -353,6 +381,10 @@ def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, sav
         times = np.append(times, last_time)
         states = np.concatenate([states, last_x[None]], axis=0)
     metrics = _metrics(problem, opt, status, st, wmin, wmax, wmean, nwin, h)
+    if counts is not None:  # (the error-controlled method's steps and evaluations)
+        from .engine.adaptive import COUNTS
+
+        metrics.update({key: int(v) for key, v in zip(COUNTS, counts)})
     return Result(times=times, states=states, status=status, message=message, t_fail=t_fail,
                   last_state=last_x.copy(), last_time=last_time, config=config, metrics=metrics,
                   problem=problem, wall_time=wall, compile_time=compile_s)

@@ -43,7 +43,7 @@ def test_changing_a_kind_drops_the_keys_it_does_not_have():
 
 @pytest.mark.parametrize("assignment, message", [
     ("controller.foo=1", r"no key 'foo'; valid keys: eps, k0, kind, sigma, switch, theta"),
-    ("simulation.tend=5", r"valid keys: blowup, dt, final_window, kinks, method"),
+    ("simulation.tend=5", r"valid keys: atol, blowup, dt, final_window, kinks, method, rtol"),
     ("bogus.x=1", r"unknown section 'bogus'; valid: controller, costs"),
     ("controller.eps=-1", r"controller.eps must be >= 0"),
     ("controller.eps=big", r"eps"),

@@ -194,7 +194,7 @@ def test_bad_history_shape(base):
 
 
 def test_bad_method_name(base):
-    with pytest.raises(ConfigError, match="method must be one of euler, heun, rk4; got 'rk45'"):
+    with pytest.raises(ConfigError, match="method must be one of euler, heun, rk4, bs23; got 'rk45'"):
         sidt.SolverOptions(method="rk45")
     with pytest.raises(ConfigError, match="method must be one of euler, heun, rk4"):
         sidt.simulate(base, method="rk45")

@@ -157,6 +157,25 @@ def _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_bu
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _start_outputs(x, save_steps, out_x, win_start, cost_p, xstar, win_min, win_max,
+                   win_mean_sum, stats, mean_buf, cost_buf):  # pragma: no cover
+    """A member loop's outputs at t = 0: the saved state if step 0 is saved, the final
+    window's sums if it starts at 0, status OK; returns the next save index."""
+    ptr = 0
+    if save_steps.shape[0] > 0 and save_steps[0] == 0:
+        n, m = x.shape
+        for i in range(n):
+            for k in range(m):
+                out_x[0, i, k] = x[i, k]
+        ptr = 1
+    if win_start == 0:
+        _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf, cost_buf)
+    stats[S_STATUS] = STATUS_OK
+    stats[S_LAST_STEP] = 0
+    return ptr
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
                 plant_p, cost_p, ctrl_p, g_min, A, bw, cs, hermite, h, nsteps, K, frac,
                 s_tab, use_tab, node_d, edge_d, hetero, zero_hist, locate, save_steps, win_start,
@@ -243,17 +262,9 @@ def _run_member(x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights,
         if cs[j] == 1.0:
             carry_stage = j
 
-    ptr = 0
     nsave = save_steps.shape[0]
-    if ptr < nsave and save_steps[ptr] == 0:
-        for i in range(n):
-            for k in range(m):
-                out_x[ptr, i, k] = x[i, k]
-        ptr += 1
-    if win_start == 0:
-        _accumulate(x, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf, cost_buf)
-    stats[S_STATUS] = STATUS_OK
-    stats[S_LAST_STEP] = 0
+    ptr = _start_outputs(x, save_steps, out_x, win_start, cost_p, xstar, win_min, win_max,
+                         win_mean_sum, stats, mean_buf, cost_buf)
 
     for step in range(nsteps):
         x = ring_x[_slot(step, R)]
@@ -543,5 +554,6 @@ def run_batch(loop, threads, x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indic
 
 
 # (which loop runs a batch, composed with what: sidt.engine.general_loops)
-from .general_loops import (kernel_for, member_loop_name, needs_full_loop,  # noqa: E402,F401
+from .general_loops import (ADAPTIVE_LOOP, kernel_for, member_loop_name,  # noqa: E402,F401
+                            needs_full_loop,
                             supports)

@@ -16,7 +16,7 @@ from ..errors import ConfigError
 from . import general
 from .compose import composed_models, for_models
 
-__all__ = ["member_loop_name", "needs_full_loop", "supports", "kernel_for"]
+__all__ = ["member_loop_name", "needs_full_loop", "supports", "kernel_for", "ADAPTIVE_LOOP"]
 
 #: the variants by (kinks, full): see member_loop_name
 _VARIANT_SUFFIX = {(False, False): "_plain", (True, False): "_kinks", (False, True): "_full",
@@ -65,14 +65,27 @@ def supports(problems) -> str | None:
     return None
 
 
-_KERNEL_FUNCTIONS = ("_accumulate", "_kink_fn", "_find_kinks", "eval_feedback",
+#: the error-controlled loop (method bs23, :mod:`sidt.engine.adaptive`)
+ADAPTIVE_LOOP = "_run_member_adaptive"
+
+_KERNEL_FUNCTIONS = ("_accumulate", "_start_outputs", "_kink_fn", "_find_kinks", "eval_feedback", "_stage",
+                     ADAPTIVE_LOOP,
                      *(member_loop_name(mode, kinks, full) for mode in ("members", "nodes")
                        for kinks, full in ((False, False), (True, False), (False, True))))
 
 
+def _loop_module(entry: str):
+    """The module that defines the compiled ``entry``."""
+    if entry in (ADAPTIVE_LOOP, "_stage"):
+        from . import adaptive
+
+        return adaptive
+    return general
+
+
 def kernel_for(plant, costs, entry="_run_member_plain", law=None):
-    """The compiled ``entry`` (a member loop, :func:`member_loop_name`, or
-    ``"eval_feedback"``) for ``plant``, ``costs`` and ``law`` (default: the SIDT law).
+    """The compiled ``entry`` (a member loop, :func:`member_loop_name`, the error-controlled
+    loop :data:`ADAPTIVE_LOOP`, or ``"eval_feedback"``) for ``plant``, ``costs`` and ``law`` (default: the SIDT law).
 
     For built-in families and families of scalar formulas it is the loop composed with the
     law's feedback (:func:`sidt.controllers._dispatch.hooks_for`: it compiles that law
@@ -91,7 +104,7 @@ def kernel_for(plant, costs, entry="_run_member_plain", law=None):
         fams = (plant.name if plant.builtin else None, costs.name if costs.builtin else None)
         tag = "_".join([f"l{root.name}", *(f for f in fams if f is not None)])
         called = not entry.startswith("_run_member_nodes")  # (serial node loops)
-        return for_models(getattr(general, entry), plant, costs, law,
+        return for_models(getattr(_loop_module(entry), entry), plant, costs, law,
                           hooks=hooks_for(root, called),
                           hooks_tag=tag.replace("-", "_"), leaves=for_families(*fams))
     for what, model in (("plant", plant), ("costs", costs)):
@@ -117,9 +130,9 @@ def kernel_for(plant, costs, entry="_run_member_plain", law=None):
         from .._model_hooks import cost_grad as builtin_grad
 
         hooks["cost_grad"] = builtin_grad
-    from . import general_kinks
+    from . import adaptive, general_kinks
 
-    names = {**vars(general_kinks), **vars(general)}
+    names = {**vars(general_kinks), **vars(general), **vars(adaptive)}
     funcs = [names[name] for name in _KERNEL_FUNCTIONS]
     from . import hetero as hetero_mod
     from ..controllers import pi_consensus as pi_mod, zero_gradient_sum as zgs_mod

@@ -42,9 +42,9 @@ import numpy as np
 from ... import _model_hooks as hooks
 from ..._model_hooks import cost_grad, plant_f, plant_g
 from ...controllers.sidt import law_input, sat_scale, switch_share
-from ..abi import (STATUS_DIVERGED, STATUS_OK, STATUS_SINGULAR, S_EFFORT, S_FAIL_NODE,
+from ..abi import (STATUS_DIVERGED, STATUS_SINGULAR, S_EFFORT, S_FAIL_NODE,
                    S_FAIL_STEP, S_LAST_STEP, S_SAVED, S_STATUS)
-from ..general import _accumulate, _g_sign_change, _interp
+from ..general import _accumulate, _g_sign_change, _interp, _start_outputs
 from ..members import compiled_variant, run_members
 from ..ring import _slot
 from .common import _GRID, _ZERO, point_kind
@@ -191,17 +191,9 @@ def _member_vec(hist_x, hist_dx, dx_hist_end, indptr, indices, weights, pp, cp, 
         if cs[j] == 1.0:
             carry_stage = j
 
-    ptr = 0
     nsave = save_steps.shape[0]
-    if ptr < nsave and save_steps[ptr] == 0:
-        for i in range(n):
-            for k in range(m):
-                out_x[ptr, i, k] = x[i, k]
-        ptr += 1
-    if win_start == 0:
-        _accumulate(x, cp, xstar, win_min, win_max, win_mean_sum, stats, mean_buf, cost_buf)
-    stats[S_STATUS] = STATUS_OK
-    stats[S_LAST_STEP] = 0
+    ptr = _start_outputs(x, save_steps, out_x, win_start, cp, xstar, win_min, win_max,
+                         win_mean_sum, stats, mean_buf, cost_buf)
 
     for step in range(nsteps):
         x = ring_x[_slot(step, R)]
