@@ -105,7 +105,7 @@ def test_chunks_respect_batch_groups():
 @pytest.mark.parametrize("body, fragment", [
     ("[sweep]\nscenario = 'paper-convex'\n[axes]\ndelay = [0.01]\n[extra]\nx = 1\n",
      "unknown key 'extra' in the sweep file (top level); valid keys: axes, base, sweep, zip"),
-    (HEAD + "[axes]\ndelya = [0.01]\n", "unknown key 'delya' in [axes]; valid keys: alpha, beta, blowup, delay,"),
+    (HEAD + "[axes]\ndelya = [0.01]\n", "unknown key 'delya' in [axes]; valid keys: alpha, atol, beta, blowup, delay,"),
     (HEAD.replace("[sweep]", "[sweep]\nseeds = 1") + "[axes]\ndelay = [0.01]\n",
      "unknown key 'seeds' in [sweep]; valid keys: combine, name, scenario, seed, trajectory_every"),
     (HEAD + "[axes]\ndelay = {start = 0, stop = 1, nmu = 3}\n",
@@ -157,3 +157,17 @@ def test_scenario_path_relative_to_the_sweep_file(tmp_path):
     assert len(p.runs) == N_RUNS
     # same content as the built-in: same runs (the key hashes the scenario's content)
     assert p.scenario_name == "paper-convex"
+
+
+def test_the_error_controlled_method_and_its_tolerances_sweep():
+    from sidt.sweep.axes import batch_group
+    from sidt.sweep.tasks import build_problem
+
+    p = parse(HEAD + 'method = "bs23"\n[axes]\nrtol = [1e-3, 1e-6]\ndelay = [0.01, 0.02]\n')
+    assert len(p.runs) == 4
+    # runs of other tolerances are other batched calls (a batch shares its solver options)
+    assert len({batch_group(r.params) for r in p.runs}) == 2
+    problem, _, _ = build_problem(p.spec(), p.runs[-1].params)
+    assert (problem.solver.method, problem.solver.rtol) == ("bs23", p.runs[-1].params["rtol"])
+    # fixed-step runs keep their keys: the tolerances are not among their parameters
+    assert "rtol" not in parse(HEAD + "[axes]\ndelay = [0.01]\n").runs[0].params

@@ -29,14 +29,15 @@ def gain_fields() -> tuple[str, ...]:
 def float_fields() -> tuple[str, ...]:
     """The numeric fields a sweep may fix or sweep."""
     return ("delay", "t_end", "final_window",
-            *(k for k, g in declared_gains().items() if g.numeric), "dt", "save_dt", "blowup")
+            *(k for k, g in declared_gains().items() if g.numeric), "dt", "save_dt", "blowup",
+            "rtol", "atol")
 
 
 def choice_fields() -> dict[str, tuple[str, ...]]:
     """The choice fields and their choices."""
     return {"history_input": ("feedback", "zero"),
             **{k: g.choices for k, g in declared_gains().items() if not g.numeric},
-            "method": ("euler", "heun", "rk4")}
+            "method": ("euler", "heun", "rk4", "bs23")}
 
 
 def overrides() -> tuple[str, ...]:
@@ -50,7 +51,9 @@ def axis_names() -> tuple[str, ...]:
 
 
 #: runs in one batched call must agree on these (simulate_batch shares them)
-BATCH_FIELDS = ("t_end", "final_window", "history_input", "method", "dt", "blowup")
+#: (rtol, atol: only where a run has them, method bs23)
+BATCH_FIELDS = ("t_end", "final_window", "history_input", "method", "dt", "blowup", "rtol",
+                "atol")
 
 def is_model_param(name: Any) -> bool:
     """Whether ``name`` is an expression model's parameter (``plant.NAME``, ``costs.NAME``)."""
@@ -62,7 +65,7 @@ def batch_group(params: dict) -> tuple:
     """What the runs of one batched call share: :data:`BATCH_FIELDS` and the plant's
     parameters (a batch shares one plant; cost parameters may differ)."""
     plant = tuple(sorted((k, json.dumps(v)) for k, v in params.items() if k.startswith("plant.")))
-    return (*(params[k] for k in BATCH_FIELDS), *plant)
+    return (*(params.get(k) for k in BATCH_FIELDS), *plant)
 
 
 _RANGE_KEYS = ("start", "stop", "num", "step", "scale")

@@ -143,6 +143,9 @@ def _resolved_base(problem) -> dict:
         "method": s.method, "dt": float(s.dt), "save_dt": float(s.save_dt),
         "blowup": float(s.blowup),
     }
+    if s.method == "bs23":  # (the tolerances only where they are read: the keys of fixed-step
+        # runs do not change with them)
+        out.update(rtol=float(s.rtol), atol=float(s.atol))
     for k in gain_fields():
         if hasattr(c, k):
             v = getattr(c, k)
