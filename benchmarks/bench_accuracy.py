@@ -8,6 +8,8 @@ against the same at dt = 4e-5 on the general kernel (global splits: an independe
 implementation of the same scheme).  Runtime: best of ``--repeats`` warm calls.  Each
 (method, kink mode) runs on both kernels: ``fast`` (the fused kernel; with locate each
 node splits its own step) and ``general`` (with locate the whole network's step is split).
+The error-controlled pair ``bs23`` (general kernel; dt = 0.01, its output grid) runs at
+rtol = atol = 1e-3 ... 1e-9 and reports its accepted steps and right-hand-side evaluations.
 
 Run ``python benchmarks/bench_accuracy.py [--json PATH] [--quick]`` (``--quick``: t in
 [0, 20] and fewer step sizes).
@@ -68,6 +70,18 @@ def main(argv: list[str] | None = None) -> dict:
                     err = float(np.abs(r.states - ref).max())
                     rows.append({"method": method, "kinks": kinks, "kernel": kernel, "dt": dt,
                                  "error": err, "seconds": best})
+    for tol in ([1e-3, 1e-5, 1e-7] if args.quick else [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9]):
+        q = p.with_(method="bs23", rtol=tol, atol=tol)
+        best = np.inf
+        for _ in range(args.repeats):
+            s0 = time.perf_counter()
+            r = sidt.simulate(q, dt=0.01, save_times=ts)
+            best = min(best, time.perf_counter() - s0)
+        rows.append({"method": "bs23", "kinks": "step", "kernel": "general", "dt": 0.01,
+                     "tol": tol, "error": float(np.abs(r.states - ref).max()), "seconds": best,
+                     "steps": r.metrics["steps_accepted"],
+                     "rejected": r.metrics["steps_rejected"],
+                     "evaluations": r.metrics["rhs_evaluations"]})
     print(f"reference: rk4 locate dt 2e-5, fast kernel (self-check vs general kernel dt 4e-5: "
           f"{ref_check:.2g}; {ref_s:.1f} s)")
     print(f"{'method':6s} {'kinks':7s} {'kernel':8s} {'dt':>9s} {'error':>9s} {'order':>6s} "
@@ -76,6 +90,12 @@ def main(argv: list[str] | None = None) -> dict:
     for row in rows:
         key = (row["method"], row["kinks"], row["kernel"])
         order = ""
+        if "tol" in row:  # (bs23: its tolerance instead of dt, then its work)
+            row["observed_order"] = None
+            print(f"bs23   tol     general  {row['tol']:9.0e} {row['error']:9.2e} {'':>6s} "
+                  f"{row['seconds'] * 1e3:7.1f} ms  ({row['steps']} steps, {row['rejected']} "
+                  f"rejected, {row['evaluations']} evaluations)")
+            continue
         if key in prev:
             e0, h0 = prev[key]
             order = f"{np.log(e0 / row['error']) / np.log(h0 / row['dt']):.2f}"
@@ -94,7 +114,8 @@ def main(argv: list[str] | None = None) -> dict:
         c = cheapest(tol)
         picks[f"{tol:g}"] = c
         print(f"  {tol:7.0e}: " + ("none in the table" if c is None else
-                                  f"{c['method']} {c['kinks']} ({c['kernel']}) dt {c['dt']:g} "
+                                  f"{c['method']} {c['kinks']} ({c['kernel']}) "
+                                  + (f"tol {c['tol']:g} " if "tol" in c else f"dt {c['dt']:g} ") +
                                   f"({c['error']:.2g}, {c['seconds'] * 1e3:.1f} ms)"))
     r4 = {(r["kinks"], r["dt"]): r for r in rows if r["method"] == "rk4" and r["kernel"] == "fast"}
     gain = (r4[("step", 1e-3)]["error"] / r4[("locate", 1e-3)]["error"]
