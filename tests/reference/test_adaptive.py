@@ -181,6 +181,20 @@ def test_what_it_does_not_run_is_refused_by_name(change, words):
         sidt.simulate(p)
 
 
+def test_user_callables_run_through_the_same_loop():
+    # the paper's plant and convex costs as Python callables (tests/user_model.py): the
+    # loop's copy bound to them gives the built-ins' numbers, the final-window cost included
+    from tests.user_model import paper_costs, paper_plant
+
+    p = sidt.scenarios.load("paper-convex", switch="sat", delay=0.03, t_end=3.0,
+                            final_window=1.0, method="bs23", dt=0.01, rtol=1e-6, atol=1e-6)
+    a = sidt.simulate(p.with_(plant=paper_plant(), costs=paper_costs()))
+    b = sidt.simulate(p)
+    np.testing.assert_allclose(a.states, b.states, rtol=0, atol=1e-12)
+    for key in ("cost_gap", "ultimate_bound", "control_effort", "steps_accepted"):
+        assert a.metrics[key] == pytest.approx(b.metrics[key], rel=1e-9, abs=1e-12)
+
+
 def test_the_fast_kernel_refuses_it():
     with pytest.raises(sidt.ConfigError, match="bs23"):
         sidt.simulate(scalar_dde(0.05, 1.0, 1e-6, 0.01), kernel="fast")

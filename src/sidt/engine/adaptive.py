@@ -221,6 +221,107 @@ def _stage(ts, c, y, d, zero_hist, hist, pt_t, pt_x, pt_fl, pt_fr, first, count,
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _landing(t, h_try, d, kb, t_end):  # pragma: no cover
+    """The end of a trial step of ``h_try`` from ``t``: on the breaking point ``kb * d``
+    (``land``) or on ``t_end`` when it reaches them; ``clipped`` when it was shortened."""
+    t_new = t + h_try
+    land = False
+    clipped = False
+    if d > 0.0 and kb <= _BREAKS and kb * d < t_end:
+        bp = kb * d
+        if t_new >= bp - 1e-12 * bp:
+            clipped = t_new > bp
+            t_new = bp
+            land = True
+    if t_new >= t_end - 1e-12 * t_end:
+        clipped = t_new > t_end
+        t_new = t_end
+        land = False
+    return t_new, land, clipped
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _error_norm(x, xnew, ks, hh, rtol, atol):  # pragma: no cover
+    """The root-mean-square of the pair's error estimate over ``atol + rtol max(|x|,
+    |x_new|)``, every node and component."""
+    n, m = x.shape
+    acc = 0.0
+    for i in range(n):
+        for k in range(m):
+            e = hh * (_E1 * ks[0, i, k] + _E2 * ks[1, i, k] + _E3 * ks[2, i, k]
+                      + _E4 * ks[3, i, k])
+            q = e / (atol + rtol * max(abs(x[i, k]), abs(xnew[i, k])))
+            acc += q * q
+    return np.sqrt(acc / (n * m))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _effort_and_blowup(xis, xnew, hh, blowup):  # pragma: no cover
+    """An accepted step's control effort (the pair's weights on its stages' inputs) and
+    the count of components past ``blowup``."""
+    n, m = xnew.shape
+    eff = 0.0
+    nbad = 0
+    for i in range(n):
+        for k in range(m):
+            eff += hh * (_B1 * xis[0, i, k] * xis[0, i, k] + _B2 * xis[1, i, k] * xis[1, i, k]
+                         + _B3 * xis[2, i, k] * xis[2, i, k])
+            if not (abs(xnew[i, k]) <= blowup):
+                nbad += 1
+    return eff, nbad
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _emit_grid(gnext, ptr, t, hh, t_new, x, xnew, ks, dt, nsteps, save_steps, win_start, out_x,
+               ys, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf,
+               cost_buf):  # pragma: no cover
+    """Save and accumulate the grid times ``gnext * dt`` in ``(t, t_new]`` that are saved
+    or in the final window, from the accepted step's Hermite interpolant; returns the next
+    grid index and save index."""
+    n, m = x.shape
+    nsave = save_steps.shape[0]
+    while gnext <= nsteps and gnext * dt <= t_new * (1.0 + 1e-14):
+        want_save = ptr < nsave and save_steps[ptr] == gnext
+        if want_save or gnext >= win_start:
+            if gnext == nsteps or gnext * dt >= t_new:
+                for i in range(n):
+                    for k in range(m):
+                        ys[i, k] = xnew[i, k]
+            else:
+                h00, h10, h01, h11 = hermite_weights((gnext * dt - t) / hh, hh)
+                for i in range(n):
+                    for k in range(m):
+                        ys[i, k] = (h00 * x[i, k] + h10 * ks[0, i, k] + h01 * xnew[i, k]
+                                    + h11 * ks[3, i, k])
+            if want_save:
+                for i in range(n):
+                    for k in range(m):
+                        out_x[ptr, i, k] = ys[i, k]
+                ptr += 1
+            if gnext >= win_start:
+                _accumulate(ys, cost_p, xstar, win_min, win_max, win_mean_sum, stats, mean_buf,
+                            cost_buf)
+        gnext += 1
+    return gnext, ptr
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _store_point(s, t_new, xnew, ks, xis, x, pt_t, pt_x, pt_fl, pt_fr):  # pragma: no cover
+    """Store the accepted point in slot ``s`` (its last stage as both derivatives) and make
+    it the next step's start: ``x``, and the first stage and input (FSAL)."""
+    n, m = x.shape
+    pt_t[s] = t_new
+    for i in range(n):
+        for k in range(m):
+            pt_x[s, i, k] = xnew[i, k]
+            pt_fl[s, i, k] = ks[3, i, k]
+            pt_fr[s, i, k] = ks[3, i, k]
+            x[i, k] = xnew[i, k]
+            ks[0, i, k] = ks[3, i, k]
+            xis[0, i, k] = xis[3, i, k]
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weights, plant_p,
                          cost_p, ctrl_p, g_min, dt, d, nsteps, rtol, atol, zero_hist,
                          save_steps, win_start, blowup, xstar, out_x, last_x, win_min, win_max,
@@ -262,7 +363,6 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
     cost_buf = np.empty(n)
     mean_buf = np.empty(m)
     gsign = np.zeros(n)
-    nsave = save_steps.shape[0]
     ptr = _start_outputs(x, save_steps, out_x, win_start, cost_p, xstar, win_min, win_max,
                          win_mean_sum, stats, mean_buf, cost_buf)
     gnext = 1  # the next grid index to emit
@@ -291,20 +391,7 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
             need_first = False
         # the trial step: at most d, landing on the next breaking point and on t_end
         h_try = min(h, hmax)
-        hh = h_try
-        t_new = t + hh
-        land = False
-        clipped = False  # (shortened to land on a breaking point or t_end)
-        if d > 0.0 and kb <= _BREAKS and kb * d < t_end:
-            bp = kb * d
-            if t_new >= bp - 1e-12 * bp:
-                clipped = t_new > bp
-                t_new = bp
-                land = True
-        if t_new >= t_end - 1e-12 * t_end:
-            clipped = t_new > t_end
-            t_new = t_end
-            land = False
+        t_new, land, clipped = _landing(t, h_try, d, kb, t_end)
         hh = t_new - t
         # stages 2 and 3, the solution, and the last stage (the next step's first)
         for i in range(n):
@@ -340,17 +427,7 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
             _stop_singular(stats, tb / dt, bad, yd, last_x, ptr)
             return
         # the error estimate (a non-finite one rejects the step)
-        err = np.inf
-        if finite:
-            acc = 0.0
-            for i in range(n):
-                for k in range(m):
-                    e = hh * (_E1 * ks[0, i, k] + _E2 * ks[1, i, k] + _E3 * ks[2, i, k]
-                              + _E4 * ks[3, i, k])
-                    sc = atol + rtol * max(abs(x[i, k]), abs(xnew[i, k]))
-                    q = e / sc
-                    acc += q * q
-            err = np.sqrt(acc / (n * m))
+        err = _error_norm(x, xnew, ks, hh, rtol, atol) if finite else np.inf
         if not (err <= 1.0):
             counts[1] += 1
             fac = 0.9 * err ** (-1.0 / 3.0) if err < np.inf else 0.2
@@ -362,56 +439,22 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
             continue
         # accepted: the control effort with the pair's weights, then blow-up
         counts[0] += 1
-        eff = 0.0
-        nbad = 0
-        for i in range(n):
-            for k in range(m):
-                eff += hh * (_B1 * xis[0, i, k] * xis[0, i, k] + _B2 * xis[1, i, k] * xis[1, i, k]
-                             + _B3 * xis[2, i, k] * xis[2, i, k])
-                if not (abs(xnew[i, k]) <= blowup):
-                    nbad += 1
+        eff, nbad = _effort_and_blowup(xis, xnew, hh, blowup)
         stats[S_EFFORT] += eff
         if nbad > 0:
             _stop_diverged(stats, t_new / dt, t / dt, -1.0, x, last_x, ptr)
             return
         # the grid times in (t, t_new] that are saved or in the final window
-        while gnext <= nsteps and gnext * dt <= t_new * (1.0 + 1e-14):
-            want_save = ptr < nsave and save_steps[ptr] == gnext
-            if want_save or gnext >= win_start:
-                if gnext == nsteps or gnext * dt >= t_new:
-                    for i in range(n):
-                        for k in range(m):
-                            ys[i, k] = xnew[i, k]
-                else:
-                    h00, h10, h01, h11 = hermite_weights((gnext * dt - t) / hh, hh)
-                    for i in range(n):
-                        for k in range(m):
-                            ys[i, k] = (h00 * x[i, k] + h10 * ks[0, i, k] + h01 * xnew[i, k]
-                                        + h11 * ks[3, i, k])
-                if want_save:
-                    for i in range(n):
-                        for k in range(m):
-                            out_x[ptr, i, k] = ys[i, k]
-                    ptr += 1
-                if gnext >= win_start:
-                    _accumulate(ys, cost_p, xstar, win_min, win_max, win_mean_sum, stats,
-                                mean_buf, cost_buf)
-            gnext += 1
-        # store the new point, drop the points no delayed time reaches any more
+        gnext, ptr = _emit_grid(gnext, ptr, t, hh, t_new, x, xnew, ks, dt, nsteps, save_steps,
+                                win_start, out_x, ys, cost_p, xstar, win_min, win_max,
+                                win_mean_sum, stats, mean_buf, cost_buf)
+        # store the new point (the next step starts from it), drop the points no delayed
+        # time reaches any more
         if count == pt_t.shape[0]:
             pt_t, pt_x, pt_fl, pt_fr = _grow(pt_t, pt_x, pt_fl, pt_fr, first, count)
             first = 0
         C = pt_t.shape[0]
-        s = (first + count) % C
-        pt_t[s] = t_new
-        for i in range(n):
-            for k in range(m):
-                pt_x[s, i, k] = xnew[i, k]
-                pt_fl[s, i, k] = ks[3, i, k]
-                pt_fr[s, i, k] = ks[3, i, k]
-                x[i, k] = xnew[i, k]
-                ks[0, i, k] = ks[3, i, k]
-                xis[0, i, k] = xis[3, i, k]
+        _store_point((first + count) % C, t_new, xnew, ks, xis, x, pt_t, pt_x, pt_fl, pt_fr)
         count += 1
         t = t_new
         stats[S_LAST_STEP] = t / dt

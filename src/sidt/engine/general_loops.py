@@ -68,8 +68,8 @@ def supports(problems) -> str | None:
 #: the error-controlled loop (method bs23, :mod:`sidt.engine.adaptive`)
 ADAPTIVE_LOOP = "_run_member_adaptive"
 
-_KERNEL_FUNCTIONS = ("_accumulate", "_start_outputs", "_kink_fn", "_find_kinks", "eval_feedback", "_stage",
-                     ADAPTIVE_LOOP,
+_KERNEL_FUNCTIONS = ("_accumulate", "_start_outputs", "_kink_fn", "_find_kinks", "eval_feedback",
+                     "_stage", "_emit_grid", ADAPTIVE_LOOP,
                      *(member_loop_name(mode, kinks, full) for mode in ("members", "nodes")
                        for kinks, full in ((False, False), (True, False), (False, True))))
 
@@ -85,7 +85,8 @@ def _loop_module(entry: str):
 
 def kernel_for(plant, costs, entry="_run_member_plain", law=None):
     """The compiled ``entry`` (a member loop, :func:`member_loop_name`, the error-controlled
-    loop :data:`ADAPTIVE_LOOP`, or ``"eval_feedback"``) for ``plant``, ``costs`` and ``law`` (default: the SIDT law).
+    loop :data:`ADAPTIVE_LOOP`, or ``"eval_feedback"``) for ``plant``, ``costs`` and ``law``
+    (default: the SIDT law).
 
     For built-in families and families of scalar formulas it is the loop composed with the
     law's feedback (:func:`sidt.controllers._dispatch.hooks_for`: it compiles that law
