@@ -278,8 +278,8 @@ def simulate_batch(
             loop, 1 if mode == "serial" else numba.get_num_threads(), x0, hist_x, hist_dx,
             dx_end, first.network.indptr, first.network.indices, first.network.weights,
             plant_p, cost_p, ctrl_p, float(first.plant.g_min), h,
-            np.array([p.delay for p in problems], float), nsteps, float(opts.rtol), float(opts.atol), first.history_input == "zero", save,
-            nsteps - nwin, float(opts.blowup), xstar, out_x, last_x, win_min, win_max, win_mean,
+            np.array([p.delay for p in problems], float), nsteps, float(opts.rtol),
+            float(opts.atol), first.history_input == "zero", save, nsteps - nwin, float(opts.blowup), xstar, out_x, last_x, win_min, win_max, win_mean,
             stats, counts)
     else:
         with _threads(1 if mode == "serial" else None):
@@ -357,13 +357,15 @@ def _finish(problem: Problem, opts: SolverOptions, opt: Any, st: np.ndarray, sav
         status = Status.DIVERGED
         message = (f"diverged at t = {t_fail:.6g}: a state left |x| <= {opts.blowup:g} (or became "
                    f"non-finite); trajectory kept up to t = {last_time:.6g}")
-        from .engine.adaptive import FAIL_STEP_SIZE
+        if counts is not None:  # (bs23: its step size can fall below its floor)
+            from .engine.adaptive import FAIL_STEP_SIZE, STEP_FLOOR
 
-        if counts is not None and st[abi.S_FAIL_NODE] == FAIL_STEP_SIZE:
-            message = (f"diverged at t = {t_fail:.6g}: the step size fell below 1e-12 x "
-                       f"max(1, t_end) without meeting rtol = {opts.rtol:g}, atol = "
-                       f"{opts.atol:g} (the solution is not smooth enough there, or blows up); "
-                       f"trajectory kept up to t = {last_time:.6g}")
+            if st[abi.S_FAIL_NODE] == FAIL_STEP_SIZE:
+                message = (f"diverged at t = {t_fail:.6g}: the step size fell below "
+                           f"{STEP_FLOOR:g} x max(1, t_end) without meeting rtol = "
+                           f"{opts.rtol:g}, atol = {opts.atol:g} (the solution is not smooth "
+                           f"enough there, or blows up); trajectory kept up to t = "
+                           f"{last_time:.6g}")
     else:
         t_fail = float(st[abi.S_FAIL_STEP] * h)
         node = int(st[abi.S_FAIL_NODE])

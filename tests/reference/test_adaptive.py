@@ -123,11 +123,10 @@ def test_a_sloped_history_and_its_jump_in_slope_at_zero():
 
 
 def test_breaking_points_are_landed_on():
-    # without the landing at t = tau the zero history input's switch-on would sit inside a
-    # step; the error bound above would fail.  The points also hold with tau off the dt grid.
-    err, res = dde_error(0.35, 1e-9, dt=0.1, history_input="zero")
+    # the zero history input switches on at t = tau (off the dt grid here): the steps land
+    # there, so the error follows a tight tolerance through it
+    err, _ = dde_error(0.35, 1e-9, dt=0.1, history_input="zero")
     assert err < 1e-7
-    assert res.metrics["steps_rejected"] >= 0
 
 
 def test_batch_members_equal_single_runs_and_threads_change_nothing():

@@ -32,7 +32,7 @@ How a run goes
 * **Failures.**  A blown-up or non-finite trial step is rejected (the step shrinks); a
   state past ``blowup`` in an accepted step stops the run as diverged at that step's end,
   a singular input gain as singular, and a step size that falls below
-  ``1e-12 * max(1, t_end)`` as diverged with that reason (``stats[S_FAIL_NODE] = -2``).
+  ``STEP_FLOOR * max(1, t_end)`` as diverged with that reason (``stats[S_FAIL_NODE] = -2``).
 
 It runs a constant delay (or d = 0), laws without controller states and without
 prediction; :func:`reason` says why anything else is refused.  ``counts`` receives the
@@ -52,10 +52,12 @@ from .general import _accumulate, _g_sign_change, _start_outputs, _stop_singular
 from .members import run_members
 from .ring import hermite_weights, split_time
 
-__all__ = ["reason", "run_batch", "FAIL_STEP_SIZE", "COUNTS"]
+__all__ = ["reason", "run_batch", "FAIL_STEP_SIZE", "STEP_FLOOR", "COUNTS"]
 
 #: ``stats[S_FAIL_NODE]`` of a run stopped because the step size fell below its floor
 FAIL_STEP_SIZE = -2.0
+#: the floor of the step size, relative to max(1, t_end)
+STEP_FLOOR = 1e-12
 #: the columns of ``counts``: accepted steps, rejected steps, right-hand-side evaluations
 COUNTS = ("steps_accepted", "steps_rejected", "rhs_evaluations")
 
@@ -372,7 +374,7 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
     need_first = True
     h = dt
     hmax = d if d > 0.0 else t_end
-    hmin = 1e-12 * max(1.0, t_end)
+    hmin = STEP_FLOOR * max(1.0, t_end)
     kb = 1  # the next breaking point kb * d
     rejected = False
     while t < t_end:

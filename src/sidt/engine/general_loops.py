@@ -76,7 +76,7 @@ _KERNEL_FUNCTIONS = ("_accumulate", "_start_outputs", "_kink_fn", "_find_kinks",
 
 def _loop_module(entry: str):
     """The module that defines the compiled ``entry``."""
-    if entry in (ADAPTIVE_LOOP, "_stage"):
+    if entry == ADAPTIVE_LOOP:
         from . import adaptive
 
         return adaptive
