@@ -26,8 +26,8 @@ neither matched nor run by the peers.
 * **sidt**: plain RK4 at dt = 2.5e-2, 1.25e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4 and
   RK4 + locate at dt = 1e-2, 6.25e-3, 5e-3, 2.5e-3, 2e-3, 1.25e-3, 1e-3, 5e-4 (the coarse
   rows because solve-dde's errors here are 1e-5 ... 1 at every tolerance), and the
-  error-controlled pair ``bs23`` at rtol = atol = 1e-3 ... 1e-7 (general kernel, one thread,
-  dt = 1e-2 its output grid), after warm-up
+  error-controlled pair ``bs23`` at rtol = atol = 1e-3, 3e-4, 1e-4, ..., 1e-7 (general
+  kernel, dt = 1e-2 its output grid), after warm-up
   (``perf_counter`` around ``simulate``), with ``parallel=--parallel`` (default ``auto``:
   ``nodes``, numba's threads over the node blocks, when the network has more than one
   block (n > 4096), else ``serial``: a one-block network gains nothing from the threads,
@@ -137,8 +137,9 @@ MEAN_DEGREE = {"rgg": 23.0, "ba": 10.0, "er": 10.0, "grid": 4.0}
 # the sidt rows: (kinks, dt); every dt divides d = 0.05 and 0.5
 STEP_DTS = (2.5e-2, 1.25e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2.5e-4)
 LOCATE_DTS = (1e-2, 6.25e-3, 5e-3, 2.5e-3, 2e-3, 1.25e-3, 1e-3, 5e-4)
-#: rtol = atol of the sidt rows with the error-controlled pair (method bs23)
-BS23_TOLS = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7)
+#: rtol = atol of the sidt rows with the error-controlled pair (method bs23): half decades,
+#: as the fixed-step rows' eight step sizes
+BS23_TOLS = (1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6, 3e-7, 1e-7)
 PLATEAU_K = (20, 24, 30, 36, 42, 48)
 REPEAT_BELOW_S = 20.0
 CHILD_STACK_BYTES = 1 << 30
@@ -527,17 +528,18 @@ def sidt_side(p, ts: np.ndarray, args, mode: str, label: str) -> dict:
                          "error": float(np.abs(r.states[:, :, 0] - ref_states).max()),
                          "seconds": best, "ns_per_node_step": best / (n * steps) * 1e9,
                          "ns_per_edge_slot": best / (nnz * steps) * 1e9})
-    # the error-controlled pair (general kernel, each member on one thread; dt: its output
+    # the error-controlled pair (general kernel, the same parallel mode; dt: its output
     # grid): ns per node-step and edge slot per accepted step
-    sidt.simulate(p.with_(method="bs23", rtol=1e-2, atol=1e-2), dt=1e-2, save_times=ts)  # warm-up
+    sidt.simulate(p.with_(method="bs23", rtol=1e-2, atol=1e-2), dt=1e-2, save_times=ts,
+                  parallel=mode)  # warm-up
     for tol in BS23_TOLS:
         q = p.with_(method="bs23", rtol=tol, atol=tol)
         t0 = time.perf_counter()
-        r = sidt.simulate(q, dt=1e-2, save_times=ts)
+        r = sidt.simulate(q, dt=1e-2, save_times=ts, parallel=mode)
         best = time.perf_counter() - t0
         for _ in range(args.repeats - 1 if best < REPEAT_BELOW_S else 0):
             t0 = time.perf_counter()
-            sidt.simulate(q, dt=1e-2, save_times=ts)
+            sidt.simulate(q, dt=1e-2, save_times=ts, parallel=mode)
             best = min(best, time.perf_counter() - t0)
         steps = max(1, r.metrics["steps_accepted"] or 0)
         rows.append({"solver": "sidt", "setting": f"bs23 tol {tol:g}", "kinks": "adaptive",

@@ -212,7 +212,8 @@ def simulate_batch(
     # (save, member, node, dim) with each member's block contiguous: the general and fused
     # kernels take one member at a time (one compiled signature for every B); the lock-step
     # kernel writes the whole array, in its own layout
-    out_x, last_x, win_min, win_max, win_mean, stats = _outputs(B, save.size, n, m, use_lock)
+    outs = _outputs(B, save.size, n, m, use_lock)
+    out_x, last_x, win_min, win_max, win_mean, stats = outs
     # (the rows the kernels read: kernel_rows adds the code column that the composed loops
     # of an expression model read)
     composed = composed_models(first.plant, first.costs)
@@ -239,12 +240,7 @@ def simulate_batch(
         )
 
     counts = None
-    if rk.adaptive:  # (its loop runs the members on threads, each member serially)
-        loop = K.kernel_for(first.plant, first.costs, K.ADAPTIVE_LOOP, law=first.controller.law)
-    elif not use_fast:
-        loop = K.kernel_for(first.plant, first.costs, K.member_loop_name(
-            "nodes" if mode == "nodes" else "members", opts.kinks == "locate",
-            K.needs_full_loop(problems)), law=first.controller.law)
+    loop = None if use_fast else _general_loop(problems, opts, rk, mode)
     # the kernels compile (or load from numba's cache) their loop before the members run and
     # return the seconds that took: wall_time is the run alone, compile_time that
     t0 = time.perf_counter()
@@ -270,17 +266,9 @@ def simulate_batch(
                                win_max, win_mean, stats, locate=opts.kinks == "locate",
                                models=(first.plant, first.costs, first.controller.law))
     elif rk.adaptive:
-        from .engine import adaptive as KA
-
-        counts = np.zeros((B, len(KA.COUNTS)))
-        x0 = np.ascontiguousarray(hist_x[:, -1])
-        compile_s = KA.run_batch(
-            loop, 1 if mode == "serial" else numba.get_num_threads(), x0, hist_x, hist_dx,
-            dx_end, first.network.indptr, first.network.indices, first.network.weights,
-            plant_p, cost_p, ctrl_p, float(first.plant.g_min), h,
-            np.array([p.delay for p in problems], float), nsteps, float(opts.rtol),
-            float(opts.atol), first.history_input == "zero", save, nsteps - nwin, float(opts.blowup), xstar, out_x, last_x, win_min, win_max, win_mean,
-            stats, counts)
+        compile_s, counts = _run_adaptive(loop, mode, problems, opts, h, nsteps, hist_x,
+                                          hist_dx, dx_end, plant_p, cost_p, ctrl_p, save,
+                                          nsteps - nwin, xstar, outs)
     else:
         with _threads(1 if mode == "serial" else None):
             # a node-parallel loop takes the members one at a time; user callables have
@@ -296,6 +284,45 @@ def simulate_batch(
                                win_min[b], win_max[b], win_mean[b], nwin, h, wall / B,
                                compile_s / B, throw, None if counts is None else counts[b]))
     return results
+
+
+def _general_loop(problems: list[Problem], opts: SolverOptions, rk: Any, mode: str) -> Any:
+    """The general kernel's compiled loop for the batch: the error-controlled one for an
+    adaptive method (node-parallel in ``nodes`` mode), else the member loop of the mode,
+    the kink mode and the delays (:func:`sidt.engine.general_loops.kernel_for`)."""
+    first = problems[0]
+    if rk.adaptive:
+        entry = K.ADAPTIVE_NODES_LOOP if mode == "nodes" else K.ADAPTIVE_LOOP
+    else:
+        entry = K.member_loop_name("nodes" if mode == "nodes" else "members",
+                                   opts.kinks == "locate", K.needs_full_loop(problems))
+    return K.kernel_for(first.plant, first.costs, entry, law=first.controller.law)
+
+
+def _run_adaptive(loop: Any, mode: str, problems: list[Problem], opts: SolverOptions, h: float,
+                  nsteps: int, hist_x: np.ndarray, hist_dx: np.ndarray, dx_end: np.ndarray,
+                  plant_p: np.ndarray, cost_p: np.ndarray, ctrl_p: np.ndarray,
+                  save: np.ndarray, win_start: int, xstar: np.ndarray,
+                  outs: tuple) -> tuple[float, np.ndarray]:
+    """Run the batch on the error-controlled ``loop`` (:mod:`sidt.engine.adaptive`): the
+    members on threads, or (a node-parallel loop) one at a time.  Returns the compile
+    seconds and the members' step counts (:data:`sidt.engine.adaptive.COUNTS`)."""
+    import numba
+
+    from .engine import adaptive as KA
+
+    first = problems[0]
+    counts = np.zeros((len(problems), len(KA.COUNTS)))
+    threads = (1 if mode == "serial" or loop.targetoptions.get("parallel")
+               else numba.get_num_threads())
+    net = first.network
+    compile_s = KA.run_batch(
+        loop, threads, np.ascontiguousarray(hist_x[:, -1]), hist_x, hist_dx, dx_end,
+        net.indptr, net.indices, net.weights, plant_p, cost_p, ctrl_p,
+        float(first.plant.g_min), h, np.array([p.delay for p in problems], float), nsteps,
+        float(opts.rtol), float(opts.atol), first.history_input == "zero", save, win_start,
+        float(opts.blowup), xstar, *outs, counts)
+    return compile_s, counts
 
 
 def _outputs(B: int, S: int, n: int, m: int, lockstep: bool) -> tuple:

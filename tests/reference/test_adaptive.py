@@ -187,9 +187,12 @@ def test_user_callables_run_through_the_same_loop():
 
     p = sidt.scenarios.load("paper-convex", switch="sat", delay=0.03, t_end=3.0,
                             final_window=1.0, method="bs23", dt=0.01, rtol=1e-6, atol=1e-6)
-    a = sidt.simulate(p.with_(plant=paper_plant(), costs=paper_costs()))
+    user = p.with_(plant=paper_plant(), costs=paper_costs())
+    a = sidt.simulate(user)
     b = sidt.simulate(p)
     np.testing.assert_allclose(a.states, b.states, rtol=0, atol=1e-12)
+    # (node-parallel: user callables have the members loop only, which then runs)
+    assert np.array_equal(sidt.simulate(user, parallel="nodes").states, a.states)
     for key in ("cost_gap", "ultimate_bound", "control_effort", "steps_accepted"):
         assert a.metrics[key] == pytest.approx(b.metrics[key], rel=1e-9, abs=1e-12)
 
@@ -227,3 +230,29 @@ def test_the_command_line_runs_it_with_its_tolerances(capsys):
     problem = sidt.scenarios.load("paper-convex", delay=0.03, t_end=5.0, final_window=1.0,
                                   switch="sat", method="bs23", dt=0.01, rtol=1e-6, atol=1e-8)
     assert out["steps_accepted"] == sidt.simulate(problem).metrics["steps_accepted"]
+
+
+def test_the_node_parallel_loop_gives_the_members_loops_bits_on_any_thread_count():
+    import numba
+
+    # 2500 nodes: three blocks of the error norm's and the effort's sums
+    n = 2500
+    net = sidt.Network.from_edges(n, [(i, (i + 1) % n) for i in range(n)])
+    rng = np.random.default_rng(7)
+    p = sidt.Problem(
+        net, sidt.plants.paper(n, coefficient=0.0),
+        sidt.costs.quadratic_scalar(n, a=1.0, b=rng.normal(size=n)),
+        controller=sidt.SIDT(**GAINS), delay=0.2, history=rng.normal(size=n), t_end=2.0,
+        final_window=0.5, solver=sidt.SolverOptions(method="bs23", dt=0.05, rtol=1e-6,
+                                                    atol=1e-6))
+    ref = sidt.simulate(p, parallel="members")
+    assert ref.metrics["steps_rejected"] > 0
+    before = numba.get_num_threads()
+    try:
+        for threads in (1, 2):
+            numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+            r = sidt.simulate(p, parallel="nodes")
+            assert np.array_equal(r.states, ref.states)
+            assert r.metrics == ref.metrics
+    finally:
+        numba.set_num_threads(before)

@@ -33,6 +33,11 @@ How a run goes
   state past ``blowup`` in an accepted step stops the run as diverged at that step's end,
   a singular input gain as singular, and a step size that falls below
   ``STEP_FLOOR * max(1, t_end)`` as diverged with that reason (``stats[S_FAIL_NODE] = -2``).
+* **Threads.**  ``_run_member_adaptive`` runs each member on one thread (the members on
+  threads); ``_run_member_nodes_adaptive`` (``parallel="nodes"``) one member at a time,
+  its node loops on numba's threads.  The sums over the nodes (the error norm, the
+  effort) go block by block (:data:`BLOCK` nodes), so both loops give the same bits on
+  any number of threads.
 
 It runs a constant delay (or d = 0), laws without controller states and without
 prediction; :func:`reason` says why anything else is refused.  ``counts`` receives the
@@ -49,7 +54,7 @@ from ..controllers._dispatch import feedback
 from .abi import (STATUS_DIVERGED, S_EFFORT, S_FAIL_NODE, S_FAIL_STEP, S_LAST_STEP, S_SAVED,
                   S_STATUS)
 from .general import _accumulate, _g_sign_change, _start_outputs, _stop_singular
-from .members import run_members
+from .members import compiled_variant, run_members
 from .ring import hermite_weights, split_time
 
 __all__ = ["reason", "run_batch", "FAIL_STEP_SIZE", "STEP_FLOOR", "COUNTS"]
@@ -68,6 +73,9 @@ _B1, _B2, _B3 = 2.0 / 9.0, 1.0 / 3.0, 4.0 / 9.0
 _E1, _E2, _E3, _E4 = 2.0 / 9.0 - 7.0 / 24.0, 1.0 / 3.0 - 0.25, 4.0 / 9.0 - 1.0 / 3.0, -0.125
 #: breaking points the steps land on: d, 2d, 3d
 _BREAKS = 3
+#: nodes per block of the error norm's and the effort's sums (their order on any number of
+#: threads)
+BLOCK = 1024
 
 
 def reason(problems, opts, use_tab, hetero, nz: int) -> str | None:
@@ -132,13 +140,13 @@ def _history(hist_x, hist_dx, dx_hist_end, dt, tau, out):  # pragma: no cover
     ka, frac = split_time(tau / dt)
     if H == 1 or frac == 0.0:
         ha = H - 1 + ka if H > 1 else 0
-        for i in range(n):
+        for i in nb.prange(n):
             for k in range(m):
                 out[i, k] = hist_x[ha, i, k]
         return
     ha = H - 1 + ka
     h00, h10, h01, h11 = hermite_weights(frac, dt)
-    for i in range(n):
+    for i in nb.prange(n):
         for k in range(m):
             dxb = dx_hist_end[i, k] if ka + 1 == 0 else hist_dx[ha + 1, i, k]
             out[i, k] = (h00 * hist_x[ha, i, k] + h10 * hist_dx[ha, i, k]
@@ -166,14 +174,14 @@ def _past(pt_t, pt_x, pt_fl, pt_fr, first, count, tau, out):  # pragma: no cover
     n, m = out.shape
     ta = pt_t[sa]
     if tau <= ta or lo == count - 1:
-        for i in range(n):
+        for i in nb.prange(n):
             for k in range(m):
                 out[i, k] = pt_x[sa, i, k]
         return
     sb = (first + lo + 1) % C
     hint = pt_t[sb] - ta
     h00, h10, h01, h11 = hermite_weights((tau - ta) / hint, hint)
-    for i in range(n):
+    for i in nb.prange(n):
         for k in range(m):
             out[i, k] = (h00 * pt_x[sa, i, k] + h10 * pt_fr[sa, i, k] + h01 * pt_x[sb, i, k]
                          + h11 * pt_fl[sb, i, k])
@@ -194,7 +202,7 @@ def _stage(ts, c, y, d, zero_hist, hist, pt_t, pt_x, pt_fl, pt_fr, first, count,
     if d > 0.0:
         if zero_hist and (tau < 0.0 or (tau == 0.0 and c > 0.0)):
             law = False  # the zero history input (its left limit at t = d)
-            for i in range(n):
+            for i in nb.prange(n):
                 for k in range(m):
                     xi[i, k] = 0.0
         elif tau < pt_t[first]:  # (before t = 0: the initial history)
@@ -215,7 +223,7 @@ def _stage(ts, c, y, d, zero_hist, hist, pt_t, pt_x, pt_fl, pt_fr, first, count,
             return bad, tau
     plant_f(y, plant_p, k_out)
     plant_g(y, plant_p, work_n2)
-    for i in range(n):
+    for i in nb.prange(n):
         gi = work_n2[i]
         for k in range(m):
             k_out[i, k] += gi * xi[i, k]
@@ -243,34 +251,64 @@ def _landing(t, h_try, d, kb, t_end):  # pragma: no cover
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _error_norm(x, xnew, ks, hh, rtol, atol):  # pragma: no cover
+def _error_norm(x, xnew, ks, hh, rtol, atol, part):  # pragma: no cover
     """The root-mean-square of the pair's error estimate over ``atol + rtol max(|x|,
-    |x_new|)``, every node and component."""
+    |x_new|)``, every node and component: summed per block of :data:`BLOCK` nodes into
+    ``part[:, 0]``, then over the blocks in order (the same sum on any number of
+    threads)."""
     n, m = x.shape
-    acc = 0.0
-    for i in range(n):
-        for k in range(m):
-            e = hh * (_E1 * ks[0, i, k] + _E2 * ks[1, i, k] + _E3 * ks[2, i, k]
-                      + _E4 * ks[3, i, k])
-            q = e / (atol + rtol * max(abs(x[i, k]), abs(xnew[i, k])))
-            acc += q * q
-    return np.sqrt(acc / (n * m))
+    for b in nb.prange(part.shape[0]):
+        s = 0.0
+        for i in range(b * BLOCK, min(n, (b + 1) * BLOCK)):
+            for k in range(m):
+                e = hh * (_E1 * ks[0, i, k] + _E2 * ks[1, i, k] + _E3 * ks[2, i, k]
+                          + _E4 * ks[3, i, k])
+                q = e / (atol + rtol * max(abs(x[i, k]), abs(xnew[i, k])))
+                s += q * q
+        part[b, 0] = s
+    tot = 0.0
+    for b in range(part.shape[0]):
+        tot += part[b, 0]
+    return np.sqrt(tot / (n * m))
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _effort_and_blowup(xis, xnew, hh, blowup):  # pragma: no cover
+def _effort_and_blowup(xis, xnew, hh, blowup, part):  # pragma: no cover
     """An accepted step's control effort (the pair's weights on its stages' inputs) and
-    the count of components past ``blowup``."""
+    the count of components past ``blowup``, summed per block as :func:`_error_norm`."""
     n, m = xnew.shape
+    for b in nb.prange(part.shape[0]):
+        s = 0.0
+        c = 0.0
+        for i in range(b * BLOCK, min(n, (b + 1) * BLOCK)):
+            for k in range(m):
+                s += hh * (_B1 * xis[0, i, k] * xis[0, i, k] + _B2 * xis[1, i, k] * xis[1, i, k]
+                           + _B3 * xis[2, i, k] * xis[2, i, k])
+                if not (abs(xnew[i, k]) <= blowup):
+                    c += 1.0
+        part[b, 0] = s
+        part[b, 1] = c
     eff = 0.0
-    nbad = 0
-    for i in range(n):
-        for k in range(m):
-            eff += hh * (_B1 * xis[0, i, k] * xis[0, i, k] + _B2 * xis[1, i, k] * xis[1, i, k]
-                         + _B3 * xis[2, i, k] * xis[2, i, k])
-            if not (abs(xnew[i, k]) <= blowup):
-                nbad += 1
+    nbad = 0.0
+    for b in range(part.shape[0]):
+        eff += part[b, 0]
+        nbad += part[b, 1]
     return eff, nbad
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _solution(x, ks, hh, xnew):  # pragma: no cover
+    """The step's third-order solution into ``xnew``; returns the count of its components
+    that are not finite."""
+    n, m = x.shape
+    bad = 0
+    for i in nb.prange(n):
+        for k in range(m):
+            v = x[i, k] + hh * (_B1 * ks[0, i, k] + _B2 * ks[1, i, k] + _B3 * ks[2, i, k])
+            xnew[i, k] = v
+            if not (abs(v) < np.inf):
+                bad += 1
+    return bad
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -313,7 +351,7 @@ def _store_point(s, t_new, xnew, ks, xis, x, pt_t, pt_x, pt_fl, pt_fr):  # pragm
     it the next step's start: ``x``, and the first stage and input (FSAL)."""
     n, m = x.shape
     pt_t[s] = t_new
-    for i in range(n):
+    for i in nb.prange(n):
         for k in range(m):
             pt_x[s, i, k] = xnew[i, k]
             pt_fl[s, i, k] = ks[3, i, k]
@@ -365,6 +403,7 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
     cost_buf = np.empty(n)
     mean_buf = np.empty(m)
     gsign = np.zeros(n)
+    part = np.empty(((n + BLOCK - 1) // BLOCK, 2))
     ptr = _start_outputs(x, save_steps, out_x, win_start, cost_p, xstar, win_min, win_max,
                          win_mean_sum, stats, mean_buf, cost_buf)
     gnext = 1  # the next grid index to emit
@@ -387,7 +426,7 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
                 _stop_singular(stats, tb / dt, bad, yd, last_x, ptr)
                 return
             s = (first + count - 1) % pt_t.shape[0]
-            for i in range(n):
+            for i in nb.prange(n):
                 for k in range(m):
                     pt_fr[s, i, k] = ks[0, i, k]
             need_first = False
@@ -396,14 +435,14 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
         t_new, land, clipped = _landing(t, h_try, d, kb, t_end)
         hh = t_new - t
         # stages 2 and 3, the solution, and the last stage (the next step's first)
-        for i in range(n):
+        for i in nb.prange(n):
             for k in range(m):
                 ys[i, k] = x[i, k] + hh * _A21 * ks[0, i, k]
         bad, tb = _stage(t + 0.5 * hh, 0.5, ys, d, zero_hist, hist, pt_t, pt_x, pt_fl, pt_fr, first,
                          count, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min, z, yd,
                          work_nm, work_nm2, work_n, work_n2, gsign, xis[1], ks[1])
         if bad < 0:
-            for i in range(n):
+            for i in nb.prange(n):
                 for k in range(m):
                     ys[i, k] = x[i, k] + hh * _A32 * ks[1, i, k]
             bad, tb = _stage(t + 0.75 * hh, 0.75, ys, d, zero_hist, hist, pt_t, pt_x, pt_fl, pt_fr,
@@ -412,12 +451,7 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
                              ks[2])
         finite = True
         if bad < 0:
-            for i in range(n):
-                for k in range(m):
-                    v = x[i, k] + hh * (_B1 * ks[0, i, k] + _B2 * ks[1, i, k] + _B3 * ks[2, i, k])
-                    xnew[i, k] = v
-                    if not (abs(v) < np.inf):
-                        finite = False
+            finite = _solution(x, ks, hh, xnew) == 0
             if finite:
                 bad, tb = _stage(t_new, 1.0, xnew, d, zero_hist, hist, pt_t, pt_x, pt_fl, pt_fr,
                                  first, count, indptr, indices, weights, plant_p, cost_p, ctrl_p,
@@ -429,7 +463,7 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
             _stop_singular(stats, tb / dt, bad, yd, last_x, ptr)
             return
         # the error estimate (a non-finite one rejects the step)
-        err = _error_norm(x, xnew, ks, hh, rtol, atol) if finite else np.inf
+        err = _error_norm(x, xnew, ks, hh, rtol, atol, part) if finite else np.inf
         if not (err <= 1.0):
             counts[1] += 1
             fac = 0.9 * err ** (-1.0 / 3.0) if err < np.inf else 0.2
@@ -441,7 +475,7 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
             continue
         # accepted: the control effort with the pair's weights, then blow-up
         counts[0] += 1
-        eff, nbad = _effort_and_blowup(xis, xnew, hh, blowup)
+        eff, nbad = _effort_and_blowup(xis, xnew, hh, blowup, part)
         stats[S_EFFORT] += eff
         if nbad > 0:
             _stop_diverged(stats, t_new / dt, t / dt, -1.0, x, last_x, ptr)
@@ -477,6 +511,24 @@ def _run_member_adaptive(x0, hist_x, hist_dx, dx_hist_end, indptr, indices, weig
             last_x[i, k] = x[i, k]
     stats[S_LAST_STEP] = nsteps
     stats[S_SAVED] = ptr
+
+
+# The node-parallel variant (``parallel="nodes"``: one member at a time, its node loops on
+# numba's threads): the same loop and helpers compiled with ``parallel=True``, each helper
+# a parallel function of its own (the law's inlined node loops run in parallel inside the
+# stage's); the sums over the nodes go block by block (BLOCK), so it gives the members
+# loop's bits on any number of threads.
+_history_par = compiled_variant(_history, "_history_par", parallel=True)
+_past_par = compiled_variant(_past, "_past_par", parallel=True)
+_stage_par = compiled_variant(_stage, "_stage_par", parallel=True, _history=_history_par,
+                              _past=_past_par)
+_run_member_nodes_adaptive = compiled_variant(
+    _run_member_adaptive, "_run_member_nodes_adaptive", parallel=True, _stage=_stage_par,
+    _error_norm=compiled_variant(_error_norm, "_error_norm_par", parallel=True),
+    _effort_and_blowup=compiled_variant(_effort_and_blowup, "_effort_and_blowup_par",
+                                        parallel=True),
+    _solution=compiled_variant(_solution, "_solution_par", parallel=True),
+    _store_point=compiled_variant(_store_point, "_store_point_par", parallel=True))
 
 
 def run_batch(loop, threads, x0, hist_x, hist_dx, dx_end, indptr, indices, weights, plant_p,

@@ -554,6 +554,6 @@ def run_batch(loop, threads, x0, z0, hist_x, hist_dx, dx_hist_end, indptr, indic
 
 
 # (which loop runs a batch, composed with what: sidt.engine.general_loops)
-from .general_loops import (ADAPTIVE_LOOP, kernel_for, member_loop_name,  # noqa: E402,F401
+from .general_loops import (ADAPTIVE_LOOP, ADAPTIVE_NODES_LOOP, kernel_for, member_loop_name,  # noqa: E402,F401
                             needs_full_loop,
                             supports)

@@ -16,7 +16,8 @@ from ..errors import ConfigError
 from . import general
 from .compose import composed_models, for_models
 
-__all__ = ["member_loop_name", "needs_full_loop", "supports", "kernel_for", "ADAPTIVE_LOOP"]
+__all__ = ["member_loop_name", "needs_full_loop", "supports", "kernel_for", "ADAPTIVE_LOOP",
+           "ADAPTIVE_NODES_LOOP"]
 
 #: the variants by (kinks, full): see member_loop_name
 _VARIANT_SUFFIX = {(False, False): "_plain", (True, False): "_kinks", (False, True): "_full",
@@ -65,8 +66,10 @@ def supports(problems) -> str | None:
     return None
 
 
-#: the error-controlled loop (method bs23, :mod:`sidt.engine.adaptive`)
+#: the error-controlled loop (method bs23, :mod:`sidt.engine.adaptive`), and its
+#: node-parallel variant
 ADAPTIVE_LOOP = "_run_member_adaptive"
+ADAPTIVE_NODES_LOOP = "_run_member_nodes_adaptive"
 
 _KERNEL_FUNCTIONS = ("_accumulate", "_start_outputs", "_kink_fn", "_find_kinks", "eval_feedback",
                      "_stage", "_emit_grid", ADAPTIVE_LOOP,
@@ -76,7 +79,7 @@ _KERNEL_FUNCTIONS = ("_accumulate", "_start_outputs", "_kink_fn", "_find_kinks",
 
 def _loop_module(entry: str):
     """The module that defines the compiled ``entry``."""
-    if entry == ADAPTIVE_LOOP:
+    if entry in (ADAPTIVE_LOOP, ADAPTIVE_NODES_LOOP):
         from . import adaptive
 
         return adaptive
@@ -85,8 +88,8 @@ def _loop_module(entry: str):
 
 def kernel_for(plant, costs, entry="_run_member_plain", law=None):
     """The compiled ``entry`` (a member loop, :func:`member_loop_name`, the error-controlled
-    loop :data:`ADAPTIVE_LOOP`, or ``"eval_feedback"``) for ``plant``, ``costs`` and ``law``
-    (default: the SIDT law).
+    loops :data:`ADAPTIVE_LOOP` and :data:`ADAPTIVE_NODES_LOOP`, or ``"eval_feedback"``)
+    for ``plant``, ``costs`` and ``law`` (default: the SIDT law).
 
     For built-in families and families of scalar formulas it is the loop composed with the
     law's feedback (:func:`sidt.controllers._dispatch.hooks_for`: it compiles that law
@@ -116,7 +119,10 @@ def kernel_for(plant, costs, entry="_run_member_plain", law=None):
         raise ConfigError(f"the law {law.name!r} (a variant of {law.root.name!r}) runs with "
                           "built-in families or families of scalar formulas, not with Python "
                           "callables")
-    if entry.startswith("_run_member_nodes"):  # user callables: the members loops only
+    # user callables: the members loops only
+    if entry == ADAPTIVE_NODES_LOOP:
+        entry = ADAPTIVE_LOOP
+    elif entry.startswith("_run_member_nodes"):
         entry = member_loop_name("members", entry.endswith("_kinks"), entry.endswith("_full"))
     from .specialize import specialize
     from ..controllers import _dispatch, sidt as sidt_mod
