@@ -171,8 +171,9 @@ def sidt_feedback(y, indptr, indices, weights, plant_p, cost_p, ctrl_p, g_min,
             work_nm[i, 0] = v
             work_n[i] = abs(v)
         # the edge sum in a register (law_edge: the same terms in the same order as
-        # edge_term adds them to out[i]): summed in out[i] edge by edge, as for m > 1
-        # below, the loop takes 1.6-1.9x as long on 10^4-node graphs
+        # edge_term adds them to out[i], so the same bits): summed in out[i] edge by edge,
+        # as for m > 1 below, the sum is stored and reloaded after every edge (out may
+        # alias y for the compiler)
         for i in nb.prange(n):
             acc = work_nm[i, 0]
             yi = y[i, 0]
